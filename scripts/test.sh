@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Runs every test of coaxsim: the Rust unit, integration and doc tests, then the Python
+# (pymavlink) tests against a real daemon. Creates .venv with pymavlink on first use.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+cargo test --all-targets
+cargo test --doc
+
+if [ -d tests/python ] && ls tests/python/test_*.py >/dev/null 2>&1; then
+    if [ ! -x .venv/bin/python ]; then
+        python3 -m venv .venv
+        .venv/bin/pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
+    fi
+    cargo build --release --bin coaxsim
+    COAXSIM_BIN="$PWD/target/release/coaxsim" .venv/bin/python -m pytest -q tests/python
+fi

@@ -1,0 +1,50 @@
+//! The `coaxsim` command line.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use coaxsim::model::{params::DEFAULT_TOML, Params};
+
+#[derive(Parser)]
+#[command(
+    name = "coaxsim",
+    version,
+    about = "Thrust-vector coaxial UAV simulator and MAVLink vehicle"
+)]
+struct Cli {
+    /// Vehicle parameter file (TOML); the embedded CoaxUAV v2 parameters when absent.
+    #[arg(long, global = true, value_name = "FILE")]
+    params: Option<PathBuf>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the parameter file in force (the embedded default, or the validated --params file).
+    Params,
+}
+
+fn load_params(path: &Option<PathBuf>) -> Result<(Params, String)> {
+    match path {
+        None => Ok((Params::default(), DEFAULT_TOML.to_string())),
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            let params = Params::from_toml(&text).with_context(|| format!("in {}", p.display()))?;
+            Ok((params, text))
+        }
+    }
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Params => {
+            let (_, text) = load_params(&cli.params)?;
+            print!("{text}");
+        }
+    }
+    Ok(())
+}

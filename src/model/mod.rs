@@ -1,0 +1,19 @@
+//! The vehicle model: parameters, planar and 6-DOF equations of motion, thrust, actuators,
+//! battery, RK4 integration and linearisation.
+//!
+//! Pure: no I/O, no async, no clock. Same inputs, same bits.
+
+pub mod actuators;
+pub mod battery;
+pub mod integrator;
+pub mod linearize;
+pub mod params;
+pub mod planar;
+pub mod rigid;
+pub mod thrust;
+pub mod vehicle;
+
+pub use params::{ActuatorKind, ParamError, Params};
+pub use planar::{PlanarDisturbance, PlanarModel, PlanarState};
+pub use rigid::{AirframeInput, Disturbance, RigidModel, RigidState};
+pub use vehicle::{Command, Throttle, Vehicle};

@@ -1,0 +1,114 @@
+//! Thrust, rotor drag torque and electrical power from rotor speed (thesis sections 3.3, 4.2, 4.3).
+//!
+//! Reading of the thesis's corrected model (eq 3.25) used here, documented in the README: the
+//! correction C multiplies the ideal *coaxial pair* (eq 3.21, 2 × eq 3.19) and the linear term D is
+//! applied once to the total, so with both rotors at ω rpm
+//! `F_total = C·2·(2/3600)·ρ·A·s²·ω² + D·ω ≈ 9.85e−7·ω² − 2e−4·ω` (N).
+//! With the two rotors at different speeds each contributes its half:
+//! `F = C·k₁·(ω_u² + ω_l²) + D·(ω_u + ω_l)/2`, `k₁ = (2/3600)·ρ·A·s²`.
+
+use super::params::Params;
+
+/// Thrust model coefficients derived from the parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThrustModel {
+    /// Quadratic coefficient of the coaxial total at equal speeds, N/rpm².
+    pub k2: f64,
+    /// Linear coefficient of the coaxial total, N/rpm.
+    pub k1: f64,
+    /// Drag torque per rotor, N·m/rpm².
+    pub kq: f64,
+}
+
+impl ThrustModel {
+    /// Builds the model from `params.rotor`.
+    pub fn new(p: &Params) -> Self {
+        let r = &p.rotor;
+        let single = 2.0 / 3600.0 * r.air_density * r.disc_area * r.blade_pitch * r.blade_pitch;
+        ThrustModel {
+            k2: r.thrust_correction * 2.0 * single,
+            k1: r.thrust_linear,
+            kq: r.drag_torque_coeff,
+        }
+    }
+
+    /// Total thrust of the pair, N, at rotor speeds (upper, lower) in rpm. Never negative.
+    #[inline]
+    pub fn thrust(&self, rpm_upper: f64, rpm_lower: f64) -> f64 {
+        let f = 0.5 * self.k2 * (rpm_upper * rpm_upper + rpm_lower * rpm_lower)
+            + 0.5 * self.k1 * (rpm_upper + rpm_lower);
+        f.max(0.0)
+    }
+
+    /// The common rotor speed, rpm, that gives total thrust `f` N (inverse at equal speeds).
+    #[inline]
+    pub fn rpm_for_thrust(&self, f: f64) -> f64 {
+        if f <= 0.0 {
+            return 0.0;
+        }
+        // k2 ω² + k1 ω − f = 0, positive root.
+        (-self.k1 + (self.k1 * self.k1 + 4.0 * self.k2 * f).sqrt()) / (2.0 * self.k2)
+    }
+
+    /// Yaw torque on the body about body z (down), N·m: the upper (CCW from above) rotor's drag
+    /// reaction minus the lower (CW) one's. Upper faster → positive (yaw right, nose clockwise).
+    #[inline]
+    pub fn yaw_torque(&self, rpm_upper: f64, rpm_lower: f64) -> f64 {
+        self.kq * (rpm_upper * rpm_upper - rpm_lower * rpm_lower)
+    }
+
+    /// Speed split (upper, lower), rpm, that yields thrust `f` N and yaw torque `tau` N·m to first
+    /// order: ω_u,l = ω₀ ± τ / (4 k_q ω₀).
+    pub fn split(&self, f: f64, tau: f64) -> (f64, f64) {
+        let w0 = self.rpm_for_thrust(f);
+        if w0 <= 1.0 || self.kq == 0.0 {
+            return (w0, w0);
+        }
+        let dw = (tau / (4.0 * self.kq * w0)).clamp(-w0, w0);
+        (w0 + dw, w0 - dw)
+    }
+}
+
+/// Momentum-theory electrical power, W, for total thrust `f` N: the ideal induced power
+/// `f^1.5 / sqrt(2ρA)` scaled so that `peak_thrust_n` draws `peak_power_w` (thesis: 471 W at
+/// 18 N), plus the idle draw.
+pub fn electrical_power(p: &Params, f: f64) -> f64 {
+    let b = &p.battery;
+    let f = f.max(0.0);
+    let scale = b.peak_power_w - b.idle_power_w;
+    b.idle_power_w + scale * (f / b.peak_thrust_n).powf(1.5)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thesis_operating_points() {
+        let p = Params::default();
+        let t = ThrustModel::new(&p);
+        assert!((t.k2 - 9.85e-7).abs() < 1e-9, "k2 {}", t.k2);
+        let hover = t.rpm_for_thrust(p.hover_thrust());
+        assert!((hover - 3100.0).abs() < 30.0, "hover {hover} rpm");
+        let full = t.rpm_for_thrust(18.0);
+        assert!((full - 4380.0).abs() < 30.0, "18 N at {full} rpm");
+        assert!((t.thrust(full, full) - 18.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn split_keeps_thrust_and_gives_torque() {
+        let t = ThrustModel::new(&Params::default());
+        let (u, l) = t.split(8.829, 0.01);
+        assert!(u > l);
+        assert!((t.yaw_torque(u, l) - 0.01).abs() < 1e-9);
+        assert!((t.thrust(u, l) - 8.829).abs() < 0.01);
+    }
+
+    #[test]
+    fn power_matches_thesis_peak() {
+        let p = Params::default();
+        assert!((electrical_power(&p, 18.0) - 471.0).abs() < 1e-9);
+        let hover = electrical_power(&p, p.hover_thrust());
+        assert!(hover > 100.0 && hover < 200.0, "hover power {hover}");
+    }
+}

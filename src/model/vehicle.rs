@@ -1,0 +1,97 @@
+//! The flying 6-DOF vehicle: rigid body + actuators + battery, advanced in fixed steps.
+//!
+//! Step stages (as PX4's SIH names them): actuators → forces and torques → equations of motion
+//! (RK4) → ground projection → derived outputs (landed flag, specific force, battery).
+
+use super::actuators::{ActuatorState, Actuators};
+pub use super::actuators::{Command, Throttle};
+use super::battery::BatteryState;
+use super::params::Params;
+use super::rigid::{Disturbance, RigidModel, RigidState};
+use nalgebra::Vector3;
+
+/// The 6-DOF vehicle and everything it carries.
+#[derive(Debug, Clone)]
+pub struct Vehicle {
+    /// Parameters it was built from.
+    pub params: Params,
+    /// Rigid-body constants.
+    pub model: RigidModel,
+    /// Actuator constants.
+    pub actuators: Actuators,
+    /// Rigid-body state.
+    pub state: RigidState,
+    /// Actuator state (rotor speeds in rpm, gimbal angles).
+    pub act: ActuatorState,
+    /// Battery state.
+    pub battery: BatteryState,
+    /// Simulated time, s (advances only in `step`).
+    pub time_s: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// On the ground and held by it.
+    pub landed: bool,
+    /// Specific force measured by an IMU at the centre of mass, body FRD, m/s².
+    pub accel_b: Vector3<f64>,
+}
+
+impl Vehicle {
+    /// A vehicle at rest on the ground at home, rotors stopped.
+    ///
+    /// ```
+    /// let mut v = coaxsim::model::Vehicle::new(coaxsim::model::Params::default());
+    /// v.step(&Default::default(), &Default::default());
+    /// assert!(v.landed && v.state.p_n.z == 0.0);
+    /// ```
+    pub fn new(params: Params) -> Self {
+        let model = RigidModel::new(&params);
+        let actuators = Actuators::new(&params);
+        let battery = BatteryState::full(&params);
+        Vehicle {
+            model,
+            actuators,
+            battery,
+            state: RigidState::default(),
+            act: ActuatorState::default(),
+            time_s: 0.0,
+            steps: 0,
+            landed: true,
+            accel_b: Vector3::new(0.0, 0.0, -params.vehicle.gravity),
+            params,
+        }
+    }
+
+    /// Integration step, s.
+    pub fn dt(&self) -> f64 {
+        self.params.simulation.dt
+    }
+
+    /// Advances one fixed step of `params.simulation.dt`.
+    pub fn step(&mut self, cmd: &Command, dist: &Disturbance) {
+        let dt = self.dt();
+        self.act = self.actuators.step(&self.act, cmd, dt);
+        let mut w = *dist;
+        w.wind_n += Vector3::from(self.params.environment.wind_ned);
+        self.state = self.model.step(&self.state, &self.act.out, &w, dt);
+        let e = self.model.evaluate(&self.state, &self.act.out, &w);
+        self.landed =
+            self.state.p_n.z >= -1e-6 && e.normal_n > 0.0 && self.state.v_n.z.abs() < 0.05;
+        let r = super::rigid::rotation(&self.state.q_nb);
+        self.accel_b = r.transpose() * (e.deriv.v_n - Vector3::new(0.0, 0.0, self.model.g));
+        self.battery = self.battery.step(&self.params, self.act.out.thrust_n, dt);
+        self.steps += 1;
+        self.time_s = self.steps as f64 * dt;
+    }
+
+    /// Whether every state quantity is finite (a numerical guard).
+    pub fn is_finite(&self) -> bool {
+        let s = &self.state;
+        s.p_n
+            .iter()
+            .chain(s.v_n.iter())
+            .chain(s.w_b.iter())
+            .all(|v| v.is_finite())
+            && s.q_nb.coords.iter().all(|v| v.is_finite())
+            && self.act.rpm.iter().all(|v| v.is_finite())
+    }
+}
