@@ -6,6 +6,7 @@
 //! Layers (bottom up; see DESIGN.md section 1):
 //! - [`model`]: parameters, planar and 6-DOF equations of motion, thrust, actuators, battery,
 //!   RK4, linearisation. Pure: no I/O, no async, no clock.
-//! - [`control`]: controllability, pole placement, LQR, state feedback. Pure.
+//! - [`control`]: controllability, pole placement (KNV, block design), LQR, state feedback. Pure.
 
+pub mod control;
 pub mod model;

@@ -6,6 +6,8 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use coaxsim::model::{params::DEFAULT_TOML, Params};
 
+mod cli;
+
 #[derive(Parser)]
 #[command(
     name = "coaxsim",
@@ -24,6 +26,8 @@ struct Cli {
 enum Command {
     /// Print the parameter file in force (the embedded default, or the validated --params file).
     Params,
+    /// Print A, B, ranks, a gain K and the closed-loop eigenvalues it gives.
+    Gains(cli::gains::GainsArgs),
 }
 
 fn load_params(path: &Option<PathBuf>) -> Result<(Params, String)> {
@@ -44,6 +48,10 @@ fn main() -> Result<()> {
         Command::Params => {
             let (_, text) = load_params(&cli.params)?;
             print!("{text}");
+        }
+        Command::Gains(args) => {
+            let (p, _) = load_params(&cli.params)?;
+            cli::gains::run(&args, &p)?;
         }
     }
     Ok(())

@@ -1,0 +1,3 @@
+//! Subcommands of the `coaxsim` binary.
+
+pub mod gains;

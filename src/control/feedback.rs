@@ -1,0 +1,138 @@
+//! State feedback `u = u_eq − K (x − x_ref)` with saturation.
+//!
+//! - [`PlanarController`]: exactly the thesis's controller on the planar model.
+//! - [`Controller6`]: the same planar design applied in both vertical planes of the 6-DOF vehicle
+//!   (the heading-aligned forward–up and right–up planes), plus a yaw hold from the rotor-speed
+//!   difference. In the forward plane planar x = forward, θ = −pitch, ψ = gimbal pitch; in the
+//!   right plane planar x = right, θ = +roll, ψ = −gimbal roll. The thrust is `m g` minus the
+//!   Ft row applied to the shared vertical error and to each plane's horizontal/tilt error, so a
+//!   flight confined to one plane is commanded exactly as the planar controller would.
+
+use nalgebra::Vector3;
+
+use super::gains::Gain;
+use crate::model::planar::clamp_finite;
+use crate::model::{Command, Params, PlanarState, RigidState, Throttle};
+
+/// The thesis's planar state feedback.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanarController {
+    /// Gain, rows (Ft, ψ).
+    pub k: Gain,
+    /// Equilibrium thrust m g, N.
+    pub hover: f64,
+    /// Thrust limit, N.
+    pub thrust_max: f64,
+    /// Gimbal limit, rad.
+    pub gimbal_max: f64,
+}
+
+impl PlanarController {
+    /// The controller for `k` on the vehicle `p`.
+    pub fn new(k: Gain, p: &Params) -> Self {
+        PlanarController {
+            k,
+            hover: p.hover_thrust(),
+            thrust_max: p.limits.thrust_max,
+            gimbal_max: p.gimbal_max_rad(),
+        }
+    }
+
+    /// Saturated `[Ft, ψ]` for state `x` and reference `x_ref`.
+    pub fn control(&self, x: &PlanarState, x_ref: &PlanarState) -> [f64; 2] {
+        let mut u = [self.hover, 0.0];
+        for (row, ur) in u.iter_mut().enumerate() {
+            for j in 0..6 {
+                *ur -= self.k[(row, j)] * (x[j] - x_ref[j]);
+            }
+        }
+        [
+            clamp_finite(u[0], 0.0, self.thrust_max),
+            clamp_finite(u[1], -self.gimbal_max, self.gimbal_max),
+        ]
+    }
+}
+
+/// What the 6-DOF controller tracks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Setpoint {
+    /// Position, NED from home, m.
+    pub pos_n: Vector3<f64>,
+    /// Velocity feed-forward, NED, m/s.
+    pub vel_n: Vector3<f64>,
+    /// Heading, rad (0 = North, positive clockwise seen from above).
+    pub yaw: f64,
+}
+
+impl Setpoint {
+    /// Hold a position with zero velocity.
+    pub fn hold(pos_n: Vector3<f64>, yaw: f64) -> Self {
+        Setpoint {
+            pos_n,
+            vel_n: Vector3::zeros(),
+            yaw,
+        }
+    }
+}
+
+/// The thesis design in both vertical planes, plus yaw hold.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Controller6 {
+    /// The planar controller applied per plane.
+    pub planar: PlanarController,
+    /// Yaw P gain, N·m/rad.
+    pub yaw_kp: f64,
+    /// Yaw D gain, N·m/(rad/s).
+    pub yaw_kd: f64,
+    /// Yaw torque limit, N·m.
+    pub yaw_torque_max: f64,
+}
+
+/// Wraps an angle to (−π, π].
+pub fn wrap_pi(a: f64) -> f64 {
+    let t = (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU);
+    t - std::f64::consts::PI
+}
+
+impl Controller6 {
+    /// The controller for gain `k` on vehicle `p`.
+    pub fn new(k: Gain, p: &Params) -> Self {
+        let c = &p.controller;
+        Controller6 {
+            planar: PlanarController::new(k, p),
+            yaw_kp: c.yaw_kp,
+            yaw_kd: c.yaw_kd,
+            yaw_torque_max: c.yaw_torque_max,
+        }
+    }
+
+    /// The actuator command for state `s` and setpoint `sp`.
+    pub fn control(&self, s: &RigidState, sp: &Setpoint) -> Command {
+        let (roll, pitch, yaw) = s.euler();
+        let (sy, cy) = yaw.sin_cos();
+        let dp = s.p_n - sp.pos_n;
+        let dv = s.v_n - sp.vel_n;
+        let fwd = |v: &Vector3<f64>| cy * v.x + sy * v.y;
+        let right = |v: &Vector3<f64>| -sy * v.x + cy * v.y;
+        let ey = [-dp.z, -dv.z];
+        let e_f = [fwd(&dp), fwd(&dv), -pitch, -s.w_b.y];
+        let e_r = [right(&dp), right(&dv), roll, s.w_b.x];
+        let k = &self.planar.k;
+        let row_y = |r: usize| k[(r, 2)] * ey[0] + k[(r, 3)] * ey[1];
+        let row_xt = |r: usize, e: &[f64; 4]| {
+            k[(r, 0)] * e[0] + k[(r, 1)] * e[1] + k[(r, 4)] * e[2] + k[(r, 5)] * e[3]
+        };
+        let thrust = self.planar.hover - row_y(0) - row_xt(0, &e_f) - row_xt(0, &e_r);
+        let psi_f = -row_y(1) - row_xt(1, &e_f);
+        let psi_r = -row_y(1) - row_xt(1, &e_r);
+        let g = self.planar.gimbal_max;
+        let yaw_tq = self.yaw_kp * wrap_pi(sp.yaw - yaw) - self.yaw_kd * s.w_b.z;
+        Command {
+            throttle: Throttle::Thrust {
+                thrust_n: clamp_finite(thrust, 0.0, self.planar.thrust_max),
+                yaw_torque_nm: clamp_finite(yaw_tq, -self.yaw_torque_max, self.yaw_torque_max),
+            },
+            gimbal_rad: [clamp_finite(-psi_r, -g, g), clamp_finite(psi_f, -g, g)],
+        }
+    }
+}
