@@ -10,3 +10,6 @@
 
 pub mod control;
 pub mod model;
+pub mod record;
+pub mod scenario;
+pub mod sim;

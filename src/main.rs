@@ -28,6 +28,8 @@ enum Command {
     Params,
     /// Print A, B, ranks, a gain K and the closed-loop eigenvalues it gives.
     Gains(cli::gains::GainsArgs),
+    /// Run a scenario file as fast as possible; write telemetry CSV, a summary and plots.
+    Replay(cli::replay::ReplayArgs),
 }
 
 fn load_params(path: &Option<PathBuf>) -> Result<(Params, String)> {
@@ -52,6 +54,10 @@ fn main() -> Result<()> {
         Command::Gains(args) => {
             let (p, _) = load_params(&cli.params)?;
             cli::gains::run(&args, &p)?;
+        }
+        Command::Replay(args) => {
+            let code = cli::replay::run_replay(&args)?;
+            std::process::exit(code);
         }
     }
     Ok(())

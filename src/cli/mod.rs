@@ -1,3 +1,4 @@
 //! Subcommands of the `coaxsim` binary.
 
 pub mod gains;
+pub mod replay;

@@ -6,7 +6,10 @@
 //!   difference. In the forward plane planar x = forward, θ = −pitch, ψ = gimbal pitch; in the
 //!   right plane planar x = right, θ = +roll, ψ = −gimbal roll. The thrust is `m g` minus the
 //!   Ft row applied to the shared vertical error and to each plane's horizontal/tilt error, so a
-//!   flight confined to one plane is commanded exactly as the planar controller would.
+//!   flight confined to the heading plane is commanded exactly as the planar controller would.
+//!   The Ft row's x/θ entries and the ψ row's y entries (zero in the block design, non-zero in
+//!   the thesis's MATLAB K) have no rotation-invariant 3-D form: the first act per heading plane,
+//!   the second in the forward plane only. With the block design the controller is symmetric.
 
 use nalgebra::Vector3;
 
@@ -124,7 +127,9 @@ impl Controller6 {
         };
         let thrust = self.planar.hover - row_y(0) - row_xt(0, &e_f) - row_xt(0, &e_r);
         let psi_f = -row_y(1) - row_xt(1, &e_f);
-        let psi_r = -row_y(1) - row_xt(1, &e_r);
+        // The ψ row's y entries (zero in the block design, ~3e-7 in MATLAB's K) have no natural
+        // 3-D direction; they act in the heading plane only, like the planar controller.
+        let psi_r = -row_xt(1, &e_r);
         let g = self.planar.gimbal_max;
         let yaw_tq = self.yaw_kp * wrap_pi(sp.yaw - yaw) - self.yaw_kd * s.w_b.z;
         Command {

@@ -1,0 +1,112 @@
+//! `coaxsim replay FILE --out DIR`: runs a scenario as fast as possible and writes
+//! `DIR/telemetry.csv`, `DIR/summary.json` and, with `--plot`, `DIR/state_response.png`.
+
+use std::io::BufWriter;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use coaxsim::record::csv::CsvWriter;
+use coaxsim::record::plot::state_response;
+use coaxsim::scenario::metrics::metrics;
+use coaxsim::scenario::{run, Scenario};
+use serde_json::json;
+
+/// Options of `coaxsim replay`.
+#[derive(clap::Args, Debug)]
+pub struct ReplayArgs {
+    /// Scenario file (TOML; format in the README).
+    pub file: PathBuf,
+    /// Output directory (created if missing).
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Print the one-line JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Also draw PNG figures like the thesis's Fig 4.1.
+    #[arg(long)]
+    pub plot: bool,
+}
+
+/// Runs the command; returns the process exit code.
+pub fn run_replay(args: &ReplayArgs) -> Result<i32> {
+    let sc = Scenario::load(&args.file)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let csv_path = args.out.join("telemetry.csv");
+    let file = std::fs::File::create(&csv_path)
+        .with_context(|| format!("creating {}", csv_path.display()))?;
+    let mut csv = CsvWriter::new(BufWriter::new(file))?;
+    let mut rows = Vec::new();
+    let mut io_err = None;
+    let start = Instant::now();
+    let plant = run(&sc, |r| {
+        if io_err.is_none() {
+            if let Err(e) = csv.row(&r.snap, if r.feedback { "feedback" } else { "manual" }) {
+                io_err = Some(e);
+            }
+        }
+        rows.push(*r);
+    });
+    let wall = start.elapsed().as_secs_f64();
+    csv.finish()?;
+    if let Some(e) = io_err {
+        bail!("writing {}: {e}", csv_path.display());
+    }
+    let (t0, target) = sc
+        .events
+        .iter()
+        .filter_map(|e| e.setpoint.map(|s| (e.at, s)))
+        .next_back()
+        .unwrap_or((0.0, sc.initial.position));
+    let m = metrics(&rows, t0, target);
+    let finite = plant.is_finite();
+    let sim_time = plant.time();
+    let mut plots = Vec::new();
+    if args.plot {
+        let path = args.out.join("state_response.png");
+        let snaps: Vec<_> = rows.iter().map(|r| r.snap).collect();
+        state_response(
+            &path,
+            &format!("{} ({:?}, gains {})", sc.name, sc.model, sc.gain_label),
+            &snaps,
+        )?;
+        plots.push(path.display().to_string());
+    }
+    let summary = json!({
+        "name": sc.name,
+        "model": sc.model,
+        "gains": sc.gain_label,
+        "dt_s": sc.params.simulation.dt,
+        "sim_time_s": sim_time,
+        "wall_time_s": wall,
+        "realtime_factor": if wall > 0.0 { sim_time / wall } else { f64::INFINITY },
+        "rows": rows.len(),
+        "finite": finite,
+        "csv": csv_path.display().to_string(),
+        "plots": plots,
+        "metrics": m,
+    });
+    std::fs::write(args.out.join("summary.json"), format!("{summary}\n"))?;
+    if args.json {
+        println!("{summary}");
+    } else {
+        println!(
+            "{}: {:.1} s simulated in {:.3} s ({:.0}x real time), {} rows -> {}",
+            sc.name,
+            sim_time,
+            wall,
+            sim_time / wall.max(1e-9),
+            rows.len(),
+            csv_path.display()
+        );
+        println!("{}", serde_json::to_string_pretty(&summary["metrics"])?);
+    }
+    if !finite {
+        eprintln!(
+            "error: the state became non-finite at t = {sim_time} s; the run was stopped there"
+        );
+        return Ok(3);
+    }
+    Ok(0)
+}

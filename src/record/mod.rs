@@ -1,0 +1,4 @@
+//! Records: telemetry CSV and PNG plots.
+
+pub mod csv;
+pub mod plot;

@@ -1,0 +1,248 @@
+//! Loading and checking a scenario file into a runnable [`Scenario`].
+
+use std::path::Path;
+
+use super::format::{line_of, line_of_key, Event, Initial, ScenarioError, ScenarioFile};
+use crate::control::gains::resolve;
+use crate::control::{Gain, GainSpec};
+use crate::model::{ActuatorKind, Params};
+use crate::sim::ModelKind;
+
+/// A checked scenario, ready to run.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// Planar or 6-DOF.
+    pub model: ModelKind,
+    /// Vehicle parameters after overrides.
+    pub params: Params,
+    /// Gain label (preset name).
+    pub gain_label: String,
+    /// Gain.
+    pub gain: Gain,
+    /// State feedback on at t = 0.
+    pub controller: bool,
+    /// End time, s.
+    pub end_time: f64,
+    /// RNG seed.
+    pub seed: u64,
+    /// Turbulence σ, m/s.
+    pub turbulence: f64,
+    /// Output rate, Hz.
+    pub rate_hz: f64,
+    /// Initial state.
+    pub initial: Initial,
+    /// Events sorted by time (stable: file order among equal times).
+    pub events: Vec<Event>,
+}
+
+impl Scenario {
+    /// Reads and checks a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            file: file.clone(),
+            path: file.clone(),
+            reason: e.to_string(),
+        })?;
+        Scenario::parse(&text, &file, path.parent())
+    }
+
+    /// Parses and checks scenario text; `base` resolves a relative `params` path.
+    pub fn parse(text: &str, file: &str, base: Option<&Path>) -> Result<Scenario, ScenarioError> {
+        let f: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            file: file.into(),
+            msg: e.to_string(),
+        })?;
+        let bad = |line: usize, key: &str, reason: String| ScenarioError::Invalid {
+            file: file.into(),
+            line,
+            key: key.into(),
+            reason,
+        };
+        let top = |key: &str, reason: String| bad(line_of_key(text, key), key, reason);
+        let mut params = match &f.params {
+            None => Params::default(),
+            Some(rel) => {
+                let path = base.map(|b| b.join(rel)).unwrap_or_else(|| rel.into());
+                let ptext = std::fs::read_to_string(&path).map_err(|e| ScenarioError::Io {
+                    file: file.into(),
+                    path: path.display().to_string(),
+                    reason: e.to_string(),
+                })?;
+                Params::from_toml(&ptext).map_err(|e| top("params", e.to_string()))?
+            }
+        };
+        if let Some(kind) = f.actuators {
+            params.simulation.actuators = kind;
+        }
+        for (key, v) in &f.set {
+            params
+                .set(key, *v)
+                .map_err(|e| bad(line_of_key(text, &format!("\"{key}\"")), key, e.to_string()))?;
+        }
+        if f.model == ModelKind::Planar
+            && params.simulation.actuators == ActuatorKind::Realistic
+            && f.actuators.is_some()
+        {
+            return Err(top(
+                "actuators",
+                "the planar model has ideal actuators only".into(),
+            ));
+        }
+        if !(f.end_time.is_finite() && f.end_time > 0.0 && f.end_time <= 1e6) {
+            return Err(top(
+                "end_time",
+                format!("{} must be in (0, 1e6] s", f.end_time),
+            ));
+        }
+        let dt = params.simulation.dt;
+        if !(f.rate_hz.is_finite() && f.rate_hz > 0.0 && f.rate_hz <= 1.0 / dt + 1e-9) {
+            return Err(top(
+                "rate_hz",
+                format!("{} must be in (0, {}] Hz (1/dt)", f.rate_hz, 1.0 / dt),
+            ));
+        }
+        if !(f.turbulence.is_finite() && (0.0..=50.0).contains(&f.turbulence)) {
+            return Err(top(
+                "turbulence",
+                format!("{} must be in [0, 50] m/s", f.turbulence),
+            ));
+        }
+        if f.turbulence > 0.0 && f.model == ModelKind::Planar {
+            return Err(top(
+                "turbulence",
+                "turbulence needs model = \"6dof\"".into(),
+            ));
+        }
+        let spec = GainSpec::preset(&f.gains).ok_or_else(|| {
+            top(
+                "gains",
+                format!(
+                    "unknown preset `{}` (computed, thesis-printed, thesis-matlab)",
+                    f.gains
+                ),
+            )
+        })?;
+        let gain = resolve(&spec, &params).map_err(|e| top("gains", e.to_string()))?;
+        let init = &f.initial;
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !finite(&init.position)
+            || !finite(&init.velocity)
+            || !finite(&init.euler_deg)
+            || !finite(&init.rates)
+        {
+            return Err(top("initial", "values must be finite".into()));
+        }
+        if init.position[2] > 0.0 {
+            return Err(top(
+                "position",
+                "initial down must be ≤ 0 (the ground is at 0)".into(),
+            ));
+        }
+        let mut events = Vec::with_capacity(f.event.len());
+        for sp in &f.event {
+            let line = line_of(text, sp.span().start);
+            check_event(sp.get_ref(), f.model, &|key, reason| bad(line, key, reason))?;
+            events.push(sp.get_ref().clone());
+        }
+        events.sort_by(|a, b| a.at.total_cmp(&b.at));
+        Ok(Scenario {
+            name: f.name,
+            model: f.model,
+            params,
+            gain_label: f.gains,
+            gain,
+            controller: f.controller,
+            end_time: f.end_time,
+            seed: f.seed,
+            turbulence: f.turbulence,
+            rate_hz: f.rate_hz,
+            initial: f.initial,
+            events,
+        })
+    }
+}
+
+fn check_event(
+    e: &Event,
+    model: ModelKind,
+    bad: &dyn Fn(&str, String) -> ScenarioError,
+) -> Result<(), ScenarioError> {
+    if !(e.at.is_finite() && e.at >= 0.0) {
+        return Err(bad("at", format!("{} must be a finite time ≥ 0 s", e.at)));
+    }
+    if let Some(d) = e.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(bad("duration", format!("{d} must be > 0 s")));
+        }
+        if e.force.is_none() && e.torque.is_none() && e.gust.is_none() {
+            return Err(bad(
+                "duration",
+                "applies only to force, torque or gust".into(),
+            ));
+        }
+    }
+    let vecs = [
+        ("setpoint", e.setpoint),
+        ("force", e.force),
+        ("torque", e.torque),
+        ("wind", e.wind),
+    ];
+    for (key, v) in vecs {
+        if let Some(v) = v {
+            if !v.iter().all(|x| x.is_finite() && x.abs() <= 1e6) {
+                return Err(bad(key, format!("{v:?} must be finite (|x| ≤ 1e6)")));
+            }
+        }
+    }
+    if let Some(sp) = e.setpoint {
+        if sp[2] > 0.0 {
+            return Err(bad("setpoint", "down must be ≤ 0 (below ground)".into()));
+        }
+        if model == ModelKind::Planar && sp[1] != 0.0 {
+            return Err(bad("setpoint", "the planar model has no East axis".into()));
+        }
+    }
+    if model == ModelKind::Planar {
+        if e.wind.is_some() {
+            return Err(bad(
+                "wind",
+                "wind velocity needs model = \"6dof\" (use force for the thesis's wind)".into(),
+            ));
+        }
+        if e.force.is_some_and(|f| f[1] != 0.0) {
+            return Err(bad("force", "the planar model has no East axis".into()));
+        }
+    }
+    if let Some(g) = e.gust {
+        if ![g.magnitude, g.azimuth_deg, g.elevation_deg]
+            .iter()
+            .all(|x| x.is_finite())
+            || g.magnitude < 0.0
+        {
+            return Err(bad(
+                "gust",
+                "magnitude ≥ 0 and finite angles required".into(),
+            ));
+        }
+    }
+    if let Some(m) = e.manual {
+        if ![
+            m.thrust,
+            m.gimbal_roll_deg,
+            m.gimbal_pitch_deg,
+            m.yaw_torque,
+        ]
+        .iter()
+        .all(|x| x.is_finite())
+        {
+            return Err(bad("manual", "values must be finite".into()));
+        }
+    }
+    if e.yaw_deg.is_some_and(|y| !y.is_finite()) {
+        return Err(bad("yaw_deg", "must be finite".into()));
+    }
+    Ok(())
+}

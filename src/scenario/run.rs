@@ -1,0 +1,180 @@
+//! Running a scenario: fixed steps of dt from t = 0 to the end time, events applied at the first
+//! step whose time reaches them, output rows at `rate_hz`. Deterministic: the same scenario
+//! gives the same bits (the only randomness is the seeded turbulence generator).
+
+use nalgebra::Vector3;
+use rand_chacha::ChaCha8Rng;
+use rand_core::{RngCore, SeedableRng};
+
+use super::format::Event;
+use super::load::Scenario;
+use crate::control::Setpoint;
+use crate::model::{Command, Disturbance, Throttle};
+use crate::sim::{Plant, Snapshot};
+
+/// A pulse (or a permanent force/torque when `end` is infinite).
+#[derive(Debug, Clone, Copy)]
+struct Pulse {
+    start: f64,
+    end: f64,
+    force_n: Vector3<f64>,
+    torque_b: Vector3<f64>,
+}
+
+/// One output row.
+#[derive(Debug, Clone, Copy)]
+pub struct Row {
+    /// The vehicle.
+    pub snap: Snapshot,
+    /// State feedback on.
+    pub feedback: bool,
+}
+
+/// Gauss–Markov turbulence (1 s correlation time) from a seeded ChaCha8 generator.
+struct Turbulence {
+    rng: ChaCha8Rng,
+    sigma: f64,
+    a: f64,
+    w: Vector3<f64>,
+}
+
+impl Turbulence {
+    fn new(seed: u64, sigma: f64, dt: f64) -> Self {
+        Turbulence {
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            sigma,
+            a: (-dt).exp(),
+            w: Vector3::zeros(),
+        }
+    }
+
+    fn normal(&mut self) -> f64 {
+        // Box–Muller from two uniforms in (0, 1].
+        let u1 = ((self.rng.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64;
+        let u2 = (self.rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+
+    fn step(&mut self) -> Vector3<f64> {
+        if self.sigma == 0.0 {
+            return self.w;
+        }
+        let k = self.sigma * (1.0 - self.a * self.a).sqrt();
+        let n = Vector3::new(self.normal(), self.normal(), self.normal());
+        self.w = self.w * self.a + n * k;
+        self.w
+    }
+}
+
+/// Runs `sc`, calling `sink` with each output row; returns the final plant.
+pub fn run(sc: &Scenario, mut sink: impl FnMut(&Row)) -> Plant {
+    let p = &sc.params;
+    let dt = p.simulation.dt;
+    let mut plant = Plant::new(sc.model, p.clone());
+    let i = &sc.initial;
+    let deg = |v: [f64; 3]| v.map(f64::to_radians);
+    plant.set_state(i.position, i.velocity, deg(i.euler_deg), i.rates);
+    let fb = plant.feedback(sc.gain, p);
+    let mut feedback_on = sc.controller;
+    let mut sp = Setpoint::hold(Vector3::from(i.position), i.euler_deg[2].to_radians());
+    let mut manual = Command::default();
+    let mut wind = Vector3::zeros();
+    let mut pulses: Vec<Pulse> = Vec::new();
+    let mut turb = Turbulence::new(sc.seed, sc.turbulence, dt);
+    let mut next_event = 0;
+    let steps = (sc.end_time / dt).round() as u64;
+    let every = ((1.0 / (sc.rate_hz * dt)).round() as u64).max(1);
+    for k in 0..=steps {
+        let t = k as f64 * dt;
+        while next_event < sc.events.len() && sc.events[next_event].at <= t + 1e-12 {
+            apply(
+                &sc.events[next_event],
+                t,
+                &mut sp,
+                &mut feedback_on,
+                &mut manual,
+                &mut wind,
+                &mut pulses,
+            );
+            next_event += 1;
+        }
+        if k % every == 0 {
+            sink(&Row {
+                snap: plant.snapshot(),
+                feedback: feedback_on,
+            });
+        }
+        if k == steps || !plant.is_finite() {
+            break;
+        }
+        let mut dist = Disturbance {
+            wind_n: wind + turb.step(),
+            ..Default::default()
+        };
+        for pl in &pulses {
+            if t + 1e-12 >= pl.start && t + 1e-12 < pl.end {
+                dist.force_n += pl.force_n;
+                dist.torque_b += pl.torque_b;
+            }
+        }
+        let cmd = if feedback_on {
+            plant.feedback_command(&fb, &sp)
+        } else {
+            manual
+        };
+        plant.step(&cmd, &dist);
+    }
+    plant
+}
+
+fn apply(
+    e: &Event,
+    t: f64,
+    sp: &mut Setpoint,
+    feedback_on: &mut bool,
+    manual: &mut Command,
+    wind: &mut Vector3<f64>,
+    pulses: &mut Vec<Pulse>,
+) {
+    if let Some(s) = e.setpoint {
+        sp.pos_n = Vector3::from(s);
+    }
+    if let Some(y) = e.yaw_deg {
+        sp.yaw = y.to_radians();
+    }
+    if let Some(c) = e.controller {
+        *feedback_on = c;
+    }
+    if let Some(m) = e.manual {
+        *manual = Command {
+            throttle: Throttle::Thrust {
+                thrust_n: m.thrust,
+                yaw_torque_nm: m.yaw_torque,
+            },
+            gimbal_rad: [
+                m.gimbal_roll_deg.to_radians(),
+                m.gimbal_pitch_deg.to_radians(),
+            ],
+        };
+    }
+    if let Some(w) = e.wind {
+        *wind = Vector3::from(w);
+    }
+    let end = e.duration.map(|d| t + d).unwrap_or(f64::INFINITY);
+    let mut force = Vector3::zeros();
+    if let Some(f) = e.force {
+        force += Vector3::from(f);
+    }
+    if let Some(g) = e.gust {
+        force += Vector3::from(g.force_ned());
+    }
+    let torque = e.torque.map(Vector3::from).unwrap_or_else(Vector3::zeros);
+    if force != Vector3::zeros() || torque != Vector3::zeros() {
+        pulses.push(Pulse {
+            start: t,
+            end,
+            force_n: force,
+            torque_b: torque,
+        });
+    }
+}

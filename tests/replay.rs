@@ -1,0 +1,238 @@
+//! Scenario replay: the thesis's flights reproduced, determinism, and bad files.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use coaxsim::scenario::metrics::metrics;
+use coaxsim::scenario::{run, Row, Scenario};
+
+fn scenario(name: &str) -> Scenario {
+    Scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scripts/scenarios")
+            .join(name),
+    )
+    .unwrap()
+}
+
+fn rows(sc: &Scenario) -> Vec<Row> {
+    let mut out = Vec::new();
+    run(sc, |r| out.push(*r));
+    out
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("coaxsim-replay-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn check_fig4_1(sc: &Scenario) -> Vec<Row> {
+    let r = rows(sc);
+    let m = metrics(&r, 0.0, [8.0, 0.0, -7.0]);
+    for (axis, s) in [("north", m.north.unwrap()), ("up", m.up.unwrap())] {
+        assert!(
+            (s.final_value - s.to).abs() <= 0.02 * s.to.abs(),
+            "{axis} ends at {}",
+            s.final_value
+        );
+        assert!(
+            s.overshoot_pct <= 2.0,
+            "{axis} overshoot {}",
+            s.overshoot_pct
+        );
+        let settle = s.settling_time_s.unwrap();
+        assert!(settle < 6.0, "{axis} settles in {settle} s");
+    }
+    assert!(!m.touched_ground_after_liftoff);
+    assert!(m.thrust_range_n[0] >= 0.0 && m.thrust_range_n[1] <= 18.0 + 1e-12);
+    assert!(m.max_gimbal_deg <= 14.0 + 1e-9);
+    // It stays there: every sample after 6 s within 2 %.
+    for row in r.iter().filter(|x| x.snap.t > 6.0) {
+        assert!((row.snap.pos_n[0] - 8.0).abs() < 0.16 && (row.snap.pos_n[2] + 7.0).abs() < 0.14);
+    }
+    r
+}
+
+#[test]
+fn fig4_1_planar_and_6dof_reach_8_m_north_7_m_up_and_agree() {
+    let planar = check_fig4_1(&scenario("thesis_fig4_1.toml"));
+    let six = check_fig4_1(&scenario("thesis_fig4_1_6dof.toml"));
+    assert_eq!(planar.len(), six.len());
+    let worst = planar
+        .iter()
+        .zip(&six)
+        .map(|(a, b)| {
+            (0..3)
+                .map(|i| (a.snap.pos_n[i] - b.snap.pos_n[i]).abs())
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-6, "tracks differ by {worst:e} m");
+}
+
+#[test]
+fn appendix_c_flies_to_minus_8() {
+    let r = rows(&scenario("thesis_appendix_c.toml"));
+    let last = r.last().unwrap().snap;
+    assert!((last.pos_n[0] + 8.0).abs() < 0.01 && (last.pos_n[2] + 7.0).abs() < 0.01);
+}
+
+#[test]
+fn fig4_3_rejects_the_gusts_and_returns() {
+    let sc = scenario("thesis_fig4_3.toml");
+    let r = rows(&sc);
+    let m = metrics(&r, 0.0, [8.0, 0.0, -7.0]);
+    assert!(
+        !m.touched_ground_after_liftoff,
+        "min altitude {:?}",
+        m.min_altitude_after_liftoff_m
+    );
+    let at = |t: f64| r.iter().find(|x| x.snap.t >= t - 1e-9).unwrap().snap;
+    for (gust, back) in [(10.0, 19.9), (20.0, 29.9)] {
+        let before = at(gust - 0.01);
+        let during = at(gust + 1.0);
+        let after = at(back);
+        let dist = |a: &coaxsim::sim::Snapshot, b: &coaxsim::sim::Snapshot| {
+            ((a.pos_n[0] - b.pos_n[0]).powi(2) + (a.pos_n[2] - b.pos_n[2]).powi(2)).sqrt()
+        };
+        assert!(
+            dist(&during, &before) > 0.5,
+            "gust at {gust} s did push the vehicle"
+        );
+        assert!(
+            dist(&after, &before) < 0.1,
+            "back within 0.1 m of the pre-gust hold"
+        );
+    }
+}
+
+#[test]
+fn replay_is_bit_for_bit_deterministic() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/scenarios/thesis_fig4_3.toml");
+    let mut csvs = Vec::new();
+    for k in 0..2 {
+        let out = tmp(&format!("det{k}"));
+        let st = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
+            .args([
+                "replay",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--json",
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            st.status.success(),
+            "{}",
+            String::from_utf8_lossy(&st.stderr)
+        );
+        let summary: serde_json::Value = serde_json::from_slice(&st.stdout).unwrap();
+        assert!(summary["realtime_factor"].as_f64().unwrap() > 1.0);
+        csvs.push(std::fs::read(out.join("telemetry.csv")).unwrap());
+    }
+    assert!(csvs[0].len() > 100_000);
+    assert!(csvs[0] == csvs[1], "two runs of the same scenario differ");
+    let head = String::from_utf8_lossy(&csvs[0][..200]).to_string();
+    assert!(head.starts_with("t,north,east,down,vn,ve,vd,roll,pitch,yaw,p,q,r,thrust,gimbal_roll,gimbal_pitch,rpm_upper,rpm_lower,mode"));
+}
+
+#[test]
+fn seeded_turbulence_is_reproducible_and_seed_dependent() {
+    let text = |seed: u64| {
+        format!(
+            "name = \"t\"\nmodel = \"6dof\"\nend_time = 5.0\nseed = {seed}\nturbulence = 1.0\n\
+             [initial]\nposition = [0.0, 0.0, -5.0]\n"
+        )
+    };
+    let fin = |seed| {
+        let sc = Scenario::parse(&text(seed), "t.toml", None).unwrap();
+        rows(&sc).last().unwrap().snap.pos_n
+    };
+    assert_eq!(fin(1), fin(1));
+    assert_ne!(fin(1), fin(2));
+}
+
+#[test]
+fn bad_scenarios_name_line_and_key() {
+    let base = "name = \"x\"\nmodel = \"planar\"\nend_time = 5.0\n";
+    let cases = [
+        (
+            format!("{base}[[event]]\nat = 1.0\nduration = -2.0\nforce = [1.0, 0.0, 0.0]\n"),
+            ":4:",
+            "duration",
+        ),
+        (
+            format!("{base}[[event]]\nat = 1.0\nwind = [1.0, 0.0, 0.0]\n"),
+            ":4:",
+            "wind",
+        ),
+        (format!("{base}gains = \"nope\"\n"), ":4:", "gains"),
+        (
+            format!("{base}[[event]]\nat = 1.0\nsetpont = [1.0, 0.0, -2.0]\n"),
+            "line 6",
+            "setpont",
+        ),
+        (
+            format!("{base}[set]\n\"vehicle.mass\" = -3.0\n"),
+            ":5:",
+            "vehicle.mass",
+        ),
+        (
+            "name = \"x\"\nmodel = \"planar\"\nend_time = \"soon\"\n".to_string(),
+            "line 3",
+            "end_time",
+        ),
+        (format!("{base}[[event]]\nat = nan\n"), ":4:", "at"),
+    ];
+    for (text, loc, key) in cases {
+        let msg = Scenario::parse(&text, "s.toml", None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.contains(loc) && msg.contains(key),
+            "expected {loc} and {key} in: {msg}"
+        );
+    }
+    // Through the binary: a clear message and a failing exit code, no panic.
+    let dir = tmp("bad");
+    let f = dir.join("bad.toml");
+    std::fs::write(&f, format!("{base}[[event]]\nat = -1.0\n")).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
+        .args([
+            "replay",
+            f.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.toml:4:") && err.contains("`at`") && !err.contains("panicked"),
+        "{err}"
+    );
+}
+
+#[test]
+fn plot_writes_a_png() {
+    let file =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/scenarios/thesis_appendix_c.toml");
+    let out = tmp("plot");
+    let st = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
+        .args([
+            "replay",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--plot",
+        ])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let png = std::fs::read(out.join("state_response.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    assert!(png.len() > 20_000);
+}
