@@ -9,6 +9,8 @@
 //! - [`control`]: controllability, pole placement (KNV, block design), LQR, state feedback. Pure.
 
 pub mod control;
+pub mod daemon;
+pub mod link;
 pub mod model;
 pub mod record;
 pub mod scenario;

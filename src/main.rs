@@ -24,6 +24,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run the daemon: the vehicle in real time as a MAVLink vehicle (the main job).
+    Run(cli::run::RunArgs),
     /// Print the parameter file in force (the embedded default, or the validated --params file).
     Params,
     /// Print A, B, ranks, a gain K and the closed-loop eigenvalues it gives.
@@ -46,7 +48,22 @@ fn load_params(path: &Option<PathBuf>) -> Result<(Params, String)> {
 
 fn main() -> Result<()> {
     let cli = Cli::parse();
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
     match cli.command {
+        Command::Run(args) => {
+            let (p, _) = load_params(&cli.params)?;
+            let rt = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .enable_all()
+                .build()?;
+            rt.block_on(cli::run::run(&args, p))?;
+        }
         Command::Params => {
             let (_, text) = load_params(&cli.params)?;
             print!("{text}");

@@ -2,3 +2,4 @@
 
 pub mod gains;
 pub mod replay;
+pub mod run;

@@ -61,6 +61,13 @@ impl Vehicle {
         }
     }
 
+    /// Replaces the parameters (already validated), keeping the state.
+    pub fn set_params(&mut self, params: Params) {
+        self.model = RigidModel::new(&params);
+        self.actuators = Actuators::new(&params);
+        self.params = params;
+    }
+
     /// Integration step, s.
     pub fn dt(&self) -> f64 {
         self.params.simulation.dt

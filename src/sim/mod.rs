@@ -1,5 +1,13 @@
-//! The simulation layer: plants (planar or 6-DOF) behind one interface, and their snapshots.
+//! The simulation layer: plants behind one interface, flight modes and logic, guidance, the
+//! geodetic frame around home, and the real-time stepper.
 
+pub mod flight;
+pub mod geo;
+pub mod guidance;
+pub mod mode;
 pub mod plant;
+pub mod stepper;
 
+pub use flight::{Flight, FlightEvent, ManualInput, MissionEntry, MissionState, NavItem, Refusal};
+pub use mode::Mode;
 pub use plant::{Feedback, ModelKind, Plant, Snapshot};

@@ -190,6 +190,29 @@ impl Plant {
         }
     }
 
+    /// The snapshot of a 6-DOF vehicle.
+    pub fn snapshot_of(v: &Vehicle) -> Snapshot {
+        let s = &v.state;
+        let (r, p, y) = s.euler();
+        Snapshot {
+            t: v.time_s,
+            pos_n: s.p_n.into(),
+            vel_n: s.v_n.into(),
+            euler: [r, p, y],
+            quat: [s.q_nb.w, s.q_nb.i, s.q_nb.j, s.q_nb.k],
+            rates_b: s.w_b.into(),
+            accel_b: v.accel_b.into(),
+            thrust: v.act.out.thrust_n,
+            gimbal: v.act.gimbal,
+            rpm: v.act.rpm,
+            landed: v.landed,
+            batt_voltage: v.battery.voltage,
+            batt_current: v.battery.current,
+            batt_remaining: v.battery.remaining_pct(),
+            batt_consumed_mah: v.battery.consumed_mah,
+        }
+    }
+
     /// The current snapshot.
     pub fn snapshot(&self) -> Snapshot {
         match self {
@@ -222,27 +245,7 @@ impl Plant {
                     batt_consumed_mah: 0.0,
                 }
             }
-            Plant::SixDof(v) => {
-                let s = &v.state;
-                let (r, p, y) = s.euler();
-                Snapshot {
-                    t: v.time_s,
-                    pos_n: s.p_n.into(),
-                    vel_n: s.v_n.into(),
-                    euler: [r, p, y],
-                    quat: [s.q_nb.w, s.q_nb.i, s.q_nb.j, s.q_nb.k],
-                    rates_b: s.w_b.into(),
-                    accel_b: v.accel_b.into(),
-                    thrust: v.act.out.thrust_n,
-                    gimbal: v.act.gimbal,
-                    rpm: v.act.rpm,
-                    landed: v.landed,
-                    batt_voltage: v.battery.voltage,
-                    batt_current: v.battery.current,
-                    batt_remaining: v.battery.remaining_pct(),
-                    batt_consumed_mah: v.battery.consumed_mah,
-                }
-            }
+            Plant::SixDof(v) => Plant::snapshot_of(v),
         }
     }
 }

@@ -1,0 +1,177 @@
+//! The daemon: wires the physics thread, the protocol task and the transports, and owns
+//! shutdown. Sockets are bound by the caller and injected, so tests bind port 0.
+//!
+//! ```text
+//! transports ──Incoming──▶ protocol task ──Request──▶ physics thread (Stepper)
+//!      ▲                        │  ▲                          │
+//!      └──── frames (broadcast) ┘  └── Status (watch), FlightEvent (mpsc) ──┘
+//! ```
+
+use std::future::Future;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use mavlink::dialects::ardupilotmega::MISSION_ITEM_INT_DATA;
+use tokio::sync::{broadcast, mpsc, watch};
+use tokio::time::MissedTickBehavior;
+
+use crate::link::endpoint::Bound;
+use crate::link::modes::Identity;
+use crate::link::protocol::Protocol;
+use crate::link::transport::{self, LinkStats, Wiring};
+use crate::model::Params;
+use crate::sim::stepper::{Pacing, Stepper};
+
+/// Why the daemon could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    /// The preloaded mission cannot be flown.
+    #[error("mission: {0}")]
+    Mission(String),
+    /// The physics thread could not be started.
+    #[error("physics thread: {0}")]
+    Thread(String),
+}
+
+/// What the daemon flies and how.
+#[derive(Debug, Clone)]
+pub struct DaemonConfig {
+    /// Vehicle parameters.
+    pub params: Params,
+    /// Identity on the link.
+    pub identity: Identity,
+    /// Pacing.
+    pub pacing: Pacing,
+    /// Mission to preload.
+    pub mission: Option<Vec<MISSION_ITEM_INT_DATA>>,
+}
+
+/// What happened, reported at shutdown.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Report {
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    /// Wall time, s.
+    pub wall_time_s: f64,
+    /// sim / wall.
+    pub realtime_factor: f64,
+    /// Physics steps.
+    pub steps: u64,
+    /// Times the stepper fell over 0.5 s behind.
+    pub overruns: u64,
+    /// Frames decoded.
+    pub rx_frames: u64,
+    /// Bad frames skipped.
+    pub bad_frames: u64,
+    /// Inbound frames dropped (protocol busy).
+    pub dropped_in: u64,
+    /// Outbound frames a slow peer skipped.
+    pub lagged_out: u64,
+    /// Commands acknowledged.
+    pub commands_acked: u64,
+}
+
+/// Telemetry scheduler tick.
+const TICK: Duration = Duration::from_millis(2);
+
+/// Runs the daemon on already-bound endpoints until `shutdown` resolves; returns a report.
+pub async fn run(
+    cfg: DaemonConfig,
+    endpoints: Vec<Bound>,
+    shutdown: impl Future<Output = ()>,
+) -> Result<Report, DaemonError> {
+    let (req_tx, req_rx) = std::sync::mpsc::channel();
+    let (ev_tx, mut ev_rx) = mpsc::unbounded_channel();
+    let (stepper, status_rx) = Stepper::new(cfg.params.clone(), cfg.pacing, req_rx, ev_tx);
+    let stop = Arc::new(AtomicBool::new(false));
+    let stop2 = stop.clone();
+    let physics = std::thread::Builder::new()
+        .name("physics".into())
+        .spawn(move || stepper.run(|| stop2.load(Ordering::Relaxed)))
+        .map_err(|e| DaemonError::Thread(e.to_string()))?;
+
+    let mut proto = Protocol::new(cfg.identity, cfg.params.clone(), req_tx, status_rx);
+    if let Some(items) = cfg.mission {
+        let n = proto
+            .preload_mission(items)
+            .map_err(|e| DaemonError::Mission(e.to_string()))?;
+        tracing::info!("mission preloaded: {n} items");
+    }
+
+    let (in_tx, mut in_rx) = mpsc::channel(4096);
+    let (out_tx, _) = broadcast::channel(4096);
+    let (sd_tx, sd_rx) = watch::channel(false);
+    let stats = Arc::new(LinkStats::default());
+    let wiring = Wiring {
+        inbound: in_tx,
+        outbound: out_tx.clone(),
+        shutdown: sd_rx,
+        stats: stats.clone(),
+    };
+    let mut tasks = Vec::new();
+    for b in endpoints {
+        let w = wiring.clone();
+        tasks.push(match b {
+            Bound::Tcp(l) => tokio::spawn(transport::tcp(l, w)),
+            Bound::Udp(s, target) => tokio::spawn(transport::udp(s, target, w)),
+        });
+    }
+    drop(wiring);
+
+    let start = Instant::now();
+    let mut ticker = tokio::time::interval(TICK);
+    ticker.set_missed_tick_behavior(MissedTickBehavior::Skip);
+    let mut last_report = Instant::now();
+    tokio::pin!(shutdown);
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => break,
+            Some(inc) = in_rx.recv() => proto.handle(inc).await,
+            Some(ev) = ev_rx.recv() => proto.on_event(ev),
+            _ = ticker.tick() => {
+                proto.tick(Instant::now());
+                if last_report.elapsed() >= Duration::from_secs(10) {
+                    last_report = Instant::now();
+                    let s = proto.status();
+                    tracing::info!("t = {:.1} s, real-time factor {:.3}, mode {}, armed {}", s.snap.t, s.realtime_factor, s.mode.name(), s.armed);
+                }
+            }
+        }
+        for f in proto.take_frames() {
+            let _ = out_tx.send(Arc::new(f));
+        }
+    }
+    // Shutdown: stop the physics, let transports send what is queued, then stop them.
+    stop.store(true, Ordering::Relaxed);
+    let final_status = tokio::task::spawn_blocking(move || physics.join().ok())
+        .await
+        .ok()
+        .flatten();
+    while let Ok(ev) = ev_rx.try_recv() {
+        proto.on_event(ev);
+    }
+    for f in proto.take_frames() {
+        let _ = out_tx.send(Arc::new(f));
+    }
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    let _ = sd_tx.send(true);
+    for t in tasks {
+        let _ = tokio::time::timeout(Duration::from_secs(2), t).await;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let s = final_status.unwrap_or_else(|| proto.status());
+    let ld = |a: &std::sync::atomic::AtomicU64| a.load(Ordering::Relaxed);
+    Ok(Report {
+        sim_time_s: s.snap.t,
+        wall_time_s: wall,
+        realtime_factor: if wall > 0.0 { s.snap.t / wall } else { 0.0 },
+        steps: s.steps,
+        overruns: s.overruns,
+        rx_frames: ld(&stats.rx_frames),
+        bad_frames: ld(&stats.bad_frames),
+        dropped_in: ld(&stats.dropped_in),
+        lagged_out: ld(&stats.lagged_out),
+        commands_acked: proto.commands_acked,
+    })
+}

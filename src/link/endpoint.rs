@@ -1,0 +1,116 @@
+//! Endpoint specifications (`tcpin:ADDR:PORT`, `udpin:ADDR:PORT`, `udpout:ADDR:PORT`) and binding
+//! them, with a clear error when a port is in use.
+
+use std::net::SocketAddr;
+
+use tokio::net::{TcpListener, UdpSocket};
+
+/// Why an endpoint could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum EndpointError {
+    /// The text is not `kind:addr:port`.
+    #[error("endpoint `{0}`: expected tcpin:ADDR:PORT, udpin:ADDR:PORT or udpout:ADDR:PORT")]
+    Syntax(String),
+    /// Binding failed (for example the port is in use).
+    #[error("cannot bind {spec}: {source}")]
+    Bind {
+        /// The endpoint.
+        spec: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+}
+
+/// One endpoint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Endpoint {
+    /// TCP server.
+    TcpIn(SocketAddr),
+    /// UDP server: answers every peer that sends to it.
+    UdpIn(SocketAddr),
+    /// UDP client: sends to a ground station listening at the address (and to every peer that
+    /// answers).
+    UdpOut(SocketAddr),
+}
+
+impl std::fmt::Display for Endpoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Endpoint::TcpIn(a) => write!(f, "tcpin:{a}"),
+            Endpoint::UdpIn(a) => write!(f, "udpin:{a}"),
+            Endpoint::UdpOut(a) => write!(f, "udpout:{a}"),
+        }
+    }
+}
+
+impl std::str::FromStr for Endpoint {
+    type Err = EndpointError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let (kind, addr) = s
+            .split_once(':')
+            .ok_or_else(|| EndpointError::Syntax(s.into()))?;
+        let addr: SocketAddr = addr.parse().map_err(|_| EndpointError::Syntax(s.into()))?;
+        match kind {
+            "tcpin" | "tcp" => Ok(Endpoint::TcpIn(addr)),
+            "udpin" => Ok(Endpoint::UdpIn(addr)),
+            "udpout" | "udp" => Ok(Endpoint::UdpOut(addr)),
+            _ => Err(EndpointError::Syntax(s.into())),
+        }
+    }
+}
+
+impl Endpoint {
+    /// The same endpoint with its port shifted by `by` (for `--instance`).
+    pub fn shifted(self, by: u16) -> Endpoint {
+        let sh = |mut a: SocketAddr| {
+            a.set_port(a.port().wrapping_add(by));
+            a
+        };
+        match self {
+            Endpoint::TcpIn(a) => Endpoint::TcpIn(sh(a)),
+            Endpoint::UdpIn(a) => Endpoint::UdpIn(sh(a)),
+            Endpoint::UdpOut(a) => Endpoint::UdpOut(sh(a)),
+        }
+    }
+}
+
+/// A bound endpoint, ready to hand to the daemon.
+#[derive(Debug)]
+pub enum Bound {
+    /// A listening TCP socket.
+    Tcp(TcpListener),
+    /// A UDP socket, with the ground station to send to for `udpout`.
+    Udp(UdpSocket, Option<SocketAddr>),
+}
+
+impl Bound {
+    /// The local address.
+    pub fn local_addr(&self) -> std::io::Result<SocketAddr> {
+        match self {
+            Bound::Tcp(l) => l.local_addr(),
+            Bound::Udp(u, _) => u.local_addr(),
+        }
+    }
+}
+
+/// Binds an endpoint.
+pub async fn bind(e: Endpoint) -> Result<Bound, EndpointError> {
+    let err = |source| EndpointError::Bind {
+        spec: e.to_string(),
+        source,
+    };
+    match e {
+        Endpoint::TcpIn(a) => Ok(Bound::Tcp(TcpListener::bind(a).await.map_err(err)?)),
+        Endpoint::UdpIn(a) => Ok(Bound::Udp(UdpSocket::bind(a).await.map_err(err)?, None)),
+        Endpoint::UdpOut(a) => {
+            let local: SocketAddr = if a.is_ipv4() { "0.0.0.0:0" } else { "[::]:0" }
+                .parse()
+                .expect("literal");
+            Ok(Bound::Udp(
+                UdpSocket::bind(local).await.map_err(err)?,
+                Some(a),
+            ))
+        }
+    }
+}

@@ -1,0 +1,21 @@
+//! The MAVLink side: framing, endpoints and transports with their own peer tables, and the
+//! protocol (identity, modes, commands, parameters, missions, telemetry streams).
+//!
+//! Ground stations still send superseded messages and frames (SET_MODE, MISSION_ITEM,
+//! REQUEST_DATA_STREAM, `*_INT` frames), so this layer handles them on purpose: deprecation
+//! warnings are allowed here.
+
+pub mod codec;
+#[allow(deprecated)]
+pub mod commands;
+pub mod endpoint;
+#[allow(deprecated)]
+pub mod mission;
+pub mod missionfile;
+#[allow(deprecated)]
+pub mod modes;
+#[allow(deprecated)]
+pub mod protocol;
+#[allow(deprecated)]
+pub mod telemetry;
+pub mod transport;

@@ -1,0 +1,646 @@
+//! The vehicle's MAVLink personality: one task that owns the protocol state (streams, parameters,
+//! mission store), answers every message addressed to us, and schedules telemetry. Only this
+//! layer converts between domain types and `MavMessage`.
+
+use std::collections::HashMap;
+use std::sync::mpsc::Sender;
+use std::time::{Duration, Instant};
+
+use mavlink::dialects::ardupilotmega::*;
+use mavlink::{MavHeader, Message};
+use tokio::sync::{oneshot, watch};
+
+use super::mission::{self, MissionStore};
+use super::modes::{self, AutopilotKind, Identity};
+use super::telemetry::{self, interval_of, Context, STREAMS};
+use super::transport::Incoming;
+use crate::model::params::{find_spec, SPECS};
+use crate::model::Params;
+use crate::sim::flight::{FlightEvent, ManualInput, Refusal};
+use crate::sim::geo::Home;
+use crate::sim::stepper::{Request, Status};
+
+/// Parameters that cannot change while the daemon runs.
+const READ_ONLY: &[&str] = &["SIM_DT", "SIM_HOME_LAT", "SIM_HOME_LON", "SIM_HOME_ALT"];
+
+/// One telemetry stream.
+#[derive(Debug, Clone, Copy)]
+struct Stream {
+    id: u32,
+    default: Option<Duration>,
+    interval: Option<Duration>,
+    next: Instant,
+}
+
+/// Protocol state.
+pub struct Protocol {
+    /// Who we are.
+    pub id: Identity,
+    seq: u8,
+    /// Parameters in force (mirrors the physics thread's).
+    pub params: Params,
+    home: Home,
+    requests: Sender<Request>,
+    status: watch::Receiver<Status>,
+    streams: Vec<Stream>,
+    /// The mission.
+    pub mission: MissionStore,
+    /// Last heartbeat time per ground-station system id.
+    pub gcs_seen: HashMap<u8, Instant>,
+    out: Vec<MavMessage>,
+    /// Commands answered (for reports).
+    pub commands_acked: u64,
+}
+
+/// Result of a physics-thread request as a MAV_RESULT.
+pub fn result_of(r: Result<(), Refusal>) -> MavResult {
+    match r {
+        Ok(()) => MavResult::MAV_RESULT_ACCEPTED,
+        Err(Refusal::Denied) => MavResult::MAV_RESULT_DENIED,
+        Err(Refusal::Temporary) => MavResult::MAV_RESULT_TEMPORARILY_REJECTED,
+    }
+}
+
+impl Protocol {
+    /// Protocol state for a vehicle with `params`, talking to the physics thread.
+    pub fn new(
+        id: Identity,
+        params: Params,
+        requests: Sender<Request>,
+        status: watch::Receiver<Status>,
+    ) -> Self {
+        let now = Instant::now();
+        let streams = STREAMS
+            .iter()
+            .map(|(id, _, hz)| Stream {
+                id: *id,
+                default: interval_of(*hz),
+                interval: interval_of(*hz),
+                next: now,
+            })
+            .collect();
+        let s = &params.simulation;
+        let home = Home {
+            lat_deg: s.home_lat_deg,
+            lon_deg: s.home_lon_deg,
+            alt_m: s.home_alt_m,
+        };
+        let mut mission = MissionStore::default();
+        if id.autopilot == AutopilotKind::ArduPilot {
+            mission.items.push(mission::home_item(&home, (0, 0)));
+        }
+        Protocol {
+            id,
+            seq: 0,
+            params,
+            home,
+            requests,
+            status,
+            streams,
+            mission,
+            gcs_seen: HashMap::new(),
+            out: Vec::new(),
+            commands_acked: 0,
+        }
+    }
+
+    /// Home.
+    pub fn home(&self) -> Home {
+        self.home
+    }
+
+    /// The latest status from the physics thread.
+    pub fn status(&self) -> Status {
+        *self.status.borrow()
+    }
+
+    /// Queues a message for sending.
+    pub fn send(&mut self, m: MavMessage) {
+        self.out.push(m);
+    }
+
+    /// Encodes and removes the queued messages (each with the next sequence number).
+    pub fn take_frames(&mut self) -> Vec<Vec<u8>> {
+        let out = std::mem::take(&mut self.out);
+        out.iter()
+            .map(|m| {
+                let f = super::codec::encode(self.id.sysid, self.id.compid, self.seq, m);
+                self.seq = self.seq.wrapping_add(1);
+                f
+            })
+            .collect()
+    }
+
+    /// Sends a request to the physics thread and waits for its verdict.
+    pub async fn ask(
+        &self,
+        make: impl FnOnce(oneshot::Sender<Result<(), Refusal>>) -> Request,
+    ) -> MavResult {
+        let (tx, rx) = oneshot::channel();
+        if self.requests.send(make(tx)).is_err() {
+            return MavResult::MAV_RESULT_FAILED;
+        }
+        match tokio::time::timeout(Duration::from_secs(2), rx).await {
+            Ok(Ok(r)) => result_of(r),
+            _ => MavResult::MAV_RESULT_FAILED,
+        }
+    }
+
+    /// Sends a request that needs no answer.
+    pub fn tell(&self, r: Request) {
+        let _ = self.requests.send(r);
+    }
+
+    /// Builds the messages of stream `id` now.
+    pub fn build(&self, id: u32) -> Vec<MavMessage> {
+        let s = self.status();
+        let c = Context {
+            id: &self.id,
+            params: &self.params,
+            home: &self.home,
+        };
+        telemetry::build(id, &c, &s)
+    }
+
+    /// Sends every stream that is due; also runs mission-upload timeouts.
+    pub fn tick(&mut self, now: Instant) {
+        for i in 0..self.streams.len() {
+            let st = self.streams[i];
+            let Some(iv) = st.interval else { continue };
+            if now >= st.next {
+                let msgs = self.build(st.id);
+                self.out.extend(msgs);
+                let mut next = st.next + iv;
+                if next <= now {
+                    next = now + iv;
+                }
+                self.streams[i].next = next;
+            }
+        }
+        self.upload_timeouts(now);
+    }
+
+    /// Sets the interval of stream `id`: `None` = off, `Some(None)` = default. False if unknown.
+    pub fn set_interval(&mut self, id: u32, iv: Option<Option<Duration>>) -> bool {
+        let Some(st) = self.streams.iter_mut().find(|s| s.id == id) else {
+            return false;
+        };
+        st.interval = match iv {
+            None => None,
+            Some(None) => st.default,
+            Some(Some(d)) => Some(d),
+        };
+        st.next = Instant::now();
+        true
+    }
+
+    /// Current interval of stream `id` in µs (−1 off, 0 unknown).
+    pub fn interval_us(&self, id: u32) -> i32 {
+        match self.streams.iter().find(|s| s.id == id) {
+            None => 0,
+            Some(s) => s.interval.map(|d| d.as_micros() as i32).unwrap_or(-1),
+        }
+    }
+
+    fn statustext(&mut self, severity: MavSeverity, text: &str) {
+        self.send(MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+            severity,
+            text: text.into(),
+            id: 0,
+            chunk_seq: 0,
+        }));
+    }
+
+    /// Reports a flight event.
+    pub fn on_event(&mut self, e: FlightEvent) {
+        use MavSeverity::*;
+        match e {
+            FlightEvent::Armed => self.statustext(MAV_SEVERITY_INFO, "Armed"),
+            FlightEvent::Disarmed(why) => {
+                self.statustext(MAV_SEVERITY_INFO, &format!("Disarmed ({why})"))
+            }
+            FlightEvent::ModeChanged(m) => {
+                self.statustext(MAV_SEVERITY_INFO, &format!("Mode {}", m.name()));
+                self.send(modes::current_mode(m));
+                let s = self.status();
+                self.send(modes::heartbeat(&self.id, &Status { mode: m, ..s }));
+            }
+            FlightEvent::ItemReached(seq) => {
+                self.send(MavMessage::MISSION_ITEM_REACHED(
+                    MISSION_ITEM_REACHED_DATA { seq },
+                ));
+                self.statustext(MAV_SEVERITY_INFO, &format!("Reached command #{seq}"));
+            }
+            FlightEvent::CurrentItem(_) => {
+                let s = self.status();
+                self.send(telemetry::mission_current(&s));
+            }
+            FlightEvent::MissionComplete => self.statustext(MAV_SEVERITY_INFO, "Mission complete"),
+            FlightEvent::Landed => self.statustext(MAV_SEVERITY_INFO, "Landed"),
+            FlightEvent::Skipped(seq, cmd) => self.statustext(
+                MAV_SEVERITY_WARNING,
+                &format!("Skipped item {seq}: command {cmd} not flown"),
+            ),
+        }
+    }
+
+    /// Whether a message with this target is for us.
+    fn for_us(&self, msg: &MavMessage) -> bool {
+        let sys_ok = msg
+            .target_system_id()
+            .map(|t| t == 0 || t == self.id.sysid)
+            .unwrap_or(true);
+        let comp_ok = msg
+            .target_component_id()
+            .map(|t| t == 0 || t == self.id.compid)
+            .unwrap_or(true);
+        sys_ok && comp_ok
+    }
+
+    /// Handles one inbound message.
+    pub async fn handle(&mut self, inc: Incoming) {
+        let Incoming { header, msg, .. } = inc;
+        if header.system_id == self.id.sysid as u32 && header.component_id == self.id.compid {
+            return; // our own frame echoed back
+        }
+        if let MavMessage::HEARTBEAT(h) = &msg {
+            if h.mavtype == MavType::MAV_TYPE_GCS {
+                self.gcs_seen.insert(header.system_id as u8, Instant::now());
+            }
+            return;
+        }
+        if !self.for_us(&msg) {
+            return;
+        }
+        let peer = (header.system_id as u8, header.component_id);
+        match msg {
+            MavMessage::COMMAND_LONG(c) => self.command_long(c, peer).await,
+            MavMessage::COMMAND_INT(c) => self.command_int(c, peer).await,
+            MavMessage::SET_MODE(m)
+                if m.base_mode
+                    .contains(MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) =>
+            {
+                if let Some(mode) = crate::sim::Mode::from_number(m.custom_mode) {
+                    let _ = self.ask(|r| Request::SetMode(mode, r)).await;
+                }
+            }
+            MavMessage::PARAM_REQUEST_LIST(_) => {
+                for i in 0..SPECS.len() {
+                    self.param_value(i);
+                }
+            }
+            MavMessage::PARAM_REQUEST_READ(r) => self.param_read(&r),
+            MavMessage::PARAM_SET(p) => self.param_set(&p),
+            MavMessage::MISSION_COUNT(c) => self.mission_count(&c, peer),
+            MavMessage::MISSION_ITEM_INT(it) => self.mission_item(it, peer),
+            MavMessage::MISSION_ITEM(it) => self.mission_item(mission::from_float(&it), peer),
+            MavMessage::MISSION_REQUEST_LIST(r) => self.mission_request_list(r.mission_type, peer),
+            MavMessage::MISSION_REQUEST_INT(r) => self.mission_request(r.seq, r.mission_type, peer),
+            MavMessage::MISSION_REQUEST(r) => self.mission_request(r.seq, r.mission_type, peer),
+            MavMessage::MISSION_CLEAR_ALL(c) => self.mission_clear(c.mission_type, peer),
+            MavMessage::MISSION_SET_CURRENT(c) => {
+                let seq = c.seq;
+                let _ = self.ask(|r| Request::SetCurrent(seq, r)).await;
+                let s = self.status();
+                self.send(telemetry::mission_current(&s));
+            }
+            MavMessage::MANUAL_CONTROL(m) => self.manual_control(&m),
+            MavMessage::RC_CHANNELS_OVERRIDE(rc) => self.rc_override(&rc),
+            MavMessage::SET_ACTUATOR_CONTROL_TARGET(a) => {
+                let c = a.controls.map(|v| v as f64);
+                self.tell(Request::Manual(ManualInput {
+                    roll: Some(c[0]).filter(|v| v.is_finite()),
+                    pitch: Some(c[1]).filter(|v| v.is_finite()),
+                    yaw: Some(c[2]).filter(|v| v.is_finite()),
+                    thrust: Some(c[3]).filter(|v| v.is_finite()),
+                }));
+            }
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(t) => self.position_target_local(&t).await,
+            MavMessage::SET_POSITION_TARGET_GLOBAL_INT(t) => self.position_target_global(&t).await,
+            MavMessage::REQUEST_DATA_STREAM(r) => {
+                let iv = if r.start_stop == 0 || r.req_message_rate == 0 {
+                    None
+                } else {
+                    Some(Some(Duration::from_secs_f64(
+                        1.0 / r.req_message_rate as f64,
+                    )))
+                };
+                for id in telemetry::stream_group(r.req_stream_id) {
+                    self.set_interval(*id, iv);
+                }
+            }
+            MavMessage::TIMESYNC(t) if t.tc1 == 0 => {
+                let now_ns = self.status().snap.t * 1e9;
+                self.send(MavMessage::TIMESYNC(TIMESYNC_DATA {
+                    tc1: now_ns as i64,
+                    ts1: t.ts1,
+                    target_system: peer.0,
+                    target_component: peer.1,
+                }));
+            }
+            MavMessage::FILE_TRANSFER_PROTOCOL(f) => self.ftp_nak(&f, peer),
+            _ => {}
+        }
+    }
+
+    /// Answers any MAVLink FTP request with a NAK (FileNotFound for opens and reads, else
+    /// UnknownCommand), so clients fall back to the parameter and mission protocols at once.
+    fn ftp_nak(&mut self, f: &FILE_TRANSFER_PROTOCOL_DATA, peer: (u8, u8)) {
+        let p = &f.payload;
+        let seq = u16::from_le_bytes([p[0], p[1]]).wrapping_add(1);
+        let opcode = p[3];
+        let err = if matches!(opcode, 3..=5 | 15) { 10 } else { 7 };
+        let mut payload = [0u8; 251];
+        payload[..2].copy_from_slice(&seq.to_le_bytes());
+        payload[2] = p[2];
+        payload[3] = 129; // NAK
+        payload[4] = 1; // size
+        payload[5] = opcode;
+        payload[12] = err;
+        self.send(MavMessage::FILE_TRANSFER_PROTOCOL(
+            FILE_TRANSFER_PROTOCOL_DATA {
+                target_network: 0,
+                target_system: peer.0,
+                target_component: peer.1,
+                payload,
+            },
+        ));
+    }
+
+    /// PARAM_VALUE for index `i`.
+    pub fn param_value(&mut self, i: usize) {
+        let spec = &SPECS[i];
+        self.send(MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
+            param_value: (spec.get)(&self.params) as f32,
+            param_count: SPECS.len() as u16,
+            param_index: i as u16,
+            param_id: spec.mav.into(),
+            param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+        }));
+    }
+
+    fn param_read(&mut self, r: &PARAM_REQUEST_READ_DATA) {
+        let i = if r.param_index >= 0 {
+            Some(r.param_index as usize).filter(|i| *i < SPECS.len())
+        } else {
+            let name = r
+                .param_id
+                .to_str()
+                .unwrap_or("")
+                .trim_end_matches('\0')
+                .to_string();
+            SPECS.iter().position(|s| s.mav == name)
+        };
+        if let Some(i) = i {
+            self.param_value(i);
+        }
+    }
+
+    fn param_set(&mut self, p: &PARAM_SET_DATA) {
+        let name = p
+            .param_id
+            .to_str()
+            .unwrap_or("")
+            .trim_end_matches('\0')
+            .to_string();
+        let Some(spec) = find_spec(&name) else { return };
+        let i = SPECS.iter().position(|s| s.mav == spec.mav).unwrap_or(0);
+        let v = p.param_value as f64;
+        let refusal = if READ_ONLY.contains(&spec.mav) {
+            Some("read-only while running".to_string())
+        } else {
+            let mut next = self.params.clone();
+            match next.set(spec.mav, v) {
+                Ok(()) => {
+                    self.params = next.clone();
+                    self.tell(Request::Params(Box::new(next)));
+                    None
+                }
+                Err(e) => Some(e.to_string()),
+            }
+        };
+        if let Some(why) = refusal {
+            self.statustext(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                &format!("{name} refused: {why}"),
+            );
+        }
+        self.param_value(i);
+    }
+
+    fn manual_control(&mut self, m: &MANUAL_CONTROL_DATA) {
+        if m.target != self.id.sysid {
+            return;
+        }
+        let axis = |v: i16| (v != i16::MAX).then_some(v as f64 / 1000.0);
+        self.tell(Request::Manual(ManualInput {
+            thrust: axis(m.z),
+            pitch: axis(m.x).map(|x| -x),
+            roll: axis(m.y),
+            yaw: axis(m.r),
+        }));
+    }
+
+    fn rc_override(&mut self, rc: &RC_CHANNELS_OVERRIDE_DATA) {
+        let used = |v: u16| v != 0 && v != u16::MAX;
+        let centred = |v: u16| used(v).then(|| (v as f64 - 1500.0) / 500.0);
+        self.tell(Request::Manual(ManualInput {
+            roll: centred(rc.chan1_raw),
+            pitch: centred(rc.chan2_raw),
+            thrust: used(rc.chan3_raw).then(|| (rc.chan3_raw as f64 - 1000.0) / 1000.0),
+            yaw: centred(rc.chan4_raw),
+        }));
+    }
+
+    fn mission_count(&mut self, c: &MISSION_COUNT_DATA, peer: (u8, u8)) {
+        if c.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
+            self.send(mission::ack(
+                peer,
+                MavMissionResult::MAV_MISSION_UNSUPPORTED,
+                c.mission_type,
+            ));
+            return;
+        }
+        if c.count > mission::MAX_ITEMS {
+            self.send(mission::ack(
+                peer,
+                MavMissionResult::MAV_MISSION_NO_SPACE,
+                c.mission_type,
+            ));
+            return;
+        }
+        if c.count == 0 {
+            self.mission_clear(c.mission_type, peer);
+            return;
+        }
+        self.mission.upload = Some(mission::Upload {
+            count: c.count,
+            items: Vec::with_capacity(c.count as usize),
+            peer,
+            asked: Instant::now(),
+            tries: 1,
+        });
+        self.send(mission::request(0, peer));
+    }
+
+    fn mission_item(&mut self, it: MISSION_ITEM_INT_DATA, peer: (u8, u8)) {
+        let Some(up) = self.mission.upload.as_mut() else {
+            return;
+        };
+        if up.peer != peer || it.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
+            return;
+        }
+        let expected = up.items.len() as u16;
+        if it.seq != expected {
+            self.send(mission::request(expected, peer));
+            return;
+        }
+        up.items.push(it);
+        if up.items.len() < up.count as usize {
+            up.asked = Instant::now();
+            up.tries = 1;
+            let next = up.items.len() as u16;
+            self.send(mission::request(next, peer));
+            return;
+        }
+        let up = self.mission.upload.take().expect("checked above");
+        match mission::to_entries(&up.items, &self.home, self.id.autopilot) {
+            Ok(entries) => {
+                self.mission.items = up.items;
+                self.tell(Request::Mission(entries));
+                self.send(mission::ack(
+                    peer,
+                    MavMissionResult::MAV_MISSION_ACCEPTED,
+                    MavMissionType::MAV_MISSION_TYPE_MISSION,
+                ));
+            }
+            Err(e) => {
+                let result = match e {
+                    mission::ItemError::Frame(..) => {
+                        MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME
+                    }
+                    mission::ItemError::Coordinates(..) => MavMissionResult::MAV_MISSION_INVALID,
+                };
+                self.statustext(
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    &format!("Mission refused: {e}"),
+                );
+                self.send(mission::ack(
+                    peer,
+                    result,
+                    MavMissionType::MAV_MISSION_TYPE_MISSION,
+                ));
+            }
+        }
+    }
+
+    fn upload_timeouts(&mut self, now: Instant) {
+        let Some(up) = self.mission.upload.as_mut() else {
+            return;
+        };
+        if now.duration_since(up.asked) < mission::ITEM_TIMEOUT {
+            return;
+        }
+        if up.tries >= mission::MAX_RETRIES {
+            let peer = up.peer;
+            self.mission.upload = None;
+            self.send(mission::ack(
+                peer,
+                MavMissionResult::MAV_MISSION_OPERATION_CANCELLED,
+                MavMissionType::MAV_MISSION_TYPE_MISSION,
+            ));
+            return;
+        }
+        up.tries += 1;
+        up.asked = now;
+        let (seq, peer) = (up.items.len() as u16, up.peer);
+        self.send(mission::request(seq, peer));
+    }
+
+    fn mission_request_list(&mut self, t: MavMissionType, peer: (u8, u8)) {
+        let count = if t == MavMissionType::MAV_MISSION_TYPE_MISSION {
+            self.mission.items.len() as u16
+        } else {
+            0
+        };
+        self.send(MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+            count,
+            target_system: peer.0,
+            target_component: peer.1,
+            mission_type: t,
+            opaque_id: 0,
+        }));
+    }
+
+    fn mission_request(&mut self, seq: u16, t: MavMissionType, peer: (u8, u8)) {
+        if t != MavMissionType::MAV_MISSION_TYPE_MISSION || seq as usize >= self.mission.items.len()
+        {
+            self.send(mission::ack(
+                peer,
+                MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
+                t,
+            ));
+            return;
+        }
+        let mut it = if seq == 0 && self.id.autopilot == AutopilotKind::ArduPilot {
+            mission::home_item(&self.home, peer)
+        } else {
+            self.mission.items[seq as usize].clone()
+        };
+        it.target_system = peer.0;
+        it.target_component = peer.1;
+        it.current = u8::from(seq == self.status().mission_seq);
+        self.send(MavMessage::MISSION_ITEM_INT(it));
+    }
+
+    fn mission_clear(&mut self, t: MavMissionType, peer: (u8, u8)) {
+        if t == MavMissionType::MAV_MISSION_TYPE_MISSION
+            || t == MavMissionType::MAV_MISSION_TYPE_ALL
+        {
+            self.mission
+                .items
+                .truncate(usize::from(self.id.autopilot == AutopilotKind::ArduPilot));
+            self.mission.upload = None;
+            self.tell(Request::Mission(Vec::new()));
+        }
+        self.send(mission::ack(
+            peer,
+            MavMissionResult::MAV_MISSION_ACCEPTED,
+            t,
+        ));
+    }
+
+    /// Loads a mission (for `--mission FILE`): items with seq 0..n as the personality expects.
+    pub fn preload_mission(
+        &mut self,
+        items: Vec<MISSION_ITEM_INT_DATA>,
+    ) -> Result<usize, mission::ItemError> {
+        let entries = mission::to_entries(&items, &self.home, self.id.autopilot)?;
+        let n = entries.len();
+        self.mission.items = items;
+        self.tell(Request::Mission(entries));
+        Ok(n)
+    }
+
+    /// Acknowledges a command to its sender.
+    pub fn ack(&mut self, command: MavCmd, result: MavResult, peer: (u8, u8)) {
+        self.commands_acked += 1;
+        self.send(MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+            command,
+            result,
+            progress: 0,
+            result_param2: 0,
+            target_system: peer.0,
+            target_component: peer.1,
+        }));
+    }
+
+    /// The sender header of a frame we send (for tests).
+    pub fn header(&self) -> MavHeader {
+        MavHeader {
+            system_id: self.id.sysid as u32,
+            component_id: self.id.compid,
+            sequence: self.seq,
+        }
+    }
+}

@@ -1,0 +1,383 @@
+//! Telemetry: the vehicle's state as MAVLink messages, and the table of streamed messages with
+//! their default rates (each changeable with SET_MESSAGE_INTERVAL or REQUEST_DATA_STREAM).
+
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+use mavlink::dialects::ardupilotmega::*;
+
+use super::modes::{self, Identity};
+use crate::model::Params;
+use crate::sim::geo::Home;
+use crate::sim::stepper::Status;
+use crate::sim::{MissionState, Mode};
+
+/// Streamed messages and their default rates, Hz (documented in the README).
+pub const STREAMS: &[(u32, &str, f64)] = &[
+    (0, "HEARTBEAT", 1.0),
+    (1, "SYS_STATUS", 1.0),
+    (2, "SYSTEM_TIME", 1.0),
+    (24, "GPS_RAW_INT", 2.0),
+    (30, "ATTITUDE", 10.0),
+    (31, "ATTITUDE_QUATERNION", 10.0),
+    (32, "LOCAL_POSITION_NED", 5.0),
+    (33, "GLOBAL_POSITION_INT", 5.0),
+    (36, "SERVO_OUTPUT_RAW", 2.0),
+    (42, "MISSION_CURRENT", 1.0),
+    (74, "VFR_HUD", 4.0),
+    (105, "HIGHRES_IMU", 10.0),
+    (141, "ALTITUDE", 2.0),
+    (147, "BATTERY_STATUS", 1.0),
+    (226, "RPM", 2.0),
+    (242, "HOME_POSITION", 0.2),
+    (245, "EXTENDED_SYS_STATE", 1.0),
+    (436, "CURRENT_MODE", 1.0),
+    (11030, "ESC_TELEMETRY_1_TO_4", 2.0),
+];
+
+/// Message ids of a REQUEST_DATA_STREAM group (ArduPilot's grouping).
+pub fn stream_group(id: MavDataStream) -> &'static [u32] {
+    match id {
+        MavDataStream::MAV_DATA_STREAM_ALL => &[
+            1, 2, 24, 30, 31, 32, 33, 36, 42, 74, 105, 141, 147, 226, 245, 11030,
+        ],
+        MavDataStream::MAV_DATA_STREAM_RAW_SENSORS => &[105],
+        MavDataStream::MAV_DATA_STREAM_EXTENDED_STATUS => &[1, 24, 42],
+        MavDataStream::MAV_DATA_STREAM_RC_CHANNELS => &[36],
+        MavDataStream::MAV_DATA_STREAM_RAW_CONTROLLER => &[],
+        MavDataStream::MAV_DATA_STREAM_POSITION => &[32, 33],
+        MavDataStream::MAV_DATA_STREAM_EXTRA1 => &[30, 31],
+        MavDataStream::MAV_DATA_STREAM_EXTRA2 => &[74],
+        MavDataStream::MAV_DATA_STREAM_EXTRA3 => &[2, 141, 147, 226, 245, 11030],
+    }
+}
+
+/// Interval of a rate in Hz (None for 0 Hz: off).
+pub fn interval_of(hz: f64) -> Option<Duration> {
+    (hz > 0.0 && hz.is_finite()).then(|| Duration::from_secs_f64(1.0 / hz))
+}
+
+/// Everything the builders need besides the status.
+pub struct Context<'a> {
+    /// System identity.
+    pub id: &'a Identity,
+    /// Parameters in force.
+    pub params: &'a Params,
+    /// Home.
+    pub home: &'a Home,
+}
+
+fn ms(s: &Status) -> u32 {
+    (s.snap.t * 1000.0) as u32
+}
+
+fn us(s: &Status) -> u64 {
+    (s.snap.t * 1e6) as u64
+}
+
+fn pwm_servo(angle: f64, max: f64) -> u16 {
+    (1500.0 + 400.0 * (angle / max).clamp(-1.0, 1.0)).round() as u16
+}
+
+/// The landed state as EXTENDED_SYS_STATE reports it.
+pub fn landed_state(s: &Status) -> MavLandedState {
+    if !s.armed || s.snap.landed {
+        MavLandedState::MAV_LANDED_STATE_ON_GROUND
+    } else if s.landing {
+        MavLandedState::MAV_LANDED_STATE_LANDING
+    } else if -s.snap.pos_n[2] < 0.5 && s.snap.vel_n[2] < -0.1 {
+        MavLandedState::MAV_LANDED_STATE_TAKEOFF
+    } else {
+        MavLandedState::MAV_LANDED_STATE_IN_AIR
+    }
+}
+
+fn mission_state(s: MissionState) -> mavlink::dialects::ardupilotmega::MissionState {
+    use mavlink::dialects::ardupilotmega::MissionState as M;
+    match s {
+        MissionState::NoMission => M::MISSION_STATE_NO_MISSION,
+        MissionState::NotStarted => M::MISSION_STATE_NOT_STARTED,
+        MissionState::Active => M::MISSION_STATE_ACTIVE,
+        MissionState::Paused => M::MISSION_STATE_PAUSED,
+        MissionState::Complete => M::MISSION_STATE_COMPLETE,
+    }
+}
+
+/// HOME_POSITION.
+pub fn home_position(c: &Context, s: &Status) -> MavMessage {
+    MavMessage::HOME_POSITION(HOME_POSITION_DATA {
+        latitude: (c.home.lat_deg * 1e7).round() as i32,
+        longitude: (c.home.lon_deg * 1e7).round() as i32,
+        altitude: (c.home.alt_m * 1000.0).round() as i32,
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+        q: [1.0, 0.0, 0.0, 0.0],
+        approach_x: 0.0,
+        approach_y: 0.0,
+        approach_z: 0.0,
+        time_usec: us(s),
+    })
+}
+
+/// MISSION_CURRENT.
+pub fn mission_current(s: &Status) -> MavMessage {
+    MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
+        seq: s.mission_seq,
+        total: s.mission_len,
+        mission_state: mission_state(s.mission_state),
+        mission_mode: u8::from(s.mode == Mode::Auto),
+        mission_id: 0,
+        fence_id: 0,
+        rally_points_id: 0,
+    })
+}
+
+/// The messages for stream `id` (empty if `id` is not a stream).
+pub fn build(id: u32, c: &Context, s: &Status) -> Vec<MavMessage> {
+    let sn = &s.snap;
+    let p = c.params;
+    let (lat, lon, amsl) = c.home.to_global(sn.pos_n);
+    let rel = -sn.pos_n[2];
+    let yaw = sn.euler[2];
+    let hdg_deg = yaw.to_degrees().rem_euclid(360.0);
+    let ground_speed = sn.vel_n[0].hypot(sn.vel_n[1]);
+    let m = match id {
+        0 => modes::heartbeat(c.id, s),
+        1 => MavMessage::SYS_STATUS(sys_status(s)),
+        2 => MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
+            time_unix_usec: SystemTime::now()
+                .duration_since(UNIX_EPOCH)
+                .map(|d| d.as_micros() as u64)
+                .unwrap_or(0),
+            time_boot_ms: ms(s),
+        }),
+        24 => MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
+            time_usec: us(s),
+            lat: (lat * 1e7).round() as i32,
+            lon: (lon * 1e7).round() as i32,
+            alt: (amsl * 1000.0).round() as i32,
+            eph: 80,
+            epv: 120,
+            vel: (ground_speed * 100.0).round() as u16,
+            cog: (sn.vel_n[1]
+                .atan2(sn.vel_n[0])
+                .to_degrees()
+                .rem_euclid(360.0)
+                * 100.0) as u16,
+            fix_type: GpsFixType::GPS_FIX_TYPE_3D_FIX,
+            satellites_visible: 12,
+            alt_ellipsoid: (amsl * 1000.0).round() as i32,
+            h_acc: 300,
+            v_acc: 500,
+            vel_acc: 100,
+            hdg_acc: 0,
+            yaw: 0,
+        }),
+        30 => MavMessage::ATTITUDE(ATTITUDE_DATA {
+            time_boot_ms: ms(s),
+            roll: sn.euler[0] as f32,
+            pitch: sn.euler[1] as f32,
+            yaw: yaw as f32,
+            rollspeed: sn.rates_b[0] as f32,
+            pitchspeed: sn.rates_b[1] as f32,
+            yawspeed: sn.rates_b[2] as f32,
+        }),
+        31 => MavMessage::ATTITUDE_QUATERNION(ATTITUDE_QUATERNION_DATA {
+            time_boot_ms: ms(s),
+            q1: sn.quat[0] as f32,
+            q2: sn.quat[1] as f32,
+            q3: sn.quat[2] as f32,
+            q4: sn.quat[3] as f32,
+            rollspeed: sn.rates_b[0] as f32,
+            pitchspeed: sn.rates_b[1] as f32,
+            yawspeed: sn.rates_b[2] as f32,
+            repr_offset_q: [0.0; 4],
+        }),
+        32 => MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+            time_boot_ms: ms(s),
+            x: sn.pos_n[0] as f32,
+            y: sn.pos_n[1] as f32,
+            z: sn.pos_n[2] as f32,
+            vx: sn.vel_n[0] as f32,
+            vy: sn.vel_n[1] as f32,
+            vz: sn.vel_n[2] as f32,
+        }),
+        33 => MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+            time_boot_ms: ms(s),
+            lat: (lat * 1e7).round() as i32,
+            lon: (lon * 1e7).round() as i32,
+            alt: (amsl * 1000.0).round() as i32,
+            relative_alt: (rel * 1000.0).round() as i32,
+            vx: (sn.vel_n[0] * 100.0).round() as i16,
+            vy: (sn.vel_n[1] * 100.0).round() as i16,
+            vz: (sn.vel_n[2] * 100.0).round() as i16,
+            hdg: (hdg_deg * 100.0).round() as u16 % 36000,
+        }),
+        36 => {
+            let g = p.gimbal_max_rad();
+            let motor = |rpm: f64| {
+                (1000.0 + 1000.0 * (rpm / p.limits.rotor_rpm_max).clamp(0.0, 1.0)).round() as u16
+            };
+            MavMessage::SERVO_OUTPUT_RAW(SERVO_OUTPUT_RAW_DATA {
+                time_usec: us(s) as u32,
+                servo1_raw: pwm_servo(sn.gimbal[0], g),
+                servo2_raw: pwm_servo(sn.gimbal[1], g),
+                servo3_raw: pwm_servo(-sn.gimbal[0], g),
+                servo4_raw: pwm_servo(-sn.gimbal[1], g),
+                servo5_raw: motor(sn.rpm[0]),
+                servo6_raw: motor(sn.rpm[1]),
+                servo7_raw: 0,
+                servo8_raw: 0,
+                port: 0,
+                servo9_raw: 0,
+                servo10_raw: 0,
+                servo11_raw: 0,
+                servo12_raw: 0,
+                servo13_raw: 0,
+                servo14_raw: 0,
+                servo15_raw: 0,
+                servo16_raw: 0,
+            })
+        }
+        42 => mission_current(s),
+        74 => MavMessage::VFR_HUD(VFR_HUD_DATA {
+            airspeed: ground_speed as f32,
+            groundspeed: ground_speed as f32,
+            alt: amsl as f32,
+            climb: -sn.vel_n[2] as f32,
+            heading: hdg_deg.round() as i16 % 360,
+            throttle: (100.0 * sn.thrust / p.limits.thrust_max)
+                .round()
+                .clamp(0.0, 100.0) as u16,
+        }),
+        105 => MavMessage::HIGHRES_IMU(highres_imu(s, rel)),
+        141 => MavMessage::ALTITUDE(ALTITUDE_DATA {
+            time_usec: us(s),
+            altitude_monotonic: amsl as f32,
+            altitude_amsl: amsl as f32,
+            altitude_local: rel as f32,
+            altitude_relative: rel as f32,
+            altitude_terrain: rel as f32,
+            bottom_clearance: rel as f32,
+        }),
+        147 => MavMessage::BATTERY_STATUS(battery_status(s, p)),
+        226 => MavMessage::RPM(RPM_DATA {
+            rpm1: sn.rpm[0] as f32,
+            rpm2: sn.rpm[1] as f32,
+        }),
+        242 => home_position(c, s),
+        245 => MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
+            vtol_state: MavVtolState::MAV_VTOL_STATE_UNDEFINED,
+            landed_state: landed_state(s),
+        }),
+        436 => modes::current_mode(s.mode),
+        11030 => {
+            let cv = (sn.batt_voltage * 100.0).round() as u16;
+            let ca = (sn.batt_current * 50.0).round() as u16; // half the pack current each, cA
+            let mah = (sn.batt_consumed_mah * 0.5).round() as u16;
+            MavMessage::ESC_TELEMETRY_1_TO_4(ESC_TELEMETRY_1_TO_4_DATA {
+                voltage: [cv, cv, 0, 0],
+                current: [ca, ca, 0, 0],
+                totalcurrent: [mah, mah, 0, 0],
+                rpm: [sn.rpm[0].round() as u16, sn.rpm[1].round() as u16, 0, 0],
+                count: [0; 4],
+                temperature: [35, 35, 0, 0],
+            })
+        }
+        _ => return Vec::new(),
+    };
+    vec![m]
+}
+
+fn sys_status(s: &Status) -> SYS_STATUS_DATA {
+    type F = MavSysStatusSensor;
+    let sensors = F::MAV_SYS_STATUS_SENSOR_3D_GYRO
+        | F::MAV_SYS_STATUS_SENSOR_3D_ACCEL
+        | F::MAV_SYS_STATUS_SENSOR_3D_MAG
+        | F::MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+        | F::MAV_SYS_STATUS_SENSOR_GPS
+        | F::MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+        | F::MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+        | F::MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+        | F::MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+        | F::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+        | F::MAV_SYS_STATUS_SENSOR_BATTERY
+        | F::MAV_SYS_STATUS_AHRS
+        | F::MAV_SYS_STATUS_PREARM_CHECK;
+    let health = if s.finite {
+        sensors | F::MAV_SYS_STATUS_GEOFENCE
+    } else {
+        F::empty()
+    };
+    SYS_STATUS_DATA {
+        onboard_control_sensors_present: sensors,
+        onboard_control_sensors_enabled: sensors,
+        onboard_control_sensors_health: health,
+        load: 100,
+        voltage_battery: (s.snap.batt_voltage * 1000.0).round() as u16,
+        current_battery: (s.snap.batt_current * 100.0).round() as i16,
+        drop_rate_comm: 0,
+        errors_comm: 0,
+        errors_count1: 0,
+        errors_count2: 0,
+        errors_count3: 0,
+        errors_count4: 0,
+        battery_remaining: s.snap.batt_remaining.round() as i8,
+        onboard_control_sensors_present_extended: MavSysStatusSensorExtended::empty(),
+        onboard_control_sensors_enabled_extended: MavSysStatusSensorExtended::empty(),
+        onboard_control_sensors_health_extended: MavSysStatusSensorExtended::empty(),
+    }
+}
+
+fn battery_status(s: &Status, p: &Params) -> BATTERY_STATUS_DATA {
+    let cells = p.battery.cells.min(10) as usize;
+    let cell_mv = (s.snap.batt_voltage / p.battery.cells as f64 * 1000.0).round() as u16;
+    let mut voltages = [u16::MAX; 10];
+    for v in voltages.iter_mut().take(cells) {
+        *v = cell_mv;
+    }
+    BATTERY_STATUS_DATA {
+        current_consumed: s.snap.batt_consumed_mah.round() as i32,
+        energy_consumed: -1,
+        temperature: i16::MAX,
+        voltages,
+        current_battery: (s.snap.batt_current * 100.0).round() as i16,
+        id: 0,
+        battery_function: MavBatteryFunction::MAV_BATTERY_FUNCTION_ALL,
+        mavtype: MavBatteryType::MAV_BATTERY_TYPE_LIPO,
+        battery_remaining: s.snap.batt_remaining.round() as i8,
+        time_remaining: 0,
+        charge_state: MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_OK,
+        voltages_ext: [0; 4],
+        mode: MavBatteryMode::MAV_BATTERY_MODE_UNKNOWN,
+        fault_bitmask: MavBatteryFault::empty(),
+    }
+}
+
+fn highres_imu(s: &Status, rel: f64) -> HIGHRES_IMU_DATA {
+    let sn = &s.snap;
+    // Earth field roughly as at the default home (NED, gauss), rotated into the body.
+    let (roll, pitch, yaw) = (sn.euler[0], sn.euler[1], sn.euler[2]);
+    let q = crate::model::RigidState::quat_from_euler(roll, pitch, yaw);
+    let r = crate::model::rigid::rotation(&q);
+    let mag_b = r.transpose() * nalgebra::Vector3::new(0.23, 0.05, -0.52);
+    let pressure_hpa = 1013.25 * (1.0 - 2.25577e-5 * rel).powf(5.25588);
+    HIGHRES_IMU_DATA {
+        time_usec: us(s),
+        xacc: sn.accel_b[0] as f32,
+        yacc: sn.accel_b[1] as f32,
+        zacc: sn.accel_b[2] as f32,
+        xgyro: sn.rates_b[0] as f32,
+        ygyro: sn.rates_b[1] as f32,
+        zgyro: sn.rates_b[2] as f32,
+        xmag: mag_b.x as f32,
+        ymag: mag_b.y as f32,
+        zmag: mag_b.z as f32,
+        abs_pressure: pressure_hpa as f32,
+        diff_pressure: 0.0,
+        pressure_alt: rel as f32,
+        temperature: 25.0,
+        fields_updated: HighresImuUpdatedFlags::all(),
+        id: 0,
+    }
+}

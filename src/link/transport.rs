@@ -1,0 +1,180 @@
+//! Transports: tasks that move bytes between sockets and the protocol task.
+//!
+//! Inbound frames are decoded here and passed on through a bounded channel (a full channel drops
+//! the frame and counts it, so no peer can block the others). Outbound frames are fanned out
+//! through a bounded broadcast channel: a peer that cannot keep up skips frames (counted), it
+//! never slows the physics or the other peers. Each UDP socket keeps its own peer table, so any
+//! number of ground stations can share one port (mavlink's own `udpin` answers only the latest).
+
+use std::collections::HashMap;
+use std::net::SocketAddr;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use mavlink::dialects::ardupilotmega::MavMessage;
+use mavlink::MavHeader;
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio::net::{TcpListener, TcpStream, UdpSocket};
+use tokio::sync::{broadcast, mpsc, watch};
+
+use super::codec::Decoder;
+
+/// A decoded inbound message.
+#[derive(Debug, Clone)]
+pub struct Incoming {
+    /// Sender's header (system, component, sequence).
+    pub header: MavHeader,
+    /// The message.
+    pub msg: MavMessage,
+    /// Where it came from.
+    pub from: SocketAddr,
+}
+
+/// Counters shared by all transports.
+#[derive(Debug, Default)]
+pub struct LinkStats {
+    /// Frames decoded.
+    pub rx_frames: AtomicU64,
+    /// Frames that failed CRC or decoding.
+    pub bad_frames: AtomicU64,
+    /// Bytes skipped while looking for frames.
+    pub skipped_bytes: AtomicU64,
+    /// Inbound frames dropped because the protocol task was busy.
+    pub dropped_in: AtomicU64,
+    /// Outbound frames a slow peer skipped.
+    pub lagged_out: AtomicU64,
+    /// Datagrams or segments sent.
+    pub tx_packets: AtomicU64,
+}
+
+/// UDP peers that have not been heard from for this long stop receiving telemetry.
+pub const PEER_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// Channels a transport task needs.
+#[derive(Clone)]
+pub struct Wiring {
+    /// Inbound messages to the protocol task.
+    pub inbound: mpsc::Sender<Incoming>,
+    /// Outbound frames from the protocol task.
+    pub outbound: broadcast::Sender<Arc<Vec<u8>>>,
+    /// Becomes true at shutdown.
+    pub shutdown: watch::Receiver<bool>,
+    /// Counters.
+    pub stats: Arc<LinkStats>,
+}
+
+fn drain(dec: &mut Decoder, from: SocketAddr, w: &Wiring) {
+    while let Some((header, msg, _raw)) = dec.next_frame() {
+        w.stats.rx_frames.fetch_add(1, Ordering::Relaxed);
+        if w.inbound.try_send(Incoming { header, msg, from }).is_err() {
+            w.stats.dropped_in.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+    w.stats
+        .bad_frames
+        .fetch_add(std::mem::take(&mut dec.bad_frames), Ordering::Relaxed);
+    w.stats
+        .skipped_bytes
+        .fetch_add(std::mem::take(&mut dec.skipped_bytes), Ordering::Relaxed);
+}
+
+/// Serves one UDP socket until shutdown. `target` is the `udpout` ground station, if any.
+pub async fn udp(sock: UdpSocket, target: Option<SocketAddr>, w: Wiring) {
+    let mut rx = w.outbound.subscribe();
+    let mut shutdown = w.shutdown.clone();
+    let mut peers: HashMap<SocketAddr, Instant> = HashMap::new();
+    let mut buf = vec![0u8; 65536];
+    let mut dec = Decoder::new();
+    loop {
+        tokio::select! {
+            r = sock.recv_from(&mut buf) => {
+                if let Ok((n, from)) = r {
+                    peers.insert(from, Instant::now());
+                    dec.push(&buf[..n]);
+                    drain(&mut dec, from, &w);
+                    dec.clear();
+                }
+            }
+            m = rx.recv() => match m {
+                Ok(frame) => {
+                    peers.retain(|_, seen| seen.elapsed() < PEER_TIMEOUT);
+                    if let Some(t) = target {
+                        if !peers.contains_key(&t) {
+                            let _ = sock.send_to(&frame, t).await;
+                            w.stats.tx_packets.fetch_add(1, Ordering::Relaxed);
+                        }
+                    }
+                    for p in peers.keys() {
+                        let _ = sock.send_to(&frame, p).await;
+                        w.stats.tx_packets.fetch_add(1, Ordering::Relaxed);
+                    }
+                }
+                Err(broadcast::error::RecvError::Lagged(n)) => {
+                    w.stats.lagged_out.fetch_add(n, Ordering::Relaxed);
+                }
+                Err(broadcast::error::RecvError::Closed) => break,
+            },
+            _ = shutdown.changed() => break,
+        }
+    }
+}
+
+/// Accepts TCP clients until shutdown.
+pub async fn tcp(listener: TcpListener, w: Wiring) {
+    let mut shutdown = w.shutdown.clone();
+    loop {
+        tokio::select! {
+            r = listener.accept() => {
+                if let Ok((stream, from)) = r {
+                    let _ = stream.set_nodelay(true);
+                    tokio::spawn(tcp_client(stream, from, w.clone()));
+                }
+            }
+            _ = shutdown.changed() => break,
+        }
+    }
+}
+
+async fn tcp_client(stream: TcpStream, from: SocketAddr, w: Wiring) {
+    let (mut rd, mut wr) = stream.into_split();
+    let mut rx = w.outbound.subscribe();
+    let mut shutdown = w.shutdown.clone();
+    let stats = w.stats.clone();
+    let mut writer_shutdown = w.shutdown.clone();
+    let writer = tokio::spawn(async move {
+        loop {
+            tokio::select! {
+                m = rx.recv() => match m {
+                    Ok(frame) => {
+                        if wr.write_all(&frame).await.is_err() {
+                            break;
+                        }
+                        stats.tx_packets.fetch_add(1, Ordering::Relaxed);
+                    }
+                    Err(broadcast::error::RecvError::Lagged(n)) => {
+                        stats.lagged_out.fetch_add(n, Ordering::Relaxed);
+                    }
+                    Err(broadcast::error::RecvError::Closed) => break,
+                },
+                _ = writer_shutdown.changed() => break,
+            }
+        }
+        let _ = wr.shutdown().await;
+    });
+    let mut buf = vec![0u8; 4096];
+    let mut dec = Decoder::new();
+    loop {
+        tokio::select! {
+            r = rd.read(&mut buf) => match r {
+                Ok(0) | Err(_) => break,
+                Ok(n) => {
+                    dec.push(&buf[..n]);
+                    drain(&mut dec, from, &w);
+                }
+            },
+            _ = shutdown.changed() => break,
+        }
+    }
+    writer.abort();
+}

@@ -1,0 +1,481 @@
+//! The vehicle's flight logic: arming, modes, manual input, guidance targets and mission
+//! execution. Pure (no I/O, no clock): [`Flight::step`] runs once per physics step and returns the
+//! actuator command; what happened is queued as [`FlightEvent`]s.
+
+use nalgebra::Vector3;
+
+use super::guidance::{advance, Limits};
+use super::mode::Mode;
+use crate::control::{Controller6, Setpoint};
+use crate::model::{Command, Vehicle};
+
+/// A mission item the vehicle can fly (converted from MAVLink by the link layer).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NavItem {
+    /// Fly to a point (NED, m), hold `hold_s` s, accept within `radius_m`.
+    Waypoint {
+        /// Position, NED from home, m.
+        pos_n: [f64; 3],
+        /// Hold time, s.
+        hold_s: f64,
+        /// Acceptance radius, m.
+        radius_m: f64,
+    },
+    /// Climb to an altitude above home, m.
+    Takeoff {
+        /// Altitude, m.
+        alt_m: f64,
+    },
+    /// Fly to a point (NED) for `secs` s.
+    LoiterTime {
+        /// Position, NED, m.
+        pos_n: [f64; 3],
+        /// Time, s.
+        secs: f64,
+    },
+    /// Land at the horizontal position given (NED, m; down ignored), or here if `None`.
+    Land {
+        /// Where.
+        pos_n: Option<[f64; 2]>,
+    },
+    /// Return above home and land.
+    ReturnToLaunch,
+    /// An item the vehicle does not fly (skipped, reported).
+    Skip {
+        /// MAVLink command number.
+        command: u16,
+    },
+}
+
+/// One mission entry: its MAVLink sequence number and what to do.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MissionEntry {
+    /// Sequence number (1.. ; 0 is home).
+    pub seq: u16,
+    /// The item.
+    pub item: NavItem,
+}
+
+/// Mission progress, as MISSION_CURRENT reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MissionState {
+    /// No mission.
+    #[default]
+    NoMission,
+    /// Loaded, not started.
+    NotStarted,
+    /// Running.
+    Active,
+    /// Paused (not in AUTO).
+    Paused,
+    /// Finished.
+    Complete,
+}
+
+/// Something worth telling the ground station.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FlightEvent {
+    /// Armed.
+    Armed,
+    /// Disarmed, with the reason.
+    Disarmed(&'static str),
+    /// Mode changed.
+    ModeChanged(Mode),
+    /// Reached mission item `seq`.
+    ItemReached(u16),
+    /// Current mission item changed.
+    CurrentItem(u16),
+    /// Mission finished.
+    MissionComplete,
+    /// Touched down.
+    Landed,
+    /// A mission item was skipped.
+    Skipped(u16, u16),
+}
+
+/// Why a request was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum Refusal {
+    /// Not allowed in the present state.
+    #[error("denied in the present state")]
+    Denied,
+    /// Not possible now, may be later.
+    #[error("temporarily rejected")]
+    Temporary,
+}
+
+/// Manual input in STABILIZE: thrust fraction 0..1, gimbal roll/pitch and yaw as fractions −1..1
+/// of their limits. `None` keeps the previous value of that axis.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ManualInput {
+    /// Thrust, fraction of `limits.thrust_max`.
+    pub thrust: Option<f64>,
+    /// Gimbal roll, fraction of the gimbal limit (+ rolls right).
+    pub roll: Option<f64>,
+    /// Gimbal pitch, fraction of the gimbal limit (+ pitches nose up).
+    pub pitch: Option<f64>,
+    /// Yaw torque, fraction of `controller.yaw_torque_max` (+ yaws right).
+    pub yaw: Option<f64>,
+}
+
+/// Flight logic state.
+#[derive(Debug, Clone)]
+pub struct Flight {
+    /// Current mode.
+    pub mode: Mode,
+    /// Armed.
+    pub armed: bool,
+    /// Controller.
+    pub controller: Controller6,
+    /// Manual fractions (thrust, roll, pitch, yaw).
+    pub manual: [f64; 4],
+    /// Where the vehicle is going.
+    pub goal: Setpoint,
+    /// The moving reference the controller tracks.
+    pub reference: Setpoint,
+    /// Reference speed limits.
+    pub limits: Limits,
+    /// Mission.
+    pub mission: Vec<MissionEntry>,
+    /// Index into `mission` of the current item.
+    pub current: usize,
+    /// Mission progress.
+    pub mission_state: MissionState,
+    /// Events since the last drain.
+    pub events: Vec<FlightEvent>,
+    landing: bool,
+    landed_for: f64,
+    arrived_at: Option<f64>,
+    item_started: bool,
+    time: f64,
+}
+
+impl Flight {
+    /// Disarmed in STABILIZE, holding nothing.
+    pub fn new(controller: Controller6) -> Self {
+        Flight {
+            mode: Mode::Stabilize,
+            armed: false,
+            controller,
+            manual: [0.0; 4],
+            goal: Setpoint::hold(Vector3::zeros(), 0.0),
+            reference: Setpoint::hold(Vector3::zeros(), 0.0),
+            limits: Limits::default(),
+            mission: Vec::new(),
+            current: 0,
+            mission_state: MissionState::NoMission,
+            events: Vec::new(),
+            landing: false,
+            landed_for: 0.0,
+            arrived_at: None,
+            item_started: false,
+            time: 0.0,
+        }
+    }
+
+    /// Sequence number of the current mission item (0 when there is none).
+    pub fn current_seq(&self) -> u16 {
+        self.mission.get(self.current).map(|e| e.seq).unwrap_or(0)
+    }
+
+    /// Whether a landing is in progress.
+    pub fn is_landing(&self) -> bool {
+        self.armed && self.landing
+    }
+
+    /// Whether the vehicle is flying (armed and not resting on the ground).
+    pub fn in_air(&self, v: &Vehicle) -> bool {
+        self.armed && !v.landed
+    }
+
+    /// Arms or disarms. Disarming in the air needs `force`.
+    pub fn arm(&mut self, arm: bool, force: bool, v: &Vehicle) -> Result<(), Refusal> {
+        if arm == self.armed {
+            return Ok(());
+        }
+        if arm {
+            self.armed = true;
+            self.manual[0] = 0.0;
+            self.hold_here(v);
+            self.events.push(FlightEvent::Armed);
+        } else {
+            if self.in_air(v) && !force {
+                return Err(Refusal::Denied);
+            }
+            self.disarm("command");
+        }
+        Ok(())
+    }
+
+    fn disarm(&mut self, why: &'static str) {
+        self.armed = false;
+        self.landing = false;
+        self.events.push(FlightEvent::Disarmed(why));
+    }
+
+    fn hold_here(&mut self, v: &Vehicle) {
+        let (_, _, yaw) = v.state.euler();
+        self.reference = Setpoint::hold(v.state.p_n, yaw);
+        self.goal = self.reference;
+    }
+
+    /// Changes mode. AUTO needs a mission.
+    pub fn set_mode(&mut self, mode: Mode, v: &Vehicle) -> Result<(), Refusal> {
+        if mode == Mode::Auto && self.mission.is_empty() {
+            return Err(Refusal::Denied);
+        }
+        if mode == self.mode {
+            return Ok(());
+        }
+        self.mode = mode;
+        self.landing = false;
+        self.hold_here(v);
+        match mode {
+            Mode::Land => self.start_landing(v, None),
+            Mode::Rtl => {
+                let alt = v.state.p_n.z.min(-5.0);
+                self.goal = Setpoint::hold(Vector3::new(0.0, 0.0, alt), self.goal.yaw);
+            }
+            Mode::Auto => {
+                self.item_started = false;
+                self.mission_state = MissionState::Active;
+            }
+            _ => {}
+        }
+        if mode != Mode::Auto && self.mission_state == MissionState::Active {
+            self.mission_state = MissionState::Paused;
+        }
+        self.events.push(FlightEvent::ModeChanged(mode));
+        Ok(())
+    }
+
+    fn start_landing(&mut self, v: &Vehicle, at: Option<[f64; 2]>) {
+        self.landing = true;
+        self.landed_for = 0.0;
+        let [n, e] = at.unwrap_or([v.state.p_n.x, v.state.p_n.y]);
+        // The goal lies below the ground so that the reference keeps descending until touchdown.
+        self.goal = Setpoint::hold(Vector3::new(n, e, 1.0), self.goal.yaw);
+    }
+
+    /// Takes off to `alt_m` above home in GUIDED (switching to GUIDED if needed). Needs arming.
+    pub fn takeoff(&mut self, alt_m: f64, v: &Vehicle) -> Result<(), Refusal> {
+        if !self.armed {
+            return Err(Refusal::Denied);
+        }
+        if self.mode != Mode::Guided {
+            self.set_mode(Mode::Guided, v)?;
+        }
+        self.goal = Setpoint::hold(
+            Vector3::new(v.state.p_n.x, v.state.p_n.y, -alt_m),
+            self.goal.yaw,
+        );
+        Ok(())
+    }
+
+    /// Flies to `pos_n` (NED) in GUIDED; `yaw` keeps the heading when `None`. Needs arming.
+    pub fn goto(&mut self, pos_n: [f64; 3], yaw: Option<f64>, v: &Vehicle) -> Result<(), Refusal> {
+        if !self.armed {
+            return Err(Refusal::Denied);
+        }
+        if self.mode != Mode::Guided {
+            self.set_mode(Mode::Guided, v)?;
+        }
+        self.landing = false;
+        self.goal = Setpoint::hold(Vector3::from(pos_n), yaw.unwrap_or(self.goal.yaw));
+        Ok(())
+    }
+
+    /// Replaces the mission (entries for seq 1..).
+    pub fn set_mission(&mut self, mission: Vec<MissionEntry>) {
+        self.mission = mission;
+        self.current = 0;
+        self.item_started = false;
+        self.mission_state = if self.mission.is_empty() {
+            MissionState::NoMission
+        } else {
+            MissionState::NotStarted
+        };
+        if self.mission.is_empty() && self.mode == Mode::Auto {
+            self.mode = Mode::Loiter;
+            self.events.push(FlightEvent::ModeChanged(Mode::Loiter));
+        }
+    }
+
+    /// Makes item `seq` current.
+    pub fn set_current(&mut self, seq: u16) -> Result<(), Refusal> {
+        let i = self
+            .mission
+            .iter()
+            .position(|e| e.seq == seq)
+            .ok_or(Refusal::Denied)?;
+        self.current = i;
+        self.item_started = false;
+        if self.mission_state == MissionState::Complete {
+            self.mission_state = if self.mode == Mode::Auto {
+                MissionState::Active
+            } else {
+                MissionState::NotStarted
+            };
+        }
+        self.events.push(FlightEvent::CurrentItem(seq));
+        Ok(())
+    }
+
+    /// Starts the mission (from `first` if given) in AUTO. Needs arming and a mission.
+    pub fn mission_start(&mut self, first: Option<u16>, v: &Vehicle) -> Result<(), Refusal> {
+        if !self.armed || self.mission.is_empty() {
+            return Err(Refusal::Denied);
+        }
+        if let Some(s) = first {
+            self.set_current(s)?;
+        } else if self.mission_state == MissionState::Complete {
+            self.current = 0;
+        }
+        self.set_mode(Mode::Auto, v)?;
+        self.item_started = false;
+        self.mission_state = MissionState::Active;
+        Ok(())
+    }
+
+    /// Applies manual input fields that are present, clamped to their ranges.
+    pub fn set_manual(&mut self, m: &ManualInput) {
+        let fields = [
+            (m.thrust, 0.0),
+            (m.roll, -1.0),
+            (m.pitch, -1.0),
+            (m.yaw, -1.0),
+        ];
+        for (i, (v, lo)) in fields.iter().enumerate() {
+            if let Some(x) = v {
+                if x.is_finite() {
+                    self.manual[i] = x.clamp(*lo, 1.0);
+                }
+            }
+        }
+    }
+
+    /// One physics step: updates guidance and mission, returns the actuator command.
+    pub fn step(&mut self, v: &Vehicle, dt: f64) -> Command {
+        self.time += dt;
+        if !self.armed {
+            return Command::default();
+        }
+        if !self.mode.uses_feedback() {
+            let p = &v.params;
+            let g = p.gimbal_max_rad();
+            return Command {
+                throttle: crate::model::Throttle::Thrust {
+                    thrust_n: self.manual[0] * p.limits.thrust_max,
+                    yaw_torque_nm: self.manual[3] * p.controller.yaw_torque_max,
+                },
+                gimbal_rad: [self.manual[1] * g, self.manual[2] * g],
+            };
+        }
+        if self.mode == Mode::Auto {
+            self.run_mission(v);
+        }
+        if self.mode == Mode::Rtl && !self.landing {
+            let d = self.goal.pos_n - v.state.p_n;
+            if (d.x * d.x + d.y * d.y).sqrt() < 1.0 {
+                self.start_landing(v, Some([0.0, 0.0]));
+            }
+        }
+        advance(&mut self.reference, &self.goal, &self.limits, dt);
+        if self.landing {
+            self.check_touchdown(v, dt);
+        }
+        self.controller.control(&v.state, &self.reference)
+    }
+
+    fn check_touchdown(&mut self, v: &Vehicle, dt: f64) {
+        if v.landed {
+            self.landed_for += dt;
+        } else {
+            self.landed_for = 0.0;
+        }
+        if self.landed_for >= 1.0 {
+            self.events.push(FlightEvent::Landed);
+            if self.mode == Mode::Auto {
+                self.mission_state = MissionState::Complete;
+                self.events.push(FlightEvent::MissionComplete);
+            }
+            self.disarm("landed");
+        }
+    }
+
+    fn run_mission(&mut self, v: &Vehicle) {
+        if self.mission_state != MissionState::Active {
+            return;
+        }
+        let Some(entry) = self.mission.get(self.current).copied() else {
+            return;
+        };
+        if !self.item_started {
+            self.item_started = true;
+            self.arrived_at = None;
+            self.begin_item(&entry, v);
+        }
+        let reached = match entry.item {
+            NavItem::Waypoint {
+                pos_n,
+                hold_s,
+                radius_m,
+            } => self.arrived(v, pos_n, radius_m, hold_s),
+            NavItem::LoiterTime { pos_n, secs } => self.arrived(v, pos_n, 1.0, secs),
+            NavItem::Takeoff { alt_m } => (-v.state.p_n.z - alt_m).abs() < 0.5,
+            NavItem::Land { .. } => false,
+            NavItem::ReturnToLaunch => {
+                let d = self.goal.pos_n - v.state.p_n;
+                if !self.landing && (d.x * d.x + d.y * d.y).sqrt() < 1.0 {
+                    self.start_landing(v, Some([0.0, 0.0]));
+                }
+                false
+            }
+            NavItem::Skip { command } => {
+                self.events.push(FlightEvent::Skipped(entry.seq, command));
+                true
+            }
+        };
+        if reached {
+            if !matches!(entry.item, NavItem::Skip { .. }) {
+                self.events.push(FlightEvent::ItemReached(entry.seq));
+            }
+            if self.current + 1 < self.mission.len() {
+                self.current += 1;
+                self.item_started = false;
+                self.events
+                    .push(FlightEvent::CurrentItem(self.current_seq()));
+            } else {
+                self.mission_state = MissionState::Complete;
+                self.events.push(FlightEvent::MissionComplete);
+                self.goal = Setpoint::hold(v.state.p_n, self.goal.yaw);
+            }
+        }
+    }
+
+    fn begin_item(&mut self, e: &MissionEntry, v: &Vehicle) {
+        let yaw = self.goal.yaw;
+        match e.item {
+            NavItem::Waypoint { pos_n, .. } | NavItem::LoiterTime { pos_n, .. } => {
+                self.goal = Setpoint::hold(Vector3::from(pos_n), yaw)
+            }
+            NavItem::Takeoff { alt_m } => {
+                self.goal = Setpoint::hold(Vector3::new(v.state.p_n.x, v.state.p_n.y, -alt_m), yaw)
+            }
+            NavItem::Land { pos_n } => self.start_landing(v, pos_n),
+            NavItem::ReturnToLaunch => {
+                self.goal = Setpoint::hold(Vector3::new(0.0, 0.0, v.state.p_n.z.min(-5.0)), yaw)
+            }
+            NavItem::Skip { .. } => {}
+        }
+    }
+
+    fn arrived(&mut self, v: &Vehicle, pos_n: [f64; 3], radius: f64, hold: f64) -> bool {
+        if (v.state.p_n - Vector3::from(pos_n)).norm() <= radius {
+            let t0 = *self.arrived_at.get_or_insert(self.time);
+            self.time - t0 >= hold
+        } else {
+            false
+        }
+    }
+}

@@ -1,0 +1,283 @@
+//! Test harness: a daemon in-process on ephemeral loopback ports, and a MAVLink client built
+//! on the `mavlink` crate's own connections.
+#![allow(dead_code)]
+
+use std::net::SocketAddr;
+use std::time::{Duration, Instant};
+
+use coaxsim::daemon::{self, DaemonConfig, Report};
+use coaxsim::link::endpoint::{bind, Endpoint};
+use coaxsim::link::modes::{AutopilotKind, Identity};
+use coaxsim::model::Params;
+use coaxsim::sim::stepper::Pacing;
+use mavlink::dialects::ardupilotmega::*;
+use mavlink::{MavConnection, MavHeader};
+
+/// A running daemon.
+pub struct Daemon {
+    /// TCP server address.
+    pub tcp: SocketAddr,
+    /// UDP (udpin) server address.
+    pub udp: SocketAddr,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<Report>>,
+}
+
+impl Daemon {
+    /// Starts a daemon (ArduPilot personality) at `speedup` × real time.
+    pub fn start(speedup: f64) -> Daemon {
+        Daemon::start_with(speedup, AutopilotKind::ArduPilot, None)
+    }
+
+    /// Starts a daemon with a personality and an optional mission.
+    pub fn start_with(
+        speedup: f64,
+        autopilot: AutopilotKind,
+        mission: Option<Vec<MISSION_ITEM_INT_DATA>>,
+    ) -> Daemon {
+        let (addr_tx, addr_rx) = std::sync::mpsc::channel();
+        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let thread = std::thread::spawn(move || {
+            let rt = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .enable_all()
+                .build()
+                .unwrap();
+            rt.block_on(async move {
+                let tcp = bind(Endpoint::TcpIn("127.0.0.1:0".parse().unwrap()))
+                    .await
+                    .unwrap();
+                let udp = bind(Endpoint::UdpIn("127.0.0.1:0".parse().unwrap()))
+                    .await
+                    .unwrap();
+                addr_tx
+                    .send((tcp.local_addr().unwrap(), udp.local_addr().unwrap()))
+                    .unwrap();
+                let cfg = DaemonConfig {
+                    params: Params::default(),
+                    identity: Identity {
+                        sysid: 1,
+                        compid: 1,
+                        autopilot,
+                    },
+                    pacing: Pacing::Speedup(speedup),
+                    mission,
+                };
+                daemon::run(cfg, vec![tcp, udp], async move {
+                    let _ = stop_rx.await;
+                })
+                .await
+                .unwrap()
+            })
+        });
+        let (tcp, udp) = addr_rx.recv_timeout(Duration::from_secs(10)).unwrap();
+        Daemon {
+            tcp,
+            udp,
+            stop: Some(stop_tx),
+            thread: Some(thread),
+        }
+    }
+
+    /// A TCP client.
+    pub fn tcp_client(&self) -> Client {
+        Client::new(&format!("tcpout:{}", self.tcp), 255)
+    }
+
+    /// A UDP client with its own system id.
+    pub fn udp_client(&self, sysid: u8) -> Client {
+        Client::new(&format!("udpout:{}", self.udp), sysid)
+    }
+
+    /// Stops the daemon and returns its report.
+    pub fn stop(mut self) -> Report {
+        let _ = self.stop.take().unwrap().send(());
+        self.thread.take().unwrap().join().unwrap()
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// A ground-station client.
+pub struct Client {
+    /// The connection.
+    pub conn: mavlink::Connection<MavMessage>,
+    /// Our system id.
+    pub sysid: u8,
+    seq: std::cell::Cell<u8>,
+}
+
+impl Client {
+    fn new(addr: &str, sysid: u8) -> Client {
+        let mut conn = mavlink::connect::<MavMessage>(addr).unwrap();
+        conn.set_protocol_version(mavlink::MavlinkVersion::V2);
+        let c = Client {
+            conn,
+            sysid,
+            seq: std::cell::Cell::new(0),
+        };
+        c.heartbeat();
+        c
+    }
+
+    /// Sends a message from (sysid, 190).
+    pub fn send(&self, m: &MavMessage) {
+        let h = MavHeader {
+            system_id: self.sysid as u32,
+            component_id: 190,
+            sequence: self.seq.get(),
+        };
+        self.seq.set(self.seq.get().wrapping_add(1));
+        self.conn.send(&h, m).unwrap();
+    }
+
+    /// Sends a GCS heartbeat.
+    pub fn heartbeat(&self) {
+        self.send(&MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: 0,
+            mavtype: MavType::MAV_TYPE_GCS,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+            base_mode: MavModeFlag::empty(),
+            system_status: MavState::MAV_STATE_ACTIVE,
+            mavlink_version: 3,
+        }));
+    }
+
+    /// Receives until `f` returns Some or `timeout` passes.
+    pub fn wait<T>(
+        &self,
+        timeout: Duration,
+        mut f: impl FnMut(&MavHeader, &MavMessage) -> Option<T>,
+    ) -> Option<T> {
+        let end = Instant::now() + timeout;
+        let mut last_hb = Instant::now();
+        while Instant::now() < end {
+            if last_hb.elapsed() > Duration::from_millis(900) {
+                self.heartbeat();
+                last_hb = Instant::now();
+            }
+            match self.conn.try_recv() {
+                Ok((h, m)) => {
+                    if let Some(t) = f(&h, &m) {
+                        return Some(t);
+                    }
+                }
+                Err(_) => std::thread::sleep(Duration::from_millis(1)),
+            }
+        }
+        None
+    }
+
+    /// Sends COMMAND_LONG and waits for its ACK.
+    pub fn command(&self, command: MavCmd, p: [f32; 7]) -> Option<MavResult> {
+        self.send(&MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            param1: p[0],
+            param2: p[1],
+            param3: p[2],
+            param4: p[3],
+            param5: p[4],
+            param6: p[5],
+            param7: p[6],
+            command,
+            target_system: 1,
+            target_component: 1,
+            confirmation: 0,
+        }));
+        self.wait(Duration::from_secs(3), |_, m| match m {
+            MavMessage::COMMAND_ACK(a) if a.command == command => Some(a.result),
+            _ => None,
+        })
+    }
+
+    /// The next heartbeat from the vehicle.
+    pub fn vehicle_heartbeat(&self) -> Option<(MavHeader, HEARTBEAT_DATA)> {
+        self.wait(Duration::from_secs(3), |h, m| match m {
+            MavMessage::HEARTBEAT(hb)
+                if h.component_id == 1 && hb.mavtype == MavType::MAV_TYPE_COAXIAL =>
+            {
+                Some((*h, hb.clone()))
+            }
+            _ => None,
+        })
+    }
+
+    /// Waits until the vehicle reports `pred` on its GLOBAL_POSITION_INT.
+    pub fn wait_position(
+        &self,
+        timeout: Duration,
+        mut pred: impl FnMut(&GLOBAL_POSITION_INT_DATA) -> bool,
+    ) -> Option<GLOBAL_POSITION_INT_DATA> {
+        self.wait(timeout, |_, m| match m {
+            MavMessage::GLOBAL_POSITION_INT(p) if pred(p) => Some(p.clone()),
+            _ => None,
+        })
+    }
+
+    /// Sets a mode with DO_SET_MODE(1, mode).
+    pub fn set_mode(&self, mode: u32) -> Option<MavResult> {
+        self.command(
+            MavCmd::MAV_CMD_DO_SET_MODE,
+            [1.0, mode as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
+        )
+    }
+
+    /// Arms (true) or disarms.
+    pub fn arm(&self, arm: bool) -> Option<MavResult> {
+        self.command(
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+            [f32::from(u8::from(arm)), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        )
+    }
+}
+
+/// A MISSION_ITEM_INT in GLOBAL_RELATIVE_ALT_INT.
+pub fn item(
+    seq: u16,
+    command: MavCmd,
+    lat: f64,
+    lon: f64,
+    alt: f32,
+    p1: f32,
+) -> MISSION_ITEM_INT_DATA {
+    MISSION_ITEM_INT_DATA {
+        param1: p1,
+        param2: 0.0,
+        param3: 0.0,
+        param4: f32::NAN,
+        x: (lat * 1e7).round() as i32,
+        y: (lon * 1e7).round() as i32,
+        z: alt,
+        seq,
+        command,
+        target_system: 1,
+        target_component: 1,
+        #[allow(deprecated)]
+        frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        current: 0,
+        autocontinue: 1,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+    }
+}
+
+/// Default home.
+pub const HOME: (f64, f64) = (-35.363262, 149.165237);
+
+/// Latitude/longitude `n` m north and `e` m east of home.
+pub fn offset(n: f64, e: f64) -> (f64, f64) {
+    let h = coaxsim::sim::geo::Home {
+        lat_deg: HOME.0,
+        lon_deg: HOME.1,
+        alt_m: 584.0,
+    };
+    let (la, lo, _) = h.to_global([n, e, 0.0]);
+    (la, lo)
+}
