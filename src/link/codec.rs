@@ -3,7 +3,7 @@
 //! Garbage, bad CRCs and unknown message ids are skipped and counted, never fatal.
 
 use mavlink::dialects::ardupilotmega::MavMessage;
-use mavlink::{MavHeader, MavlinkReader};
+use mavlink::{MAVLinkV1MessageRaw, MAVLinkV2MessageRaw, MavHeader, MavlinkVersion, Message};
 
 /// Largest MAVLink 2 frame: 10 header + 255 payload + 2 CRC + 13 signature bytes.
 pub const MAX_FRAME: usize = 280;
@@ -75,20 +75,61 @@ impl Decoder {
                 return None;
             }
             let frame = &self.buf[..len];
-            let mut reader = MavlinkReader::new(frame);
-            match reader.read_any_message::<MavMessage>() {
-                Ok((h, m)) => {
+            match decode_frame(frame) {
+                Some((h, m)) => {
                     let raw = frame.to_vec();
                     self.buf.drain(..len);
                     return Some((h, m, raw));
                 }
-                Err(_) => {
+                None => {
                     self.bad_frames += 1;
                     self.buf.drain(..1);
                     self.skipped_bytes += 1;
                 }
             }
         }
+    }
+}
+
+/// Decodes exactly one frame (magic byte first, `frame.len()` as the header says): CRC checked
+/// with the dialect's extra CRC, then the payload parsed. `None` for anything invalid.
+pub fn decode_frame(frame: &[u8]) -> Option<(MavHeader, MavMessage)> {
+    match frame.first()? {
+        0xFD => {
+            let mut raw = MAVLinkV2MessageRaw::new();
+            raw.as_mut_slice()
+                .get_mut(..frame.len())?
+                .copy_from_slice(frame);
+            if !raw.has_valid_crc::<MavMessage>() {
+                return None;
+            }
+            let h = MavHeader {
+                system_id: raw.system_id(),
+                component_id: raw.component_id(),
+                sequence: raw.sequence(),
+            };
+            MavMessage::parse(MavlinkVersion::V2, raw.message_id(), raw.payload())
+                .ok()
+                .map(|m| (h, m))
+        }
+        0xFE => {
+            let mut raw = MAVLinkV1MessageRaw::new();
+            raw.as_mut_slice()
+                .get_mut(..frame.len())?
+                .copy_from_slice(frame);
+            if !raw.has_valid_crc::<MavMessage>() {
+                return None;
+            }
+            let h = MavHeader {
+                system_id: raw.system_id() as u32,
+                component_id: raw.component_id(),
+                sequence: raw.sequence(),
+            };
+            MavMessage::parse(MavlinkVersion::V1, raw.message_id() as u32, raw.payload())
+                .ok()
+                .map(|m| (h, m))
+        }
+        _ => None,
     }
 }
 
