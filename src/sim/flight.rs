@@ -446,9 +446,9 @@ impl Flight {
                 self.events
                     .push(FlightEvent::CurrentItem(self.current_seq()));
             } else {
+                // Like ArduPilot, hold at the last item's goal.
                 self.mission_state = MissionState::Complete;
                 self.events.push(FlightEvent::MissionComplete);
-                self.goal = Setpoint::hold(v.state.p_n, self.goal.yaw);
             }
         }
     }

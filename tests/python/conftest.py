@@ -1,0 +1,55 @@
+"""Fixtures: a coaxsim daemon on a free loopback TCP port, and a pymavlink connection to it."""
+import os
+import socket
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+from pymavlink import mavutil
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def coaxsim_bin():
+    b = os.environ.get("COAXSIM_BIN") or str(ROOT / "target" / "release" / "coaxsim")
+    if not Path(b).exists():
+        raise RuntimeError(f"coaxsim binary not found at {b}; build it with `cargo build --release`")
+    return b
+
+
+@pytest.fixture
+def daemon():
+    """Starts `coaxsim run` at 5x real time; yields its TCP port; stops it with SIGTERM."""
+    port = free_port()
+    proc = subprocess.Popen(
+        [coaxsim_bin(), "run", "--no-default-endpoints", "--endpoint", f"tcpin:127.0.0.1:{port}", "--speedup", "5"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    deadline = time.time() + 10
+    while time.time() < deadline:
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                break
+        time.sleep(0.05)
+    yield port
+    proc.terminate()
+    out, err = proc.communicate(timeout=10)
+    assert proc.returncode == 0, err.decode()
+    assert b"realtime_factor" in out, "the daemon reports its real-time factor at exit"
+
+
+@pytest.fixture
+def gcs(daemon):
+    m = mavutil.mavlink_connection(f"tcp:127.0.0.1:{daemon}", source_system=255, source_component=190)
+    hb = m.wait_heartbeat(timeout=10)
+    assert hb is not None, "no heartbeat"
+    yield m
+    m.close()
