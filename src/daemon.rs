@@ -14,7 +14,6 @@ use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::MISSION_ITEM_INT_DATA;
 use tokio::sync::{broadcast, mpsc, watch};
-use tokio::time::MissedTickBehavior;
 
 use crate::link::endpoint::Bound;
 use crate::link::modes::Identity;
@@ -70,10 +69,20 @@ pub struct Report {
     pub lagged_out: u64,
     /// Commands acknowledged.
     pub commands_acked: u64,
+    /// Median lateness of telemetry emissions against their schedule, ms.
+    pub telemetry_lateness_p50_ms: f64,
+    /// 99th-percentile lateness of telemetry emissions, ms.
+    pub telemetry_lateness_p99_ms: f64,
 }
 
-/// Telemetry scheduler tick.
-const TICK: Duration = Duration::from_millis(2);
+/// The `q`-quantile (0..1) of `v` (sorted in place), or 0 for no samples.
+pub fn quantile(v: &mut [u32], q: f64) -> u32 {
+    if v.is_empty() {
+        return 0;
+    }
+    v.sort_unstable();
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
 
 /// Runs the daemon on already-bound endpoints until `shutdown` resolves; returns a report.
 pub async fn run(
@@ -120,8 +129,6 @@ pub async fn run(
     drop(wiring);
 
     let start = Instant::now();
-    let mut ticker = tokio::time::interval(TICK);
-    ticker.set_missed_tick_behavior(MissedTickBehavior::Skip);
     let mut last_report = Instant::now();
     tokio::pin!(shutdown);
     loop {
@@ -129,7 +136,7 @@ pub async fn run(
             _ = &mut shutdown => break,
             Some(inc) = in_rx.recv() => proto.handle(inc).await,
             Some(ev) = ev_rx.recv() => proto.on_event(ev),
-            _ = ticker.tick() => {
+            _ = tokio::time::sleep_until(proto.next_due().into()) => {
                 proto.tick(Instant::now());
                 if last_report.elapsed() >= Duration::from_secs(10) {
                     last_report = Instant::now();
@@ -173,5 +180,7 @@ pub async fn run(
         dropped_in: ld(&stats.dropped_in),
         lagged_out: ld(&stats.lagged_out),
         commands_acked: proto.commands_acked,
+        telemetry_lateness_p50_ms: quantile(&mut proto.lateness_us, 0.5) as f64 / 1000.0,
+        telemetry_lateness_p99_ms: quantile(&mut proto.lateness_us, 0.99) as f64 / 1000.0,
     })
 }

@@ -26,6 +26,8 @@ struct Cli {
 enum Command {
     /// Run the daemon: the vehicle in real time as a MAVLink vehicle (the main job).
     Run(cli::run::RunArgs),
+    /// Measure: ns per RK4 step, replay and daemon real-time factors, telemetry timing (use --release).
+    Bench(cli::bench::BenchArgs),
     /// Print the parameter file in force (the embedded default, or the validated --params file).
     Params,
     /// Print A, B, ranks, a gain K and the closed-loop eigenvalues it gives.
@@ -72,6 +74,7 @@ fn main() -> Result<()> {
             let (p, _) = load_params(&cli.params)?;
             cli::gains::run(&args, &p)?;
         }
+        Command::Bench(args) => cli::bench::run_bench(&args)?,
         Command::Replay(args) => {
             let code = cli::replay::run_replay(&args)?;
             std::process::exit(code);

@@ -49,15 +49,28 @@ fn run_refuses_a_malformed_mission_file_with_its_line() {
     let dir = std::env::temp_dir().join(format!("coaxsim-cli-m-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let f = dir.join("bad.waypoints");
-    std::fs::write(&f, "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t-35.36\t149.16\t584\t1\n1\t0\t3\t16\t0\t0\t0\n").unwrap();
+    std::fs::write(
+        &f,
+        "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t-35.36\t149.16\t584\t1\n1\t0\t3\t16\t0\t0\t0\n",
+    )
+    .unwrap();
     let out = coaxsim()
-        .args(["run", "--no-default-endpoints", "--endpoint", "udpin:127.0.0.1:0", "--mission"])
+        .args([
+            "run",
+            "--no-default-endpoints",
+            "--endpoint",
+            "udpin:127.0.0.1:0",
+            "--mission",
+        ])
         .arg(&f)
         .output()
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("bad.waypoints:3") && err.contains("12 fields"), "{err}");
+    assert!(
+        err.contains("bad.waypoints:3") && err.contains("12 fields"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -65,12 +78,20 @@ fn run_reports_a_port_in_use_and_exits() {
     let busy = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     let port = busy.local_addr().unwrap().port();
     let out = coaxsim()
-        .args(["run", "--no-default-endpoints", "--endpoint", &format!("udpin:127.0.0.1:{port}")])
+        .args([
+            "run",
+            "--no-default-endpoints",
+            "--endpoint",
+            &format!("udpin:127.0.0.1:{port}"),
+        ])
         .output()
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains(&format!("udpin:127.0.0.1:{port}")) && err.to_lowercase().contains("in use"), "{err}");
+    assert!(
+        err.contains(&format!("udpin:127.0.0.1:{port}")) && err.to_lowercase().contains("in use"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -78,10 +99,22 @@ fn run_preloads_the_shipped_missions_and_stops_cleanly_on_sigterm() {
     use mavlink::dialects::ardupilotmega::*;
     use mavlink::MavConnection;
     for file in ["square.plan", "square.waypoints"] {
-        let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/missions").join(file);
-        let mut child = coaxsim()
-            .args(["run", "--no-default-endpoints", "--endpoint", &format!("tcpin:127.0.0.1:{port}"), "--mission"])
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .port();
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scripts/missions")
+            .join(file);
+        let child = coaxsim()
+            .args([
+                "run",
+                "--no-default-endpoints",
+                "--endpoint",
+                &format!("tcpin:127.0.0.1:{port}"),
+                "--mission",
+            ])
             .arg(&path)
             .stdout(std::process::Stdio::piped())
             .stderr(std::process::Stdio::piped())
@@ -96,7 +129,11 @@ fn run_preloads_the_shipped_missions_and_stops_cleanly_on_sigterm() {
             std::thread::sleep(std::time::Duration::from_millis(50));
         }
         let conn = conn.expect("daemon listening");
-        let h = mavlink::MavHeader { system_id: 255, component_id: 190, sequence: 0 };
+        let h = mavlink::MavHeader {
+            system_id: 255,
+            component_id: 190,
+            sequence: 0,
+        };
         conn.send(
             &h,
             &MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
@@ -115,9 +152,16 @@ fn run_preloads_the_shipped_missions_and_stops_cleanly_on_sigterm() {
         }
         assert_eq!(count, Some(6), "{file}: home + takeoff + 3 waypoints + RTL");
         let pid = child.id().to_string();
-        std::process::Command::new("kill").args(["-TERM", &pid]).status().unwrap();
+        std::process::Command::new("kill")
+            .args(["-TERM", &pid])
+            .status()
+            .unwrap();
         let out = child.wait_with_output().unwrap();
-        assert!(out.status.success(), "SIGTERM exits 0: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "SIGTERM exits 0: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         assert!(String::from_utf8_lossy(&out.stdout).contains("realtime_factor"));
     }
 }

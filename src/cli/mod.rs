@@ -1,5 +1,6 @@
 //! Subcommands of the `coaxsim` binary.
 
+pub mod bench;
 pub mod gains;
 pub mod replay;
 pub mod run;

@@ -30,6 +30,8 @@ struct Stream {
     default: Option<Duration>,
     interval: Option<Duration>,
     next: Instant,
+    /// Whether it has been sent since its schedule last changed (lateness is measured after).
+    emitted: bool,
 }
 
 /// Protocol state.
@@ -50,7 +52,14 @@ pub struct Protocol {
     out: Vec<MavMessage>,
     /// Commands answered (for reports).
     pub commands_acked: u64,
+    /// How late each telemetry emission was relative to its schedule, µs (after the first
+    /// second, first samples only).
+    pub lateness_us: Vec<u32>,
+    started: Instant,
 }
+
+/// Telemetry lateness samples kept for the report.
+const LATENESS_SAMPLES: usize = 1 << 20;
 
 /// Result of a physics-thread request as a MAV_RESULT.
 pub fn result_of(r: Result<(), Refusal>) -> MavResult {
@@ -77,6 +86,7 @@ impl Protocol {
                 default: interval_of(*hz),
                 interval: interval_of(*hz),
                 next: now,
+                emitted: false,
             })
             .collect();
         let s = &params.simulation;
@@ -101,6 +111,8 @@ impl Protocol {
             gcs_seen: HashMap::new(),
             out: Vec::new(),
             commands_acked: 0,
+            lateness_us: Vec::new(),
+            started: now,
         }
     }
 
@@ -168,6 +180,14 @@ impl Protocol {
             let st = self.streams[i];
             let Some(iv) = st.interval else { continue };
             if now >= st.next {
+                let warm = now.duration_since(self.started) > Duration::from_secs(1);
+                if warm && st.emitted && self.lateness_us.len() < LATENESS_SAMPLES {
+                    self.lateness_us.push(
+                        now.duration_since(st.next)
+                            .as_micros()
+                            .min(u32::MAX as u128) as u32,
+                    );
+                }
                 let msgs = self.build(st.id);
                 self.out.extend(msgs);
                 let mut next = st.next + iv;
@@ -175,9 +195,20 @@ impl Protocol {
                     next = now + iv;
                 }
                 self.streams[i].next = next;
+                self.streams[i].emitted = true;
             }
         }
         self.upload_timeouts(now);
+    }
+
+    /// When the next stream is due (at most 100 ms ahead, for upload timeouts).
+    pub fn next_due(&self) -> Instant {
+        let cap = Instant::now() + Duration::from_millis(100);
+        self.streams
+            .iter()
+            .filter(|s| s.interval.is_some())
+            .map(|s| s.next)
+            .fold(cap, Instant::min)
     }
 
     /// Sets the interval of stream `id`: `None` = off, `Some(None)` = default. False if unknown.
@@ -190,7 +221,8 @@ impl Protocol {
             Some(None) => st.default,
             Some(Some(d)) => Some(d),
         };
-        st.next = Instant::now();
+        st.next = Instant::now() + st.interval.unwrap_or_default();
+        st.emitted = false;
         true
     }
 

@@ -1,0 +1,237 @@
+//! `coaxsim bench`: measured figures in one place (release build): ns per RK4 step, replay
+//! real-time factor, MAVLink encode/decode throughput, and a live daemon on loopback (achieved
+//! real-time factor, telemetry-tick lateness, ATTITUDE jitter at 50 Hz, COMMAND_LONG→ACK latency).
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use anyhow::Result;
+use coaxsim::daemon::{self, quantile, DaemonConfig};
+use coaxsim::link::codec::{encode, Decoder};
+use coaxsim::link::endpoint::{bind, Endpoint};
+use coaxsim::link::modes::{AutopilotKind, Identity};
+use coaxsim::model::{
+    AirframeInput, Disturbance, Params, PlanarDisturbance, PlanarModel, RigidModel, RigidState,
+};
+use coaxsim::scenario::bench::SCENARIO_60S;
+use coaxsim::scenario::{run, Scenario};
+use coaxsim::sim::stepper::Pacing;
+use mavlink::dialects::ardupilotmega::*;
+use mavlink::{MavConnection, MavHeader};
+use serde_json::json;
+
+/// Options of `coaxsim bench`.
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    /// Seconds to run the live daemon part.
+    #[arg(long, default_value_t = 10.0)]
+    pub seconds: f64,
+    /// Print one JSON line only.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn step_ns() -> (f64, f64) {
+    let p = Params::default();
+    let planar = PlanarModel::new(&p);
+    let n = 2_000_000;
+    let mut x = [0.1, 0.2, 5.0, 0.1, 0.02, 0.01];
+    let t = Instant::now();
+    for _ in 0..n {
+        x = planar.step(
+            black_box(&x),
+            black_box([8.829, 0.0]),
+            &PlanarDisturbance::default(),
+            1e-3,
+        );
+    }
+    black_box(x);
+    let planar_ns = t.elapsed().as_nanos() as f64 / n as f64;
+    let rigid = RigidModel {
+        ground: false,
+        ..RigidModel::new(&p)
+    };
+    let mut s = RigidState {
+        p_n: nalgebra::Vector3::new(0.0, 0.0, -5.0),
+        ..Default::default()
+    };
+    let u = AirframeInput {
+        thrust_n: 8.829,
+        gimbal_roll: 1e-3,
+        gimbal_pitch: -1e-3,
+        rotor_torque_nm: 1e-4,
+    };
+    let t = Instant::now();
+    for _ in 0..n {
+        s = rigid.step(black_box(&s), black_box(&u), &Disturbance::default(), 1e-3);
+    }
+    black_box(s);
+    (planar_ns, t.elapsed().as_nanos() as f64 / n as f64)
+}
+
+fn replay_rtf() -> f64 {
+    let sc = Scenario::parse(SCENARIO_60S, "bench60.toml", None).expect("built-in scenario");
+    let t = Instant::now();
+    let mut rows = 0usize;
+    run(&sc, |_| rows += 1);
+    black_box(rows);
+    sc.end_time / t.elapsed().as_secs_f64()
+}
+
+fn codec_msgs_per_s() -> f64 {
+    let msg = MavMessage::ATTITUDE(ATTITUDE_DATA {
+        time_boot_ms: 1,
+        roll: 0.1,
+        pitch: 0.2,
+        yaw: 0.3,
+        rollspeed: 0.0,
+        pitchspeed: 0.0,
+        yawspeed: 0.0,
+    });
+    let n = 500_000;
+    let t = Instant::now();
+    let mut dec = Decoder::new();
+    let mut got = 0;
+    for i in 0..n {
+        let f = encode(1, 1, i as u8, &msg);
+        dec.push(&f);
+        while dec.next_frame().is_some() {
+            got += 1;
+        }
+    }
+    assert_eq!(got, n);
+    n as f64 / t.elapsed().as_secs_f64()
+}
+
+fn pct(v: &mut [u32], q: f64) -> f64 {
+    quantile(v, q) as f64 / 1000.0
+}
+
+/// Runs the daemon on loopback for `secs` and measures it from a client.
+fn live(secs: f64) -> Result<serde_json::Value> {
+    let (addr_tx, addr_rx) = std::sync::mpsc::channel();
+    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let server = std::thread::spawn(move || -> Result<daemon::Report> {
+        let rt = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .enable_all()
+            .build()?;
+        rt.block_on(async move {
+            let tcp = bind(Endpoint::TcpIn("127.0.0.1:0".parse()?)).await?;
+            addr_tx.send(tcp.local_addr()?)?;
+            let cfg = DaemonConfig {
+                params: Params::default(),
+                identity: Identity {
+                    sysid: 1,
+                    compid: 1,
+                    autopilot: AutopilotKind::ArduPilot,
+                },
+                pacing: Pacing::Speedup(1.0),
+                mission: None,
+            };
+            Ok(daemon::run(cfg, vec![tcp], async move {
+                let _ = stop_rx.await;
+            })
+            .await?)
+        })
+    });
+    let addr = addr_rx.recv_timeout(Duration::from_secs(10))?;
+    let conn = mavlink::connect::<MavMessage>(&format!("tcpout:{addr}"))?;
+    let h = MavHeader {
+        system_id: 255,
+        component_id: 190,
+        sequence: 0,
+    };
+    let cmd = |command: MavCmd, p1: f32, p2: f32| {
+        MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            param1: p1,
+            param2: p2,
+            param3: 0.0,
+            param4: 0.0,
+            param5: 0.0,
+            param6: 0.0,
+            param7: 0.0,
+            command,
+            target_system: 1,
+            target_component: 1,
+            confirmation: 0,
+        })
+    };
+    conn.send(
+        &h,
+        &cmd(MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, 30.0, 20_000.0),
+    )?;
+    let start = Instant::now();
+    let warmup = Duration::from_secs(1);
+    let mut last_att: Option<Instant> = None;
+    let mut jitter_us = Vec::new();
+    let mut ack_us = Vec::new();
+    let mut sent_at: Option<Instant> = None;
+    let mut next_cmd = start + warmup;
+    while start.elapsed().as_secs_f64() < secs + 1.0 {
+        let now = Instant::now();
+        if sent_at.is_none() && now >= next_cmd {
+            conn.send(&h, &cmd(MavCmd::MAV_CMD_REQUEST_MESSAGE, 2.0, 0.0))?;
+            sent_at = Some(Instant::now());
+            next_cmd = now + Duration::from_millis(100);
+        }
+        match conn.recv() {
+            Ok((_, MavMessage::ATTITUDE(_))) => {
+                let t = Instant::now();
+                if let Some(prev) = last_att {
+                    if t.duration_since(start) > warmup {
+                        let dt = t.duration_since(prev).as_secs_f64();
+                        jitter_us.push(((dt - 0.020).abs() * 1e6) as u32);
+                    }
+                }
+                last_att = Some(t);
+            }
+            Ok((_, MavMessage::COMMAND_ACK(a))) if a.command == MavCmd::MAV_CMD_REQUEST_MESSAGE => {
+                if let Some(s) = sent_at.take() {
+                    ack_us.push(s.elapsed().as_micros() as u32);
+                }
+            }
+            Ok(_) => {}
+            Err(_) => break,
+        }
+    }
+    let _ = stop_tx.send(());
+    let report = server
+        .join()
+        .map_err(|_| anyhow::anyhow!("daemon thread panicked"))??;
+    Ok(json!({
+        "daemon_realtime_factor": report.realtime_factor,
+        "daemon_overruns": report.overruns,
+        "telemetry_lateness_p50_ms": report.telemetry_lateness_p50_ms,
+        "telemetry_lateness_p99_ms": report.telemetry_lateness_p99_ms,
+        "attitude_jitter_p50_ms": pct(&mut jitter_us, 0.5),
+        "attitude_jitter_p99_ms": pct(&mut jitter_us, 0.99),
+        "attitude_samples": jitter_us.len(),
+        "command_ack_p50_ms": pct(&mut ack_us, 0.5),
+        "command_ack_p99_ms": pct(&mut ack_us, 0.99),
+        "command_samples": ack_us.len(),
+    }))
+}
+
+/// Runs every measurement and prints the figures.
+pub fn run_bench(args: &BenchArgs) -> Result<()> {
+    let (planar, six) = step_ns();
+    let rtf = replay_rtf();
+    let codec = codec_msgs_per_s();
+    let mut out = json!({
+        "step_ns_planar": planar,
+        "step_ns_6dof": six,
+        "replay_realtime_factor": rtf,
+        "mavlink_msgs_per_s": codec,
+    });
+    let live = live(args.seconds)?;
+    out.as_object_mut()
+        .expect("object")
+        .extend(live.as_object().expect("object").clone());
+    if args.json {
+        println!("{out}");
+    } else {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    }
+    Ok(())
+}
