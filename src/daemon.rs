@@ -19,8 +19,9 @@ use crate::link::endpoint::Bound;
 use crate::link::modes::Identity;
 use crate::link::protocol::Protocol;
 use crate::link::transport::{self, LinkStats, Wiring};
-use crate::model::Params;
+use crate::model::{Params, Vehicle};
 use crate::sim::stepper::{Pacing, Stepper};
+use crate::sitl::{server, ChannelMap, Lockstep, LockstepStats, StepSize};
 
 /// Why the daemon could not run.
 #[derive(Debug, thiserror::Error)]
@@ -33,17 +34,32 @@ pub enum DaemonError {
     Thread(String),
 }
 
+/// ArduPilot SITL drives the physics instead of the internal stepper.
+#[derive(Debug)]
+pub struct SitlSetup {
+    /// The bound physics socket (UDP 9002 + 10·instance by default).
+    pub socket: std::net::UdpSocket,
+    /// PWM channel map.
+    pub map: ChannelMap,
+    /// Step-size policy.
+    pub step: StepSize,
+    /// Send `no_time_sync: 1` (SITL then runs as fast as we answer).
+    pub no_time_sync: bool,
+}
+
 /// What the daemon flies and how.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct DaemonConfig {
     /// Vehicle parameters.
     pub params: Params,
     /// Identity on the link.
     pub identity: Identity,
-    /// Pacing.
+    /// Pacing of the internal stepper (ignored with `sitl`).
     pub pacing: Pacing,
     /// Mission to preload.
     pub mission: Option<Vec<MISSION_ITEM_INT_DATA>>,
+    /// Pair with ArduPilot SITL: its servo packets drive the physics.
+    pub sitl: Option<SitlSetup>,
 }
 
 /// What happened, reported at shutdown.
@@ -73,6 +89,8 @@ pub struct Report {
     pub telemetry_lateness_p50_ms: f64,
     /// 99th-percentile lateness of telemetry emissions, ms.
     pub telemetry_lateness_p99_ms: f64,
+    /// SITL lockstep counters (SITL mode only).
+    pub sitl: Option<LockstepStats>,
 }
 
 /// The `q`-quantile (0..1) of `v` (sorted in place), or 0 for no samples.
@@ -92,13 +110,28 @@ pub async fn run(
 ) -> Result<Report, DaemonError> {
     let (req_tx, req_rx) = std::sync::mpsc::channel();
     let (ev_tx, mut ev_rx) = mpsc::unbounded_channel();
-    let (stepper, status_rx) = Stepper::new(cfg.params.clone(), cfg.pacing, req_rx, ev_tx);
     let stop = Arc::new(AtomicBool::new(false));
     let stop2 = stop.clone();
-    let physics = std::thread::Builder::new()
-        .name("physics".into())
-        .spawn(move || stepper.run(|| stop2.load(Ordering::Relaxed)))
-        .map_err(|e| DaemonError::Thread(e.to_string()))?;
+    let builder = std::thread::Builder::new().name("physics".into());
+    let (physics, status_rx) = match cfg.sitl {
+        None => {
+            let (stepper, status_rx) = Stepper::new(cfg.params.clone(), cfg.pacing, req_rx, ev_tx);
+            let h = builder.spawn(move || {
+                stepper.run(|| stop2.load(Ordering::Relaxed));
+                None
+            });
+            (h, status_rx)
+        }
+        Some(setup) => {
+            drop(ev_tx);
+            let ls = Lockstep::new(Vehicle::new(cfg.params.clone()), setup.map, setup.step, setup.no_time_sync);
+            let (tx, status_rx) = watch::channel(server::initial_status(&ls));
+            let sock = setup.socket;
+            let h = builder.spawn(move || Some(server::serve(sock, ls, req_rx, tx, || stop2.load(Ordering::Relaxed))));
+            (h, status_rx)
+        }
+    };
+    let physics = physics.map_err(|e| DaemonError::Thread(e.to_string()))?;
 
     let mut proto = Protocol::new(cfg.identity, cfg.params.clone(), req_tx, status_rx);
     if let Some(items) = cfg.mission {
@@ -151,7 +184,7 @@ pub async fn run(
     }
     // Shutdown: stop the physics, let transports send what is queued, then stop them.
     stop.store(true, Ordering::Relaxed);
-    let final_status = tokio::task::spawn_blocking(move || physics.join().ok())
+    let sitl_stats = tokio::task::spawn_blocking(move || physics.join().ok().flatten())
         .await
         .ok()
         .flatten();
@@ -167,7 +200,7 @@ pub async fn run(
         let _ = tokio::time::timeout(Duration::from_secs(2), t).await;
     }
     let wall = start.elapsed().as_secs_f64();
-    let s = final_status.unwrap_or_else(|| proto.status());
+    let s = proto.status();
     let ld = |a: &std::sync::atomic::AtomicU64| a.load(Ordering::Relaxed);
     Ok(Report {
         sim_time_s: s.snap.t,
@@ -182,5 +215,6 @@ pub async fn run(
         commands_acked: proto.commands_acked,
         telemetry_lateness_p50_ms: quantile(&mut proto.lateness_us, 0.5) as f64 / 1000.0,
         telemetry_lateness_p99_ms: quantile(&mut proto.lateness_us, 0.99) as f64 / 1000.0,
+        sitl: sitl_stats,
     })
 }

@@ -15,3 +15,4 @@ pub mod model;
 pub mod record;
 pub mod scenario;
 pub mod sim;
+pub mod sitl;

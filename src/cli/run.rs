@@ -3,7 +3,8 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
-use coaxsim::daemon::{self, DaemonConfig};
+use coaxsim::daemon::{self, DaemonConfig, SitlSetup};
+use coaxsim::sitl::{ChannelMap, StepSize};
 use coaxsim::link::endpoint::{bind, Endpoint};
 use coaxsim::link::missionfile;
 use coaxsim::link::modes::{AutopilotKind, Identity};
@@ -35,6 +36,21 @@ pub struct RunArgs {
     /// Preload a mission: a QGroundControl .plan or a `QGC WPL 110` waypoint file.
     #[arg(long, value_name = "FILE")]
     pub mission: Option<PathBuf>,
+    /// Be the physics engine of ArduPilot SITL (`ardupilot`: the JSON backend, CoaxCopter frame).
+    #[arg(long, value_name = "KIND")]
+    pub sitl: Option<String>,
+    /// SITL physics UDP port (default 9002 + 10·instance).
+    #[arg(long)]
+    pub sitl_port: Option<u16>,
+    /// Fixed SITL step, s (default: 1/frame_rate of each packet, clamped to 0.2–10 ms).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Reverse the roll servo channel in SITL mode.
+    #[arg(long)]
+    pub sitl_reverse_roll: bool,
+    /// Reverse the pitch servo channel in SITL mode.
+    #[arg(long)]
+    pub sitl_reverse_pitch: bool,
 }
 
 fn pacing(s: &str) -> Result<Pacing> {
@@ -54,23 +70,31 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         "generic" => AutopilotKind::Generic,
         other => bail!("--autopilot `{other}`: expected ardupilot or generic"),
     };
+    let sitl_mode = match args.sitl.as_deref() {
+        None => false,
+        Some("ardupilot") => true,
+        Some(other) => bail!("--sitl `{other}`: expected ardupilot"),
+    };
+    let base_sysid = if sitl_mode { 101 } else { 1 };
     let sysid = match args.sysid {
         Some(s) if s == 0 || s == 255 => bail!("--sysid must be 1..254"),
         Some(s) => s,
-        None => u8::try_from(args.instance + 1)
+        None => u8::try_from(args.instance + base_sysid)
             .ok()
             .filter(|s| *s < 255)
-            .context("--instance must be 0..253")?,
+            .context("--instance too large")?,
     };
     let pacing = pacing(&args.speedup)?;
-    let shift = args
-        .instance
-        .checked_mul(10)
-        .context("--instance too large")?;
+    let shift = args.instance.checked_mul(10).context("--instance too large")?;
     let mut specs: Vec<Endpoint> = Vec::new();
     if !args.no_default_endpoints {
-        specs.push("tcpin:0.0.0.0:5760".parse::<Endpoint>()?.shifted(shift));
-        specs.push("udpout:127.0.0.1:14550".parse::<Endpoint>()?.shifted(shift));
+        if sitl_mode {
+            // ArduPilot SITL owns 5760/5762/5763 (+10·N) and MAVProxy 14550: the truth goes elsewhere.
+            specs.push("tcpin:0.0.0.0:6760".parse::<Endpoint>()?.shifted(shift));
+        } else {
+            specs.push("tcpin:0.0.0.0:5760".parse::<Endpoint>()?.shifted(shift));
+            specs.push("udpout:127.0.0.1:14550".parse::<Endpoint>()?.shifted(shift));
+        }
     }
     for e in &args.endpoints {
         specs.push(e.parse()?);
@@ -125,12 +149,36 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         home.lon_deg,
         home.alt_m
     );
-    let cfg = DaemonConfig {
-        params,
-        identity,
-        pacing,
-        mission,
+    let sitl = if sitl_mode {
+        let port = match args.sitl_port {
+            Some(p) => p,
+            None => 9002u16.checked_add(shift).context("--instance too large")?,
+        };
+        let socket = std::net::UdpSocket::bind(("0.0.0.0", port)).map_err(|e| {
+            anyhow::anyhow!(
+                "cannot bind the SITL physics port udp:0.0.0.0:{port}: {e} (is another physics backend running?)"
+            )
+        })?;
+        let step = match args.dt {
+            None => StepSize::FrameRate,
+            Some(dt) if dt.is_finite() && (1e-5..=0.02).contains(&dt) => StepSize::Fixed(dt),
+            Some(dt) => bail!("--dt {dt}: expected 1e-5 to 0.02 s"),
+        };
+        let mut map = ChannelMap::coax(&params);
+        if args.sitl_reverse_roll {
+            map.servo_sign[0] = -1.0;
+        }
+        if args.sitl_reverse_pitch {
+            map.servo_sign[1] = -1.0;
+        }
+        tracing::info!(
+            "SITL physics on udp:0.0.0.0:{port}: start ArduCopter with --model JSON:127.0.0.1 and FRAME_CLASS 9"
+        );
+        Some(SitlSetup { socket, map, step, no_time_sync: pacing == Pacing::Fast })
+    } else {
+        None
     };
+    let cfg = DaemonConfig { params, identity, pacing, mission, sitl };
     let report = daemon::run(cfg, bound, shutdown_signal()).await?;
     tracing::info!(
         "stopped: simulated {:.3} s in {:.3} s, real-time factor {:.4}, {} steps, {} overruns, {} frames in ({} bad), {} commands acked",

@@ -76,18 +76,28 @@ impl Vehicle {
     /// Advances one fixed step of `params.simulation.dt`.
     pub fn step(&mut self, cmd: &Command, dist: &Disturbance) {
         let dt = self.dt();
+        self.advance(cmd, dist, dt);
+        self.time_s = self.steps as f64 * dt;
+    }
+
+    /// Advances one step of `dt` s (for a driver with its own step, such as ArduPilot SITL's
+    /// lockstep); simulated time accumulates the steps.
+    pub fn step_dt(&mut self, cmd: &Command, dist: &Disturbance, dt: f64) {
+        self.advance(cmd, dist, dt);
+        self.time_s += dt;
+    }
+
+    fn advance(&mut self, cmd: &Command, dist: &Disturbance, dt: f64) {
         self.act = self.actuators.step(&self.act, cmd, dt);
         let mut w = *dist;
         w.wind_n += Vector3::from(self.params.environment.wind_ned);
         self.state = self.model.step(&self.state, &self.act.out, &w, dt);
         let e = self.model.evaluate(&self.state, &self.act.out, &w);
-        self.landed =
-            self.state.p_n.z >= -1e-6 && e.normal_n > 0.0 && self.state.v_n.z.abs() < 0.05;
+        self.landed = self.state.p_n.z >= -1e-6 && e.normal_n > 0.0 && self.state.v_n.z.abs() < 0.05;
         let r = super::rigid::rotation(&self.state.q_nb);
         self.accel_b = r.transpose() * (e.deriv.v_n - Vector3::new(0.0, 0.0, self.model.g));
         self.battery = self.battery.step(&self.params, self.act.out.thrust_n, dt);
         self.steps += 1;
-        self.time_s = self.steps as f64 * dt;
     }
 
     /// Whether every state quantity is finite (a numerical guard).

@@ -62,6 +62,7 @@ impl Daemon {
                     },
                     pacing: Pacing::Speedup(speedup),
                     mission,
+                    sitl: None,
                 };
                 daemon::run(cfg, vec![tcp, udp], async move {
                     let _ = stop_rx.await;
