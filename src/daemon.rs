@@ -124,10 +124,19 @@ pub async fn run(
         }
         Some(setup) => {
             drop(ev_tx);
-            let ls = Lockstep::new(Vehicle::new(cfg.params.clone()), setup.map, setup.step, setup.no_time_sync);
+            let ls = Lockstep::new(
+                Vehicle::new(cfg.params.clone()),
+                setup.map,
+                setup.step,
+                setup.no_time_sync,
+            );
             let (tx, status_rx) = watch::channel(server::initial_status(&ls));
             let sock = setup.socket;
-            let h = builder.spawn(move || Some(server::serve(sock, ls, req_rx, tx, || stop2.load(Ordering::Relaxed))));
+            let h = builder.spawn(move || {
+                Some(server::serve(sock, ls, req_rx, tx, || {
+                    stop2.load(Ordering::Relaxed)
+                }))
+            });
             (h, status_rx)
         }
     };

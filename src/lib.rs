@@ -16,3 +16,4 @@ pub mod record;
 pub mod scenario;
 pub mod sim;
 pub mod sitl;
+pub mod sweep;

@@ -28,6 +28,8 @@ enum Command {
     Run(cli::run::RunArgs),
     /// Measure: ns per RK4 step, replay and daemon real-time factors, telemetry timing (use --release).
     Bench(cli::bench::BenchArgs),
+    /// Disturbance-recovery envelopes: critical force/torque against duration, per controller.
+    Sweep(cli::sweep::SweepArgs),
     /// Print the parameter file in force (the embedded default, or the validated --params file).
     Params,
     /// Print A, B, ranks, a gain K and the closed-loop eigenvalues it gives.
@@ -75,6 +77,10 @@ fn main() -> Result<()> {
             cli::gains::run(&args, &p)?;
         }
         Command::Bench(args) => cli::bench::run_bench(&args)?,
+        Command::Sweep(args) => {
+            let (p, _) = load_params(&cli.params)?;
+            cli::sweep::run_sweep(&args, p, cli.params.is_some())?;
+        }
         Command::Replay(args) => {
             let code = cli::replay::run_replay(&args)?;
             std::process::exit(code);

@@ -168,16 +168,28 @@ fn run_preloads_the_shipped_missions_and_stops_cleanly_on_sigterm() {
 
 #[test]
 fn run_sitl_mode_answers_servo_packets_on_its_port() {
-    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let port = std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
     let child = coaxsim()
-        .args(["run", "--sitl", "ardupilot", "--sitl-port", &port.to_string(), "--no-default-endpoints"])
+        .args([
+            "run",
+            "--sitl",
+            "ardupilot",
+            "--sitl-port",
+            &port.to_string(),
+            "--no-default-endpoints",
+        ])
         .args(["--endpoint", "tcpin:127.0.0.1:0", "--speedup", "fast"])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
     let sock = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
-    sock.set_read_timeout(Some(std::time::Duration::from_millis(200))).unwrap();
+    sock.set_read_timeout(Some(std::time::Duration::from_millis(200)))
+        .unwrap();
     let mut pkt = vec![0x1a, 0x48, 0xe8, 0x03, 0, 0, 0, 0];
     pkt.extend([0xe8u8, 0x03].repeat(16));
     let mut reply = None;
@@ -190,8 +202,14 @@ fn run_sitl_mode_answers_servo_packets_on_its_port() {
         }
     }
     let reply = reply.expect("a reply from the SITL physics port");
-    assert!(reply.starts_with("\n{\"timestamp\":") && reply.contains("\"no_time_sync\":1"), "{reply}");
-    std::process::Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    assert!(
+        reply.starts_with("\n{\"timestamp\":") && reply.contains("\"no_time_sync\":1"),
+        "{reply}"
+    );
+    std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
     let out = child.wait_with_output().unwrap();
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("\"sitl\":{\"packets\":"));

@@ -30,13 +30,24 @@ impl Physics {
             rt.block_on(async move {
                 let p = Params::default();
                 let map = ChannelMap::coax(&p);
-                let tcp = bind(Endpoint::TcpIn("127.0.0.1:0".parse().unwrap())).await.unwrap();
+                let tcp = bind(Endpoint::TcpIn("127.0.0.1:0".parse().unwrap()))
+                    .await
+                    .unwrap();
                 let cfg = DaemonConfig {
                     params: p,
-                    identity: Identity { sysid: 101, compid: 1, autopilot: AutopilotKind::ArduPilot },
+                    identity: Identity {
+                        sysid: 101,
+                        compid: 1,
+                        autopilot: AutopilotKind::ArduPilot,
+                    },
                     pacing: Pacing::Speedup(1.0),
                     mission: None,
-                    sitl: Some(SitlSetup { socket: sock, map, step: StepSize::FrameRate, no_time_sync: false }),
+                    sitl: Some(SitlSetup {
+                        socket: sock,
+                        map,
+                        step: StepSize::FrameRate,
+                        no_time_sync: false,
+                    }),
                 };
                 daemon::run(cfg, vec![tcp], async move {
                     let _ = stop_rx.await;
@@ -45,7 +56,11 @@ impl Physics {
                 .unwrap()
             })
         });
-        Physics { addr, stop: Some(stop_tx), thread: Some(thread) }
+        Physics {
+            addr,
+            stop: Some(stop_tx),
+            thread: Some(thread),
+        }
     }
 
     fn stop(mut self) -> daemon::Report {
@@ -75,20 +90,35 @@ struct Reply {
 }
 
 fn v3(v: &Value) -> [f64; 3] {
-    [v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap()]
+    [
+        v[0].as_f64().unwrap(),
+        v[1].as_f64().unwrap(),
+        v[2].as_f64().unwrap(),
+    ]
 }
 
 impl FakeSitl {
     fn new(to: SocketAddr) -> FakeSitl {
         let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
-        sock.set_read_timeout(Some(Duration::from_millis(500))).unwrap();
-        FakeSitl { sock, to, frame: 0, last_ts: -1.0 }
+        sock.set_read_timeout(Some(Duration::from_millis(500)))
+            .unwrap();
+        FakeSitl {
+            sock,
+            to,
+            frame: 0,
+            last_ts: -1.0,
+        }
     }
 
     fn send(&self, frame: u32, pwm: &[u16]) {
         let mut p = [0u16; 32];
         p[..pwm.len()].copy_from_slice(pwm);
-        let pkt = ServoPacket { frame_rate: 1000, frame_count: frame, pwm: p, channels: 16 };
+        let pkt = ServoPacket {
+            frame_rate: 1000,
+            frame_count: frame,
+            pwm: p,
+            channels: 16,
+        };
         self.sock.send_to(&pkt.encode(), self.to).unwrap();
     }
 
@@ -97,7 +127,10 @@ impl FakeSitl {
         let n = self.sock.recv(&mut buf).ok()?;
         let raw = String::from_utf8(buf[..n].to_vec()).unwrap();
         // SITL's parser rules: leading and trailing newline, no space after a colon.
-        assert!(raw.starts_with('\n') && raw.ends_with('\n'), "framing: {raw:?}");
+        assert!(
+            raw.starts_with('\n') && raw.ends_with('\n'),
+            "framing: {raw:?}"
+        );
         assert!(!raw.contains(": "), "space after colon: {raw}");
         let v: Value = serde_json::from_str(raw.trim()).unwrap();
         let q = &v["quaternion"];
@@ -117,7 +150,12 @@ impl FakeSitl {
     fn step(&mut self, pwm: &[u16]) -> Reply {
         self.send(self.frame, pwm);
         let r = self.recv().expect("one reply per servo packet");
-        assert!(r.ts > self.last_ts, "timestamp must increase: {} then {}", self.last_ts, r.ts);
+        assert!(
+            r.ts > self.last_ts,
+            "timestamp must increase: {} then {}",
+            self.last_ts,
+            r.ts
+        );
         self.last_ts = r.ts;
         self.frame += 1;
         r
@@ -136,7 +174,13 @@ fn replies_parse_under_sitl_rules_and_read_gravity_at_rest() {
     }
     let r = f.step(&REST);
     assert!((r.ts - 0.201).abs() < 1e-9, "1/frame_rate steps: {}", r.ts);
-    assert!((r.accel[0]).abs() < 1e-9 && (r.accel[1]).abs() < 1e-9 && (r.accel[2] + 9.80665).abs() < 0.01, "{:?}", r.accel);
+    assert!(
+        (r.accel[0]).abs() < 1e-9
+            && (r.accel[1]).abs() < 1e-9
+            && (r.accel[2] + 9.80665).abs() < 0.01,
+        "{:?}",
+        r.accel
+    );
     assert!(r.pos.iter().all(|x| x.abs() < 1e-9) && r.gyro.iter().all(|x| x.abs() < 1e-9));
     assert!(r.raw.contains("\"gyro\":[") && r.raw.contains("\"accel_body\":["));
     let rep = ph.stop();
@@ -159,7 +203,13 @@ fn lockstep_duplicates_restarts_drops_and_garbage() {
     assert!((again.ts - 0.05).abs() < 1e-9);
     // Garbage and wrong sizes: counted and ignored (no reply), then the next packet is answered.
     f.sock.send_to(b"not a servo packet", ph.addr).unwrap();
-    let mut bad = ServoPacket { frame_rate: 1000, frame_count: 99, pwm: [0; 32], channels: 16 }.encode();
+    let mut bad = ServoPacket {
+        frame_rate: 1000,
+        frame_count: 99,
+        pwm: [0; 32],
+        channels: 16,
+    }
+    .encode();
     bad[0] = 0;
     f.sock.send_to(&bad, ph.addr).unwrap();
     assert!(f.recv().is_none(), "no reply to malformed datagrams");
@@ -176,7 +226,11 @@ fn lockstep_duplicates_restarts_drops_and_garbage() {
     f.frame = 0;
     f.last_ts = -1.0;
     let r = f.step(&REST);
-    assert!((r.ts - 0.001).abs() < 1e-9 && r.pos[2].abs() < 1e-9, "reset: {:?}", r);
+    assert!(
+        (r.ts - 0.001).abs() < 1e-9 && r.pos[2].abs() < 1e-9,
+        "reset: {:?}",
+        r
+    );
     let stats = ph.stop().sitl.unwrap();
     assert_eq!((stats.duplicates, stats.resets, stats.missed), (2, 1, 1));
     assert!(stats.malformed >= 2);
@@ -189,11 +243,19 @@ fn airborne(ph: &Physics, alt: f64) -> (FakeSitl, Reply) {
     let mut r = f.step(&REST);
     for _ in 0..20_000 {
         r = f.step(&hover_pwm(&r, alt, 0.0, 0.0, 0.0));
-        if (-r.pos[2] - alt).abs() < 0.05 && r.vel[2].abs() < 0.05 && r.att[0].abs() < 0.01 && r.att[1].abs() < 0.01 {
+        if (-r.pos[2] - alt).abs() < 0.05
+            && r.vel[2].abs() < 0.05
+            && r.att[0].abs() < 0.01
+            && r.att[1].abs() < 0.01
+        {
             break;
         }
     }
-    assert!((-r.pos[2] - alt).abs() < 0.2, "reached {alt} m: {:?}", r.pos);
+    assert!(
+        (-r.pos[2] - alt).abs() < 0.2,
+        "reached {alt} m: {:?}",
+        r.pos
+    );
     (f, r)
 }
 
@@ -207,7 +269,14 @@ fn hover_pwm(r: &Reply, alt: f64, roll_sp: f64, pitch_sp: f64, yaw_sp: f64) -> V
     let yaw = (0.05 * (yaw_sp - r.att[2]) - 0.02 * r.gyro[2]).clamp(-0.1, 0.1);
     let servo = |a: f64| (1500.0 + 400.0 * a).round() as u16;
     let motor = |t: f64| (1000.0 + 1000.0 * t.clamp(0.0, 1.0)).round() as u16;
-    vec![servo(roll), servo(pitch), servo(-roll), servo(-pitch), motor(thr + yaw), motor(thr - yaw)]
+    vec![
+        servo(roll),
+        servo(pitch),
+        servo(-roll),
+        servo(-pitch),
+        motor(thr + yaw),
+        motor(thr - yaw),
+    ]
 }
 
 #[test]
@@ -256,7 +325,12 @@ fn channel_signs_follow_arducopter() {
     for _ in 0..2000 {
         r = f.step(&hover_pwm(&r, 5.0, 0.0, -0.1, 0.0));
     }
-    assert!(r.att[1] < -0.05 && r.vel[0] > 0.3, "nose down flies North: att {:?} vel {:?}", r.att, r.vel);
+    assert!(
+        r.att[1] < -0.05 && r.vel[0] > 0.3,
+        "nose down flies North: att {:?} vel {:?}",
+        r.att,
+        r.vel
+    );
     ph.stop();
 }
 
@@ -275,7 +349,11 @@ fn closed_loop_hover_on_the_fake_side() {
             worst_tilt = worst_tilt.max(r.att[0].abs().max(r.att[1].abs()));
         }
         if k == 5900 {
-            assert!((r.att[0] - 0.1).abs() < 0.02, "tracks the roll step: {}", r.att[0]);
+            assert!(
+                (r.att[0] - 0.1).abs() < 0.02,
+                "tracks the roll step: {}",
+                r.att[0]
+            );
         }
     }
     assert!(worst_alt < 0.5, "altitude held within {worst_alt} m");

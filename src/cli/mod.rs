@@ -4,3 +4,4 @@ pub mod bench;
 pub mod gains;
 pub mod replay;
 pub mod run;
+pub mod sweep;

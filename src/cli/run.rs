@@ -4,13 +4,13 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use coaxsim::daemon::{self, DaemonConfig, SitlSetup};
-use coaxsim::sitl::{ChannelMap, StepSize};
 use coaxsim::link::endpoint::{bind, Endpoint};
 use coaxsim::link::missionfile;
 use coaxsim::link::modes::{AutopilotKind, Identity};
 use coaxsim::model::Params;
 use coaxsim::sim::geo::Home;
 use coaxsim::sim::stepper::Pacing;
+use coaxsim::sitl::{ChannelMap, StepSize};
 
 /// Options of `coaxsim run`.
 #[derive(clap::Args, Debug)]
@@ -85,7 +85,10 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
             .context("--instance too large")?,
     };
     let pacing = pacing(&args.speedup)?;
-    let shift = args.instance.checked_mul(10).context("--instance too large")?;
+    let shift = args
+        .instance
+        .checked_mul(10)
+        .context("--instance too large")?;
     let mut specs: Vec<Endpoint> = Vec::new();
     if !args.no_default_endpoints {
         if sitl_mode {
@@ -174,11 +177,22 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         tracing::info!(
             "SITL physics on udp:0.0.0.0:{port}: start ArduCopter with --model JSON:127.0.0.1 and FRAME_CLASS 9"
         );
-        Some(SitlSetup { socket, map, step, no_time_sync: pacing == Pacing::Fast })
+        Some(SitlSetup {
+            socket,
+            map,
+            step,
+            no_time_sync: pacing == Pacing::Fast,
+        })
     } else {
         None
     };
-    let cfg = DaemonConfig { params, identity, pacing, mission, sitl };
+    let cfg = DaemonConfig {
+        params,
+        identity,
+        pacing,
+        mission,
+        sitl,
+    };
     let report = daemon::run(cfg, bound, shutdown_signal()).await?;
     tracing::info!(
         "stopped: simulated {:.3} s in {:.3} s, real-time factor {:.4}, {} steps, {} overruns, {} frames in ({} bad), {} commands acked",

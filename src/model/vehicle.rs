@@ -93,7 +93,8 @@ impl Vehicle {
         w.wind_n += Vector3::from(self.params.environment.wind_ned);
         self.state = self.model.step(&self.state, &self.act.out, &w, dt);
         let e = self.model.evaluate(&self.state, &self.act.out, &w);
-        self.landed = self.state.p_n.z >= -1e-6 && e.normal_n > 0.0 && self.state.v_n.z.abs() < 0.05;
+        self.landed =
+            self.state.p_n.z >= -1e-6 && e.normal_n > 0.0 && self.state.v_n.z.abs() < 0.05;
         let r = super::rigid::rotation(&self.state.q_nb);
         self.accel_b = r.transpose() * (e.deriv.v_n - Vector3::new(0.0, 0.0, self.model.g));
         self.battery = self.battery.step(&self.params, self.act.out.thrust_n, dt);

@@ -22,7 +22,8 @@ pub struct PlotError {
     pub msg: String,
 }
 
-fn register_font() {
+/// Registers the embedded font as `sans-serif` (once).
+pub fn register_font() {
     REGISTER.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     });

@@ -182,6 +182,14 @@ impl Plant {
         }
     }
 
+    /// Altitude above the ground (−down), m.
+    pub fn altitude(&self) -> f64 {
+        match self {
+            Plant::Planar(pp) => pp.x[2],
+            Plant::SixDof(v) => -v.state.p_n.z,
+        }
+    }
+
     /// Whether the state is finite.
     pub fn is_finite(&self) -> bool {
         match self {

@@ -57,7 +57,16 @@ pub struct Lockstep {
 impl Lockstep {
     /// Lockstep around `vehicle` (its state now is the reset state).
     pub fn new(vehicle: Vehicle, map: ChannelMap, step: StepSize, no_time_sync: bool) -> Self {
-        Lockstep { start: vehicle.clone(), vehicle, map, step, no_time_sync, last: None, cached: None, stats: LockstepStats::default() }
+        Lockstep {
+            start: vehicle.clone(),
+            vehicle,
+            map,
+            step,
+            no_time_sync,
+            last: None,
+            cached: None,
+            stats: LockstepStats::default(),
+        }
     }
 
     /// The reply for a datagram, or `None` if it is not a servo packet.
@@ -84,7 +93,9 @@ impl Lockstep {
         }
         let dt = match self.step {
             StepSize::Fixed(dt) => dt,
-            StepSize::FrameRate if pkt.frame_rate > 0 => (1.0 / pkt.frame_rate as f64).clamp(MIN_DT, MAX_DT),
+            StepSize::FrameRate if pkt.frame_rate > 0 => {
+                (1.0 / pkt.frame_rate as f64).clamp(MIN_DT, MAX_DT)
+            }
             StepSize::FrameRate => self.vehicle.dt(),
         };
         let cmd = self.map.command(&pkt.pwm);

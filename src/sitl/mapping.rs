@@ -57,9 +57,17 @@ impl ChannelMap {
         if pwm == 0 {
             return 0.0; // a channel without output
         }
-        let (lo, mid, hi) = (self.servo_min as f64, self.servo_trim as f64, self.servo_max as f64);
+        let (lo, mid, hi) = (
+            self.servo_min as f64,
+            self.servo_trim as f64,
+            self.servo_max as f64,
+        );
         let v = pwm as f64;
-        let a = if v >= mid { (v - mid) / (hi - mid).max(1.0) } else { -(mid - v) / (mid - lo).max(1.0) };
+        let a = if v >= mid {
+            (v - mid) / (hi - mid).max(1.0)
+        } else {
+            -(mid - v) / (mid - lo).max(1.0)
+        };
         a.clamp(-1.0, 1.0)
     }
 
@@ -67,14 +75,21 @@ impl ChannelMap {
         if pwm <= self.motor_min {
             return 0.0; // 0 (no output) or at/below minimum: stopped
         }
-        ((pwm - self.motor_min) as f64 / (self.motor_max.saturating_sub(self.motor_min)).max(1) as f64).clamp(0.0, 1.0)
+        ((pwm - self.motor_min) as f64
+            / (self.motor_max.saturating_sub(self.motor_min)).max(1) as f64)
+            .clamp(0.0, 1.0)
     }
 
     /// The actuator command for a PWM frame (`pwm[n-1]` is channel n).
     pub fn command(&self, pwm: &[u16; 32]) -> Command {
         let ch = |n: usize| pwm.get(n.wrapping_sub(1)).copied().unwrap_or(0);
         Command {
-            throttle: Throttle::Rotors { rpm: [self.motor(ch(self.upper_ch)) * self.rpm_max, self.motor(ch(self.lower_ch)) * self.rpm_max] },
+            throttle: Throttle::Rotors {
+                rpm: [
+                    self.motor(ch(self.upper_ch)) * self.rpm_max,
+                    self.motor(ch(self.lower_ch)) * self.rpm_max,
+                ],
+            },
             gimbal_rad: [
                 self.servo_sign[0] * self.servo(ch(self.roll_ch)) * self.gimbal_range,
                 self.servo_sign[1] * self.servo(ch(self.pitch_ch)) * self.gimbal_range,
@@ -97,7 +112,9 @@ mod tests {
         let g = p.gimbal_max_rad();
         assert!((c.gimbal_rad[0] - g).abs() < 1e-12 && (c.gimbal_rad[1] + g).abs() < 1e-12);
         match c.throttle {
-            Throttle::Rotors { rpm } => assert!((rpm[0] - 0.5 * 4600.0).abs() < 1e-9 && rpm[1] == 0.0),
+            Throttle::Rotors { rpm } => {
+                assert!((rpm[0] - 0.5 * 4600.0).abs() < 1e-9 && rpm[1] == 0.0)
+            }
             _ => panic!(),
         }
         // Unpowered channels (0) mean centred servos and stopped motors.

@@ -47,7 +47,10 @@ impl ServoPacket {
         let u16_at = |i: usize| u16::from_le_bytes([b[i], b[i + 1]]);
         let got = u16_at(0);
         if got != magic {
-            return Err(PacketError::Magic { magic: got, size: b.len() });
+            return Err(PacketError::Magic {
+                magic: got,
+                size: b.len(),
+            });
         }
         let mut pwm = [0u16; 32];
         for (k, p) in pwm.iter_mut().take(channels).enumerate() {
@@ -63,12 +66,20 @@ impl ServoPacket {
 
     /// Encodes a 16- or 32-channel packet (for tests and fakes).
     pub fn encode(&self) -> Vec<u8> {
-        let magic = if self.channels == 32 { MAGIC_32 } else { MAGIC_16 };
+        let magic = if self.channels == 32 {
+            MAGIC_32
+        } else {
+            MAGIC_16
+        };
         let mut out = Vec::with_capacity(72);
         out.extend(magic.to_le_bytes());
         out.extend(self.frame_rate.to_le_bytes());
         out.extend(self.frame_count.to_le_bytes());
-        for p in self.pwm.iter().take(if self.channels == 32 { 32 } else { 16 }) {
+        for p in self
+            .pwm
+            .iter()
+            .take(if self.channels == 32 { 32 } else { 16 })
+        {
             out.extend(p.to_le_bytes());
         }
         out
@@ -86,11 +97,17 @@ mod tests {
             b.extend([0xe8, 0x03]);
         }
         let p = ServoPacket::parse(&b).unwrap();
-        assert_eq!((p.frame_rate, p.frame_count, p.pwm[0], p.pwm[15], p.channels), (1200, 0, 1000, 1000, 16));
+        assert_eq!(
+            (p.frame_rate, p.frame_count, p.pwm[0], p.pwm[15], p.channels),
+            (1200, 0, 1000, 1000, 16)
+        );
         assert_eq!(p.encode(), b);
         assert_eq!(ServoPacket::parse(&b[..39]), Err(PacketError::Size(39)));
         let mut bad = b.clone();
         bad[0] = 0;
-        assert!(matches!(ServoPacket::parse(&bad), Err(PacketError::Magic { .. })));
+        assert!(matches!(
+            ServoPacket::parse(&bad),
+            Err(PacketError::Magic { .. })
+        ));
     }
 }

@@ -39,7 +39,11 @@ fn vec(out: &mut String, v: &[f64]) {
 /// The framed reply text.
 pub fn format(s: &SitlState, no_time_sync: bool) -> String {
     let mut o = String::with_capacity(320);
-    let _ = write!(o, "\n{{\"timestamp\":{:.9},\"imu\":{{\"gyro\":", s.timestamp);
+    let _ = write!(
+        o,
+        "\n{{\"timestamp\":{:.9},\"imu\":{{\"gyro\":",
+        s.timestamp
+    );
     vec(&mut o, &s.gyro);
     o.push_str(",\"accel_body\":");
     vec(&mut o, &s.accel_body);
@@ -74,7 +78,9 @@ mod tests {
             attitude: [0.0; 3],
         };
         let t = format(&s, true);
-        assert!(t.starts_with("\n{\"timestamp\":0.001000000,\"imu\":{\"gyro\":[") && t.ends_with("}\n"));
+        assert!(
+            t.starts_with("\n{\"timestamp\":0.001000000,\"imu\":{\"gyro\":[") && t.ends_with("}\n")
+        );
         assert!(!t.contains(": ") && t.contains("\"no_time_sync\":1"));
         let v: serde_json::Value = serde_json::from_str(t.trim()).unwrap();
         assert_eq!(v["imu"]["accel_body"][2], -9.81);

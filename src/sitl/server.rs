@@ -53,7 +53,9 @@ pub fn serve(
                 Err(TryRecvError::Disconnected) => return ls.stats,
             }
         }
-        let Ok((n, from)) = sock.recv_from(&mut buf) else { continue };
+        let Ok((n, from)) = sock.recv_from(&mut buf) else {
+            continue;
+        };
         // Act on the newest datagram only (a backlog after a stall is stale).
         let mut newest = buf[..n].to_vec();
         let mut src = from;

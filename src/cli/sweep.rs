@@ -1,0 +1,329 @@
+//! `coaxsim sweep`: disturbance-recovery envelopes (thesis Figs 4.5–4.10 and its future work),
+//! and `coaxsim sweep merge` for sharded runs.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use coaxsim::control::gains::resolve;
+use coaxsim::control::GainSpec;
+use coaxsim::model::{ActuatorKind, Params};
+use coaxsim::sim::ModelKind;
+use coaxsim::sweep::output::{from_csv, plot, to_csv, THESIS_POINTS};
+use coaxsim::sweep::{grid, log_durations, sweep, Kind, Search, Series, Setup};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+
+/// Options of `coaxsim sweep`.
+#[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct SweepArgs {
+    /// `merge` joins shard CSVs.
+    #[command(subcommand)]
+    pub merge: Option<MergeCmd>,
+    /// Hover altitude, m.
+    #[arg(long, default_value_t = 7.0)]
+    pub altitude: f64,
+    /// Disturbance kinds: force-x, force-y (vertical), torque.
+    #[arg(long, value_delimiter = ',', default_value = "force-x,torque")]
+    pub kinds: Vec<String>,
+    /// Durations, s (default: 12 log-spaced from 0.05 to 3).
+    #[arg(long, value_delimiter = ',')]
+    pub durations: Option<Vec<f64>>,
+    /// Signs to sweep: both, plus, minus.
+    #[arg(long, default_value = "both")]
+    pub signs: String,
+    /// Controller (repeatable): a preset (thesis-matlab, thesis-printed, computed),
+    /// `knv:P1/P2/P3/P4/P5/P6` (robust placement) or `lqr:Q1/../Q6/R1/R2`.
+    #[arg(long = "gains", default_value = "thesis-matlab")]
+    pub gains: Vec<String>,
+    /// Vary a parameter: KEY=V1,V2,… (dotted TOML key or MAVLink name), e.g. vehicle.mass=0.8,0.9,1.0.
+    #[arg(long)]
+    pub vary: Option<String>,
+    /// Simulated time per run, s.
+    #[arg(long, default_value_t = 30.0)]
+    pub horizon: f64,
+    /// Relative bisection tolerance.
+    #[arg(long, default_value_t = 0.01)]
+    pub tol: f64,
+    /// Model: planar (the thesis's) or 6dof.
+    #[arg(long, default_value = "planar")]
+    pub model: String,
+    /// Threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Compute only slice I of N of the grid (for job arrays), e.g. 0/4.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Output directory.
+    #[arg(long, default_value = "out/sweep")]
+    pub out: PathBuf,
+    /// Print the JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `coaxsim sweep merge`.
+#[derive(clap::Subcommand, Debug)]
+pub enum MergeCmd {
+    /// Join shard CSVs into one envelope (and plot).
+    Merge {
+        /// Shard CSV files.
+        files: Vec<PathBuf>,
+        /// Output directory.
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+    },
+}
+
+fn gain_spec(s: &str) -> Result<GainSpec> {
+    if let Some(g) = GainSpec::preset(s) {
+        return Ok(g);
+    }
+    let nums = |t: &str| -> Result<Vec<f64>> {
+        t.split('/')
+            .map(|x| {
+                x.trim()
+                    .parse::<f64>()
+                    .with_context(|| format!("`{x}` in `{s}`"))
+            })
+            .collect()
+    };
+    if let Some(rest) = s.strip_prefix("knv:") {
+        let p = nums(rest)?;
+        if p.len() != 6 {
+            bail!("`{s}`: knv needs 6 poles separated by /");
+        }
+        return Ok(GainSpec::Knv(p));
+    }
+    if let Some(rest) = s.strip_prefix("lqr:") {
+        let w = nums(rest)?;
+        if w.len() != 8 || w.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+            bail!("`{s}`: lqr needs 8 positive weights (Q 6, R 2) separated by /");
+        }
+        return Ok(GainSpec::Lqr(w[..6].try_into()?, w[6..].try_into()?));
+    }
+    bail!("unknown controller `{s}` (thesis-matlab, thesis-printed, computed, knv:…, lqr:…)")
+}
+
+fn series(args: &SweepArgs, base: &Params) -> Result<Vec<Series>> {
+    let model = match args.model.as_str() {
+        "planar" => ModelKind::Planar,
+        "6dof" => ModelKind::SixDof,
+        m => bail!("--model `{m}`: planar or 6dof"),
+    };
+    let variants: Vec<(String, Params)> = match &args.vary {
+        None => vec![(String::new(), base.clone())],
+        Some(v) => {
+            let (key, vals) = v.split_once('=').context("--vary KEY=V1,V2,…")?;
+            let mut out = Vec::new();
+            for x in vals.split(',') {
+                let val: f64 = x
+                    .trim()
+                    .parse()
+                    .with_context(|| format!("--vary value `{x}`"))?;
+                let mut p = base.clone();
+                p.set(key, val)
+                    .with_context(|| format!("--vary {key}={val}"))?;
+                out.push((format!(" {key}={val}"), p));
+            }
+            out
+        }
+    };
+    let mut out = Vec::new();
+    for g in &args.gains {
+        let spec = gain_spec(g)?;
+        for (suffix, p) in &variants {
+            let gain = resolve(&spec, p).with_context(|| format!("designing `{g}`"))?;
+            out.push(Series {
+                label: format!("{g}{suffix}"),
+                setup: Setup {
+                    params: p.clone(),
+                    model,
+                    gain,
+                    altitude: args.altitude,
+                    horizon: args.horizon,
+                },
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The thesis's sweep settings on top of `p`: m = 0.9, ideal actuators, 18 N / 14°.
+pub fn thesis_settings(mut p: Params) -> Params {
+    p.vehicle.mass = 0.9;
+    p.limits.thrust_max = 18.0;
+    p.limits.gimbal_max_deg = 14.0;
+    p.simulation.actuators = ActuatorKind::Ideal;
+    p
+}
+
+/// Runs `coaxsim sweep`.
+pub fn run_sweep(args: &SweepArgs, params: Params, params_given: bool) -> Result<()> {
+    if let Some(MergeCmd::Merge { files, out }) = &args.merge {
+        return merge(files, out);
+    }
+    if !(args.altitude.is_finite() && args.altitude > 0.1) {
+        bail!("--altitude must be > 0.1 m");
+    }
+    if !(args.horizon.is_finite() && args.horizon > 2.0 && args.horizon <= 3600.0) {
+        bail!("--horizon must be in (2, 3600] s");
+    }
+    if !(args.tol.is_finite() && args.tol > 1e-6 && args.tol < 0.5) {
+        bail!("--tol must be in (1e-6, 0.5)");
+    }
+    let base = if params_given {
+        params
+    } else {
+        thesis_settings(params)
+    };
+    let kinds: Vec<Kind> = args
+        .kinds
+        .iter()
+        .map(|k| {
+            Kind::parse(k).with_context(|| format!("--kinds `{k}`: force-x, force-y or torque"))
+        })
+        .collect::<Result<_>>()?;
+    let signs: Vec<f64> = match args.signs.as_str() {
+        "both" => vec![1.0, -1.0],
+        "plus" => vec![1.0],
+        "minus" => vec![-1.0],
+        s => bail!("--signs `{s}`: both, plus or minus"),
+    };
+    let durations = args
+        .durations
+        .clone()
+        .unwrap_or_else(|| log_durations(0.05, 3.0, 12));
+    if durations
+        .iter()
+        .any(|d| !(d.is_finite() && *d > 0.0 && *d < args.horizon - 1.5))
+    {
+        bail!("--durations must be > 0 and leave time to recover within the horizon");
+    }
+    let series = series(args, &base)?;
+    let mut cells = grid(series.len(), &kinds, &signs, &durations);
+    if let Some(sh) = &args.shard {
+        let (i, n) = sh.split_once('/').context("--shard I/N")?;
+        let (i, n): (usize, usize) = (
+            i.parse().context("--shard I")?,
+            n.parse().context("--shard N")?,
+        );
+        if n == 0 || i >= n {
+            bail!("--shard {i}/{n}: need 0 <= I < N");
+        }
+        cells = cells
+            .into_iter()
+            .enumerate()
+            .filter(|(k, _)| k % n == i)
+            .map(|(_, c)| c)
+            .collect();
+    }
+    let bar = ProgressBar::new(cells.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} cells {elapsed} (eta {eta})")
+            .expect("template"),
+    );
+    let done = AtomicU64::new(0);
+    let t0 = Instant::now();
+    let search = Search {
+        rel_tol: args.tol,
+        ..Search::default()
+    };
+    let rows = sweep(&series, &cells, &search, args.threads, &|| {
+        done.fetch_add(1, Ordering::Relaxed);
+        bar.inc(1);
+    });
+    bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let csv = args.out.join("envelope.csv");
+    std::fs::write(&csv, to_csv(&rows))?;
+    let png = args.out.join("envelope.png");
+    plot(
+        &png,
+        &format!("Recovery envelope at {} m", args.altitude),
+        &rows,
+    )?;
+    let runs: u32 = rows.iter().map(|r| r.runs).sum();
+    let summary = json!({
+        "cells": rows.len(),
+        "runs": runs,
+        "wall_time_s": wall,
+        "threads": if args.threads == 0 { rayon::current_num_threads() } else { args.threads },
+        "altitude_m": args.altitude,
+        "horizon_s": args.horizon,
+        "csv": csv.display().to_string(),
+        "plot": png.display().to_string(),
+        "thesis_points": THESIS_POINTS.iter().map(|(k, d, a, b)| json!({"kind": k.name(), "duration_s": d, "recovers": a, "fails": b})).collect::<Vec<_>>(),
+        "envelope": rows,
+    });
+    std::fs::write(args.out.join("summary.json"), format!("{summary}\n"))?;
+    if args.json {
+        println!("{summary}");
+    } else {
+        println!(
+            "{} cells, {runs} runs in {wall:.1} s -> {}, {}",
+            rows.len(),
+            csv.display(),
+            png.display()
+        );
+        for r in &rows {
+            println!(
+                "{:24} {:8} {:+} T={:<7} critical {:.4} {} (then {})",
+                r.controller,
+                r.kind.name(),
+                r.sign,
+                r.duration_s,
+                r.critical_magnitude,
+                r.kind.unit(),
+                r.criterion
+            );
+        }
+    }
+    Ok(())
+}
+
+fn merge(files: &[PathBuf], out: &PathBuf) -> Result<()> {
+    if files.is_empty() {
+        bail!("sweep merge: give the shard CSV files");
+    }
+    let mut rows = Vec::new();
+    for f in files {
+        let text =
+            std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
+        rows.extend(from_csv(&text, &f.display().to_string()).map_err(anyhow::Error::msg)?);
+    }
+    // Canonical order: as the unsharded grid (series order is kept by first appearance).
+    let mut order: Vec<String> = Vec::new();
+    for r in &rows {
+        if !order.contains(&r.controller) {
+            order.push(r.controller.clone());
+        }
+    }
+    rows.sort_by(|a, b| {
+        let ia = order.iter().position(|c| *c == a.controller);
+        let ib = order.iter().position(|c| *c == b.controller);
+        ia.cmp(&ib)
+            .then(a.kind.cmp(&b.kind))
+            .then(b.sign.cmp(&a.sign))
+            .then(a.duration_s.total_cmp(&b.duration_s))
+    });
+    std::fs::create_dir_all(out)?;
+    let csv = out.join("envelope.csv");
+    std::fs::write(&csv, to_csv(&rows))?;
+    plot(
+        &out.join("envelope.png"),
+        "Recovery envelope (merged)",
+        &rows,
+    )?;
+    println!(
+        "{} rows from {} files -> {}",
+        rows.len(),
+        files.len(),
+        csv.display()
+    );
+    Ok(())
+}

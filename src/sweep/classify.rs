@@ -1,0 +1,157 @@
+//! One disturbance-recovery run and its verdict (thesis section 3.2 / Figs 4.5–4.10).
+//!
+//! The vehicle hovers at the setpoint under state feedback; a disturbance of magnitude F acts
+//! from t = 1 s for T s. **Recovered**: it never touches the ground and returns to within 0.1 m of
+//! the setpoint (checked early once it is within 5 cm, nearly still and level after the
+//! disturbance; otherwise at the horizon). **Survived**: never touched the ground, not back by the
+//! horizon. **Crashed**: touched the ground (or the state diverged).
+
+use nalgebra::Vector3;
+use serde::Serialize;
+
+use crate::control::{Gain, Setpoint};
+use crate::model::{Disturbance, Params};
+use crate::sim::{ModelKind, Plant};
+
+/// What pushes the vehicle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, PartialOrd, Ord)]
+pub enum Kind {
+    /// Horizontal force (+ toward +x = North), N.
+    #[serde(rename = "force-x")]
+    ForceX,
+    /// Vertical force (+ up), N.
+    #[serde(rename = "force-y")]
+    ForceY,
+    /// Pitch-plane torque (+ toward +θ, tilting the top toward +x), N·m.
+    #[serde(rename = "torque")]
+    Torque,
+}
+
+impl Kind {
+    /// Parses `force-x`, `force-y`, `torque`.
+    pub fn parse(s: &str) -> Option<Kind> {
+        match s {
+            "force-x" => Some(Kind::ForceX),
+            "force-y" => Some(Kind::ForceY),
+            "torque" => Some(Kind::Torque),
+            _ => None,
+        }
+    }
+
+    /// Name as written in the CSV.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::ForceX => "force-x",
+            Kind::ForceY => "force-y",
+            Kind::Torque => "torque",
+        }
+    }
+
+    /// Unit of the magnitude.
+    pub fn unit(self) -> &'static str {
+        if self == Kind::Torque {
+            "N·m"
+        } else {
+            "N"
+        }
+    }
+
+    /// The disturbance of signed magnitude `f`.
+    pub fn disturbance(self, f: f64) -> Disturbance {
+        let mut d = Disturbance::default();
+        match self {
+            Kind::ForceX => d.force_n.x = f,
+            Kind::ForceY => d.force_n.z = -f,
+            Kind::Torque => d.torque_b.y = -f,
+        }
+        d
+    }
+}
+
+/// The verdict of one run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Outcome {
+    /// Back within 0.1 m without touching the ground.
+    #[serde(rename = "recovered")]
+    Recovered,
+    /// Never touched the ground, not back by the horizon.
+    #[serde(rename = "survived")]
+    Survived,
+    /// Touched the ground.
+    #[serde(rename = "crashed")]
+    Crashed,
+}
+
+impl Outcome {
+    /// Name as written in the CSV.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Recovered => "recovered",
+            Outcome::Survived => "survived",
+            Outcome::Crashed => "crashed",
+        }
+    }
+}
+
+/// A sweep's fixed settings.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    /// Vehicle.
+    pub params: Params,
+    /// Planar or 6-DOF.
+    pub model: ModelKind,
+    /// Gain.
+    pub gain: Gain,
+    /// Hover altitude, m.
+    pub altitude: f64,
+    /// Simulated time per run, s.
+    pub horizon: f64,
+}
+
+/// When the disturbance starts, s.
+pub const ONSET: f64 = 1.0;
+
+/// Runs one case: disturbance `kind` of signed magnitude `f` for `duration` s.
+pub fn classify(s: &Setup, kind: Kind, f: f64, duration: f64) -> Outcome {
+    let p = &s.params;
+    let dt = p.simulation.dt;
+    let mut plant = Plant::new(s.model, p.clone());
+    let sp = Setpoint::hold(Vector3::new(0.0, 0.0, -s.altitude), 0.0);
+    plant.set_state([0.0, 0.0, -s.altitude], [0.0; 3], [0.0; 3], [0.0; 3]);
+    let fb = plant.feedback(s.gain, p);
+    let push = kind.disturbance(f);
+    let steps = (s.horizon / dt).round() as u64;
+    let (start, end) = (
+        (ONSET / dt).round() as u64,
+        ((ONSET + duration) / dt).round() as u64,
+    );
+    for k in 0..steps {
+        let d = if k >= start && k < end {
+            push
+        } else {
+            Disturbance::default()
+        };
+        let cmd = plant.feedback_command(&fb, &sp);
+        plant.step(&cmd, &d);
+        let alt = plant.altitude();
+        if alt.is_nan() || alt <= 0.0 {
+            return Outcome::Crashed; // touched the ground, or the state is no longer finite
+        }
+        if k > end && k % 100 == 0 {
+            let snap = plant.snapshot();
+            let err = (Vector3::from(snap.pos_n) - sp.pos_n).norm();
+            let speed = Vector3::from(snap.vel_n).norm();
+            let tilt = snap.euler[0].abs().max(snap.euler[1].abs());
+            let rate = Vector3::from(snap.rates_b).norm();
+            if err < 0.05 && speed < 0.05 && tilt < 0.01 && rate < 0.05 {
+                return Outcome::Recovered;
+            }
+        }
+    }
+    let snap = plant.snapshot();
+    if (Vector3::from(snap.pos_n) - sp.pos_n).norm() < 0.1 {
+        Outcome::Recovered
+    } else {
+        Outcome::Survived
+    }
+}

@@ -1,0 +1,158 @@
+//! Recovery envelopes: the reciprocal shape, honest bisection brackets, determinism across
+//! thread counts, and the CLI's outputs.
+
+use std::process::Command;
+
+use coaxsim::control::gains::thesis_matlab;
+use coaxsim::model::{ActuatorKind, Params};
+use coaxsim::sim::ModelKind;
+use coaxsim::sweep::{classify, grid, solve, sweep, Kind, Outcome, Search, Series, Setup};
+
+fn thesis_series() -> Series {
+    let mut p = Params::default();
+    p.simulation.actuators = ActuatorKind::Ideal;
+    Series {
+        label: "thesis-matlab".into(),
+        setup: Setup {
+            params: p,
+            model: ModelKind::Planar,
+            gain: thesis_matlab(),
+            altitude: 7.0,
+            horizon: 30.0,
+        },
+    }
+}
+
+#[test]
+fn critical_magnitude_falls_with_duration_like_a_reciprocal() {
+    let s = thesis_series();
+    let search = Search::default();
+    let durations = [0.05, 0.1, 0.2, 0.4];
+    let cells = grid(1, &[Kind::ForceX], &[1.0], &durations);
+    let rows: Vec<_> = cells.iter().map(|c| solve(&s, c, &search)).collect();
+    for w in rows.windows(2) {
+        assert!(w[1].critical_magnitude < w[0].critical_magnitude, "{w:?}");
+    }
+    // Short pulses: the impulse F·T is roughly constant (within 35 % over 0.05–0.2 s).
+    let impulses: Vec<f64> = rows
+        .iter()
+        .take(3)
+        .map(|r| r.critical_magnitude * r.duration_s)
+        .collect();
+    let (lo, hi) = impulses
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), x| (a.min(*x), b.max(*x)));
+    assert!(hi / lo < 1.35, "impulses {impulses:?}");
+}
+
+#[test]
+fn bisection_brackets_are_honest() {
+    let s = thesis_series();
+    for (kind, sign, dur) in [
+        (Kind::ForceX, 1.0, 0.5),
+        (Kind::Torque, -1.0, 0.3),
+        (Kind::ForceY, -1.0, 0.2),
+    ] {
+        let c = grid(1, &[kind], &[sign], &[dur])[0];
+        let r = solve(&s, &c, &Search::default());
+        assert!(r.upper_magnitude.is_finite() && r.upper_magnitude > r.critical_magnitude);
+        assert!((r.upper_magnitude - r.critical_magnitude) <= 0.01 * r.upper_magnitude + 1e-12);
+        assert_eq!(
+            classify(&s.setup, kind, sign * r.critical_magnitude, dur),
+            Outcome::Recovered,
+            "{r:?}"
+        );
+        let above = classify(&s.setup, kind, sign * r.upper_magnitude, dur);
+        assert_ne!(above, Outcome::Recovered, "{r:?}");
+        assert_eq!(above.name(), r.criterion);
+    }
+}
+
+#[test]
+fn same_sweep_on_one_and_two_threads_is_identical() {
+    let s = vec![thesis_series()];
+    let cells = grid(
+        1,
+        &[Kind::ForceX, Kind::Torque],
+        &[1.0, -1.0],
+        &[0.05, 0.3, 1.0],
+    );
+    let a = sweep(&s, &cells, &Search::default(), 1, &|| {});
+    let b = sweep(&s, &cells, &Search::default(), 2, &|| {});
+    assert_eq!(
+        coaxsim::sweep::output::to_csv(&a),
+        coaxsim::sweep::output::to_csv(&b)
+    );
+}
+
+#[test]
+fn cli_writes_csv_plot_and_summary_and_shards_merge_back() {
+    let bin = env!("CARGO_BIN_EXE_coaxsim");
+    let dir = std::env::temp_dir().join(format!("coaxsim-sweep-{}", std::process::id()));
+    let run = |extra: &[&str], out: &std::path::Path| {
+        let st = Command::new(bin)
+            .args([
+                "sweep",
+                "--durations",
+                "0.1,0.5",
+                "--gains",
+                "thesis-matlab",
+                "--gains",
+                "computed",
+            ])
+            .args(extra)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(
+            st.status.success(),
+            "{}",
+            String::from_utf8_lossy(&st.stderr)
+        );
+        std::fs::read_to_string(out.join("envelope.csv")).unwrap()
+    };
+    let full = run(&[], &dir.join("full"));
+    assert!(full.starts_with("controller,kind,sign,duration_s,critical_magnitude,criterion"));
+    assert_eq!(full.lines().count(), 1 + 2 * 2 * 2 * 2);
+    assert!(full.contains("computed,torque,-1,0.5,"));
+    let png = std::fs::read(dir.join("full/envelope.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let s0 = dir.join("s0");
+    let s1 = dir.join("s1");
+    run(&["--shard", "0/2"], &s0);
+    run(&["--shard", "1/2"], &s1);
+    let st = Command::new(bin)
+        .args(["sweep", "merge"])
+        .arg(s0.join("envelope.csv"))
+        .arg(s1.join("envelope.csv"))
+        .arg("--out")
+        .arg(dir.join("merged"))
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("merged/envelope.csv")).unwrap(),
+        full
+    );
+    // A bad shard file: line and reason.
+    std::fs::write(
+        dir.join("bad.csv"),
+        format!(
+            "{}\nx,force-x,1,zz,1,crashed,2,3\n",
+            coaxsim::sweep::output::HEADER
+        ),
+    )
+    .unwrap();
+    let st = Command::new(bin)
+        .args(["sweep", "merge"])
+        .arg(dir.join("bad.csv"))
+        .output()
+        .unwrap();
+    assert!(!st.status.success());
+    assert!(String::from_utf8_lossy(&st.stderr).contains("bad.csv:2"));
+}
