@@ -20,8 +20,10 @@ use crate::link::modes::Identity;
 use crate::link::protocol::Protocol;
 use crate::link::transport::{self, LinkStats, Wiring};
 use crate::model::{Params, Vehicle};
+use crate::sim::geo::Home;
 use crate::sim::stepper::{Pacing, Stepper};
 use crate::sitl::{server, ChannelMap, Lockstep, LockstepStats, StepSize};
+use mavlink::Message;
 
 /// Why the daemon could not run.
 #[derive(Debug, thiserror::Error)]
@@ -32,6 +34,9 @@ pub enum DaemonError {
     /// The physics thread could not be started.
     #[error("physics thread: {0}")]
     Thread(String),
+    /// The fleet does not fit.
+    #[error("fleet: {0}")]
+    Fleet(String),
 }
 
 /// ArduPilot SITL drives the physics instead of the internal stepper.
@@ -60,6 +65,8 @@ pub struct DaemonConfig {
     pub mission: Option<Vec<MISSION_ITEM_INT_DATA>>,
     /// Pair with ArduPilot SITL: its servo packets drive the physics.
     pub sitl: Option<SitlSetup>,
+    /// Vehicles in the fleet (system ids `identity.sysid` onward; 1 with SITL).
+    pub vehicles: usize,
 }
 
 /// What happened, reported at shutdown.
@@ -102,12 +109,40 @@ pub fn quantile(v: &mut [u32], q: f64) -> u32 {
     v[((v.len() - 1) as f64 * q).round() as usize]
 }
 
+/// The parameters of vehicle `i` of a fleet: vehicle 0 at home, the others 3 m apart toward East.
+pub fn fleet_params(p: &Params, i: usize) -> Params {
+    let mut q = p.clone();
+    if i > 0 {
+        let s = &p.simulation;
+        let home = Home {
+            lat_deg: s.home_lat_deg,
+            lon_deg: s.home_lon_deg,
+            alt_m: s.home_alt_m,
+        };
+        let (_, lon, _) = home.to_global([0.0, 3.0 * i as f64, 0.0]);
+        q.simulation.home_lon_deg = lon;
+    }
+    q
+}
+
 /// Runs the daemon on already-bound endpoints until `shutdown` resolves; returns a report.
 pub async fn run(
     cfg: DaemonConfig,
     endpoints: Vec<Bound>,
     shutdown: impl Future<Output = ()>,
 ) -> Result<Report, DaemonError> {
+    let n = if cfg.sitl.is_some() {
+        1
+    } else {
+        cfg.vehicles.max(1)
+    };
+    if cfg.identity.sysid as usize + n > 255 {
+        return Err(DaemonError::Fleet(format!(
+            "{n} vehicles from system id {} exceed 254",
+            cfg.identity.sysid
+        )));
+    }
+    let params: Vec<Params> = (0..n).map(|i| fleet_params(&cfg.params, i)).collect();
     let (req_tx, req_rx) = std::sync::mpsc::channel();
     let (ev_tx, mut ev_rx) = mpsc::unbounded_channel();
     let stop = Arc::new(AtomicBool::new(false));
@@ -115,7 +150,7 @@ pub async fn run(
     let builder = std::thread::Builder::new().name("physics".into());
     let (physics, status_rx) = match cfg.sitl {
         None => {
-            let (stepper, status_rx) = Stepper::new(cfg.params.clone(), cfg.pacing, req_rx, ev_tx);
+            let (stepper, status_rx) = Stepper::new(params.clone(), cfg.pacing, req_rx, ev_tx);
             let h = builder.spawn(move || {
                 stepper.run(|| stop2.load(Ordering::Relaxed));
                 None
@@ -124,12 +159,8 @@ pub async fn run(
         }
         Some(setup) => {
             drop(ev_tx);
-            let ls = Lockstep::new(
-                Vehicle::new(cfg.params.clone()),
-                setup.map,
-                setup.step,
-                setup.no_time_sync,
-            );
+            let vehicle = Vehicle::new(cfg.params.clone());
+            let ls = Lockstep::new(vehicle, setup.map, setup.step, setup.no_time_sync);
             let (tx, status_rx) = watch::channel(server::initial_status(&ls));
             let sock = setup.socket;
             let h = builder.spawn(move || {
@@ -142,16 +173,29 @@ pub async fn run(
     };
     let physics = physics.map_err(|e| DaemonError::Thread(e.to_string()))?;
 
-    let mut proto = Protocol::new(cfg.identity, cfg.params.clone(), req_tx, status_rx);
-    if let Some(items) = cfg.mission {
-        let n = proto
-            .preload_mission(items)
-            .map_err(|e| DaemonError::Mission(e.to_string()))?;
-        tracing::info!("mission preloaded: {n} items");
+    let mut protos: Vec<Protocol> = params
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let id = Identity {
+                sysid: cfg.identity.sysid + i as u8,
+                ..cfg.identity
+            };
+            Protocol::new(id, p.clone(), i, req_tx.clone(), status_rx.clone())
+        })
+        .collect();
+    drop(req_tx);
+    if let Some(items) = &cfg.mission {
+        for proto in protos.iter_mut() {
+            let k = proto
+                .preload_mission(items.clone())
+                .map_err(|e| DaemonError::Mission(e.to_string()))?;
+            tracing::debug!("mission preloaded on system {}: {k} items", proto.id.sysid);
+        }
     }
 
     let (in_tx, mut in_rx) = mpsc::channel(4096);
-    let (out_tx, _) = broadcast::channel(4096);
+    let (out_tx, _) = broadcast::channel(4096 * n.min(16));
     let (sd_tx, sd_rx) = watch::channel(false);
     let stats = Arc::new(LinkStats::default());
     let wiring = Wiring {
@@ -170,25 +214,50 @@ pub async fn run(
     }
     drop(wiring);
 
+    let base_sysid = cfg.identity.sysid;
     let start = Instant::now();
     let mut last_report = Instant::now();
     tokio::pin!(shutdown);
     loop {
+        let due = protos
+            .iter()
+            .map(Protocol::next_due)
+            .min()
+            .unwrap_or_else(Instant::now);
         tokio::select! {
             _ = &mut shutdown => break,
-            Some(inc) = in_rx.recv() => proto.handle(inc).await,
-            Some(ev) = ev_rx.recv() => proto.on_event(ev),
-            _ = tokio::time::sleep_until(proto.next_due().into()) => {
-                proto.tick(Instant::now());
+            Some(inc) = in_rx.recv() => {
+                // Route by target system: one vehicle, or all for broadcasts and heartbeats.
+                let target = inc.msg.target_system_id().unwrap_or(0);
+                if target == 0 {
+                    for p in protos.iter_mut() {
+                        p.handle(inc.clone()).await;
+                    }
+                } else if let Some(p) = (target as usize).checked_sub(base_sysid as usize).and_then(|i| protos.get_mut(i)) {
+                    p.handle(inc).await;
+                }
+            }
+            Some((i, ev)) = ev_rx.recv() => {
+                if let Some(p) = protos.get_mut(i) {
+                    p.on_event(ev);
+                }
+            }
+            _ = tokio::time::sleep_until(due.into()) => {
+                let now = Instant::now();
+                for p in protos.iter_mut() {
+                    p.tick(now);
+                }
                 if last_report.elapsed() >= Duration::from_secs(10) {
                     last_report = Instant::now();
-                    let s = proto.status();
-                    tracing::info!("t = {:.1} s, real-time factor {:.3}, mode {}, armed {}", s.snap.t, s.realtime_factor, s.mode.name(), s.armed);
+                    let s = protos[0].status();
+                    tracing::info!("t = {:.1} s, real-time factor {:.3}, {} vehicle(s); system {}: mode {}, armed {}", s.snap.t, s.realtime_factor, n, base_sysid, s.mode.name(), s.armed);
                 }
             }
         }
-        for f in proto.take_frames() {
-            let _ = out_tx.send(Arc::new(f));
+        for p in protos.iter_mut() {
+            for f in p.take_frames() {
+                let _ = out_tx.send(Arc::new(f));
+            }
         }
     }
     // Shutdown: stop the physics, let transports send what is queued, then stop them.
@@ -197,17 +266,22 @@ pub async fn run(
         .await
         .ok()
         .flatten();
-    while let Ok(ev) = ev_rx.try_recv() {
-        proto.on_event(ev);
+    while let Ok((i, ev)) = ev_rx.try_recv() {
+        if let Some(p) = protos.get_mut(i) {
+            p.on_event(ev);
+        }
     }
-    for f in proto.take_frames() {
-        let _ = out_tx.send(Arc::new(f));
+    for p in protos.iter_mut() {
+        for f in p.take_frames() {
+            let _ = out_tx.send(Arc::new(f));
+        }
     }
     tokio::time::sleep(Duration::from_millis(50)).await;
     let _ = sd_tx.send(true);
     for t in tasks {
         let _ = tokio::time::timeout(Duration::from_secs(2), t).await;
     }
+    let proto = &mut protos[0];
     let wall = start.elapsed().as_secs_f64();
     let s = proto.status();
     let ld = |a: &std::sync::atomic::AtomicU64| a.load(Ordering::Relaxed);

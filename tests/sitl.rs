@@ -48,6 +48,7 @@ impl Physics {
                         step: StepSize::FrameRate,
                         no_time_sync: false,
                     }),
+                    vehicles: 1,
                 };
                 daemon::run(cfg, vec![tcp], async move {
                     let _ = stop_rx.await;

@@ -129,6 +129,7 @@ fn live(secs: f64) -> Result<serde_json::Value> {
                 pacing: Pacing::Speedup(1.0),
                 mission: None,
                 sitl: None,
+                vehicles: 1,
             };
             Ok(daemon::run(cfg, vec![tcp], async move {
                 let _ = stop_rx.await;

@@ -36,6 +36,10 @@ pub struct RunArgs {
     /// Preload a mission: a QGroundControl .plan or a `QGC WPL 110` waypoint file.
     #[arg(long, value_name = "FILE")]
     pub mission: Option<PathBuf>,
+    /// Vehicles in this daemon (system ids from --sysid / instance+1 upward, homes 3 m apart
+    /// toward East), all on the same endpoints.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=250))]
+    pub vehicles: u16,
     /// Be the physics engine of ArduPilot SITL (`ardupilot`: the JSON backend, CoaxCopter frame).
     #[arg(long, value_name = "KIND")]
     pub sitl: Option<String>,
@@ -186,12 +190,16 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     } else {
         None
     };
+    if sitl.is_some() && args.vehicles != 1 {
+        bail!("--vehicles: SITL pairing flies one vehicle per coaxsim (use --instance for more)");
+    }
     let cfg = DaemonConfig {
         params,
         identity,
         pacing,
         mission,
         sitl,
+        vehicles: args.vehicles as usize,
     };
     let report = daemon::run(cfg, bound, shutdown_signal()).await?;
     tracing::info!(

@@ -18,7 +18,7 @@ use crate::model::params::{find_spec, SPECS};
 use crate::model::Params;
 use crate::sim::flight::{FlightEvent, ManualInput, Refusal};
 use crate::sim::geo::Home;
-use crate::sim::stepper::{Request, Status};
+use crate::sim::stepper::{Addressed, Fleet, Request, Status};
 
 /// Parameters that cannot change while the daemon runs.
 const READ_ONLY: &[&str] = &["SIM_DT", "SIM_HOME_LAT", "SIM_HOME_LON", "SIM_HOME_ALT"];
@@ -42,8 +42,9 @@ pub struct Protocol {
     /// Parameters in force (mirrors the physics thread's).
     pub params: Params,
     home: Home,
-    requests: Sender<Request>,
-    status: watch::Receiver<Status>,
+    index: usize,
+    requests: Sender<Addressed>,
+    status: watch::Receiver<Fleet>,
     streams: Vec<Stream>,
     /// The mission.
     pub mission: MissionStore,
@@ -75,8 +76,9 @@ impl Protocol {
     pub fn new(
         id: Identity,
         params: Params,
-        requests: Sender<Request>,
-        status: watch::Receiver<Status>,
+        index: usize,
+        requests: Sender<Addressed>,
+        status: watch::Receiver<Fleet>,
     ) -> Self {
         let now = Instant::now();
         let streams = STREAMS
@@ -104,6 +106,7 @@ impl Protocol {
             seq: 0,
             params,
             home,
+            index,
             requests,
             status,
             streams,
@@ -123,7 +126,7 @@ impl Protocol {
 
     /// The latest status from the physics thread.
     pub fn status(&self) -> Status {
-        *self.status.borrow()
+        self.status.borrow()[self.index]
     }
 
     /// Queues a message for sending.
@@ -149,7 +152,7 @@ impl Protocol {
         make: impl FnOnce(oneshot::Sender<Result<(), Refusal>>) -> Request,
     ) -> MavResult {
         let (tx, rx) = oneshot::channel();
-        if self.requests.send(make(tx)).is_err() {
+        if self.requests.send((self.index, make(tx))).is_err() {
             return MavResult::MAV_RESULT_FAILED;
         }
         match tokio::time::timeout(Duration::from_secs(2), rx).await {
@@ -160,7 +163,7 @@ impl Protocol {
 
     /// Sends a request that needs no answer.
     pub fn tell(&self, r: Request) {
-        let _ = self.requests.send(r);
+        let _ = self.requests.send((self.index, r));
     }
 
     /// Builds the messages of stream `id` now.

@@ -6,6 +6,9 @@
 //! Simulated time advances only here, in steps of dt; wall-clock pacing is a policy ([`Pacing`]).
 
 use std::sync::mpsc::{Receiver, TryRecvError};
+use std::sync::Arc;
+
+use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
 use tokio::sync::{mpsc::UnboundedSender, oneshot, watch};
@@ -83,50 +86,37 @@ pub struct Status {
     pub finite: bool,
 }
 
-/// The vehicle, its flight logic and the pacing.
-pub struct Stepper {
-    vehicle: Vehicle,
-    flight: Flight,
-    pacing: Pacing,
-    requests: Receiver<Request>,
-    status: watch::Sender<Status>,
-    events: UnboundedSender<FlightEvent>,
-    rtf: f64,
-    overruns: u64,
+/// The statuses of every vehicle, published together.
+pub type Fleet = Arc<Vec<Status>>;
+
+/// A request to vehicle `usize` of the fleet.
+pub type Addressed = (usize, Request);
+
+/// One simulated vehicle: the airframe and its flight logic.
+#[derive(Debug, Clone)]
+pub struct Craft {
+    /// The airframe.
+    pub vehicle: Vehicle,
+    /// Its flight logic.
+    pub flight: Flight,
 }
 
-/// Builds the 6-DOF controller for `p` from its poles (block design).
-pub fn controller_for(p: &Params) -> Controller6 {
-    let k =
-        resolve(&GainSpec::Computed, p).unwrap_or_else(|_| crate::control::gains::thesis_matlab());
-    Controller6::new(k, p)
-}
+impl Craft {
+    /// A craft at rest at its home.
+    pub fn new(params: Params) -> Craft {
+        Craft {
+            flight: Flight::new(controller_for(&params)),
+            vehicle: Vehicle::new(params),
+        }
+    }
 
-impl Stepper {
-    /// A stepper flying `params`' vehicle from rest at home, disarmed, in STABILIZE.
-    pub fn new(
-        params: Params,
-        pacing: Pacing,
-        requests: Receiver<Request>,
-        events: UnboundedSender<FlightEvent>,
-    ) -> (Stepper, watch::Receiver<Status>) {
-        let flight = Flight::new(controller_for(&params));
-        let vehicle = Vehicle::new(params);
-        let status0 = status_of(&vehicle, &flight, 0.0, 0);
-        let (tx, rx) = watch::channel(status0);
-        (
-            Stepper {
-                vehicle,
-                flight,
-                pacing,
-                requests,
-                status: tx,
-                events,
-                rtf: 0.0,
-                overruns: 0,
-            },
-            rx,
-        )
+    fn step(&mut self) {
+        let dt = self.vehicle.dt();
+        if !self.vehicle.is_finite() {
+            return; // a numerical fault freezes this craft; the others fly on
+        }
+        let cmd = self.flight.step(&self.vehicle, dt);
+        self.vehicle.step(&cmd, &Disturbance::default());
     }
 
     fn handle(&mut self, r: Request) {
@@ -159,42 +149,112 @@ impl Stepper {
             }
         }
     }
+}
+
+/// The fleet, its pacing and its channels.
+pub struct Stepper {
+    crafts: Vec<Craft>,
+    pacing: Pacing,
+    requests: Receiver<Addressed>,
+    status: watch::Sender<Fleet>,
+    events: UnboundedSender<(usize, FlightEvent)>,
+    rtf: f64,
+    overruns: u64,
+    steps: u64,
+    publish_every: u64,
+}
+
+/// Builds the 6-DOF controller for `p` from its poles (block design).
+pub fn controller_for(p: &Params) -> Controller6 {
+    let k =
+        resolve(&GainSpec::Computed, p).unwrap_or_else(|_| crate::control::gains::thesis_matlab());
+    Controller6::new(k, p)
+}
+
+/// Fleets at least this large step their vehicles in parallel (rayon), each vehicle independent,
+/// so the result does not depend on the thread count.
+pub const PARALLEL_FROM: usize = 16;
+
+impl Stepper {
+    /// A stepper flying one vehicle per parameter set, each from rest at its home, disarmed,
+    /// in STABILIZE. All share `dt` (the first vehicle's).
+    pub fn new(
+        params: Vec<Params>,
+        pacing: Pacing,
+        requests: Receiver<Addressed>,
+        events: UnboundedSender<(usize, FlightEvent)>,
+    ) -> (Stepper, watch::Receiver<Fleet>) {
+        let crafts: Vec<Craft> = params.into_iter().map(Craft::new).collect();
+        let fleet: Vec<Status> = crafts
+            .iter()
+            .map(|c| status_of(&c.vehicle, &c.flight, 0.0, 0))
+            .collect();
+        let (tx, rx) = watch::channel(Arc::new(fleet));
+        // Telemetry needs at most a few hundred Hz per vehicle: large fleets publish less often.
+        let publish_every = (crafts.len() as u64 / 8).clamp(1, 5);
+        (
+            Stepper {
+                crafts,
+                pacing,
+                requests,
+                status: tx,
+                events,
+                rtf: 0.0,
+                overruns: 0,
+                steps: 0,
+                publish_every,
+            },
+            rx,
+        )
+    }
 
     fn step_once(&mut self) {
-        let dt = self.vehicle.dt();
-        let cmd = self.flight.step(&self.vehicle, dt);
-        self.vehicle.step(&cmd, &Disturbance::default());
-        for e in self.flight.events.drain(..) {
-            let _ = self.events.send(e);
+        if self.crafts.len() >= PARALLEL_FROM {
+            self.crafts.par_iter_mut().for_each(Craft::step);
+        } else {
+            self.crafts.iter_mut().for_each(Craft::step);
+        }
+        self.steps += 1;
+        for (i, c) in self.crafts.iter_mut().enumerate() {
+            for e in c.flight.events.drain(..) {
+                let _ = self.events.send((i, e));
+            }
         }
     }
 
     fn publish(&self) {
-        let mut s = status_of(&self.vehicle, &self.flight, self.rtf, self.overruns);
-        s.finite = self.vehicle.is_finite();
-        let _ = self.status.send(s);
+        let fleet: Vec<Status> = self
+            .crafts
+            .iter()
+            .map(|c| {
+                let mut s = status_of(&c.vehicle, &c.flight, self.rtf, self.overruns);
+                s.finite = c.vehicle.is_finite();
+                s
+            })
+            .collect();
+        let _ = self.status.send(Arc::new(fleet));
     }
 
     /// Runs until `stop` returns true (checked between batches) or every receiver is gone.
-    pub fn run(mut self, stop: impl Fn() -> bool) -> Status {
-        let dt = self.vehicle.dt();
+    pub fn run(mut self, stop: impl Fn() -> bool) {
+        let dt = self.crafts.first().map(|c| c.vehicle.dt()).unwrap_or(1e-3);
         let period = |speed: f64| Duration::from_secs_f64(dt / speed);
         let mut base = Instant::now();
-        let mut base_steps = self.vehicle.steps;
-        let mut window = (Instant::now(), self.vehicle.time_s);
+        let mut base_steps = self.steps;
+        let mut window = (Instant::now(), self.steps);
         while !stop() {
             loop {
                 match self.requests.try_recv() {
-                    Ok(r) => self.handle(r),
+                    Ok((i, r)) => {
+                        if let Some(c) = self.crafts.get_mut(i) {
+                            c.handle(r);
+                        }
+                    }
                     Err(TryRecvError::Empty) => break,
-                    Err(TryRecvError::Disconnected) => return *self.status.borrow(),
+                    Err(TryRecvError::Disconnected) => return,
                 }
             }
-            if !self.vehicle.is_finite() {
-                self.publish();
-                std::thread::sleep(Duration::from_millis(20));
-                continue;
-            }
+            let mut published = false;
             match self.pacing {
                 Pacing::Fast => {
                     for _ in 0..1000 {
@@ -204,39 +264,44 @@ impl Stepper {
                 Pacing::Speedup(speed) => {
                     let due = base_steps + (base.elapsed().as_secs_f64() * speed / dt) as u64;
                     let mut n = 0;
-                    while self.vehicle.steps < due && n < 500 {
+                    while self.steps < due && n < 500 {
                         self.step_once();
                         n += 1;
+                        if self.steps % self.publish_every == 0 {
+                            self.publish();
+                            published = true;
+                        }
                     }
-                    let behind = due.saturating_sub(self.vehicle.steps) as f64 * dt / speed;
+                    let behind = due.saturating_sub(self.steps) as f64 * dt / speed;
                     if behind > 0.5 {
                         // Too far behind to catch up: forgive the debt and re-base the deadlines.
                         self.overruns += 1;
                         base = Instant::now();
-                        base_steps = self.vehicle.steps;
+                        base_steps = self.steps;
                     }
                 }
             }
             let (t0, s0) = window;
             let wall = t0.elapsed().as_secs_f64();
             if wall >= 1.0 {
-                self.rtf = (self.vehicle.time_s - s0) / wall;
-                window = (Instant::now(), self.vehicle.time_s);
+                self.rtf = (self.steps - s0) as f64 * dt / wall;
+                window = (Instant::now(), self.steps);
             }
-            self.publish();
+            if !published || self.pacing == Pacing::Fast {
+                self.publish();
+            }
             if self.status.is_closed() {
                 break;
             }
             if let Pacing::Speedup(speed) = self.pacing {
-                let next =
-                    base + period(speed).mul_f64((self.vehicle.steps + 1 - base_steps) as f64);
+                let next = base + period(speed).mul_f64((self.steps + 1 - base_steps) as f64);
                 let now = Instant::now();
                 if next > now {
                     std::thread::sleep(next - now);
                 }
             }
         }
-        *self.status.borrow()
+        self.publish();
     }
 }
 

@@ -9,7 +9,7 @@ use tokio::sync::watch;
 
 use super::lockstep::{Lockstep, LockstepStats};
 use crate::sim::flight::Refusal;
-use crate::sim::stepper::{Request, Status};
+use crate::sim::stepper::{Addressed, Fleet, Request, Status};
 use crate::sim::{MissionState, Mode, Plant};
 
 fn status_of(ls: &Lockstep) -> Status {
@@ -30,8 +30,8 @@ fn status_of(ls: &Lockstep) -> Status {
 }
 
 /// The initial status to publish.
-pub fn initial_status(ls: &Lockstep) -> Status {
-    status_of(ls)
+pub fn initial_status(ls: &Lockstep) -> Fleet {
+    std::sync::Arc::new(vec![status_of(ls)])
 }
 
 /// Serves SITL until `stop` returns true. Requests from MAVLink are refused (ArduPilot flies the
@@ -39,8 +39,8 @@ pub fn initial_status(ls: &Lockstep) -> Status {
 pub fn serve(
     sock: UdpSocket,
     mut ls: Lockstep,
-    requests: Receiver<Request>,
-    status: watch::Sender<Status>,
+    requests: Receiver<Addressed>,
+    status: watch::Sender<Fleet>,
     stop: impl Fn() -> bool,
 ) -> LockstepStats {
     let _ = sock.set_read_timeout(Some(Duration::from_millis(100)));
@@ -48,7 +48,7 @@ pub fn serve(
     while !stop() {
         loop {
             match requests.try_recv() {
-                Ok(r) => refuse(r, &mut ls),
+                Ok((_, r)) => refuse(r, &mut ls),
                 Err(TryRecvError::Empty) => break,
                 Err(TryRecvError::Disconnected) => return ls.stats,
             }
@@ -72,7 +72,7 @@ pub fn serve(
         if let Some(reply) = ls.handle(&newest) {
             let _ = sock.send_to(reply.as_bytes(), src);
         }
-        let _ = status.send(status_of(&ls));
+        let _ = status.send(std::sync::Arc::new(vec![status_of(&ls)]));
     }
     ls.stats
 }

@@ -35,6 +35,16 @@ impl Daemon {
         autopilot: AutopilotKind,
         mission: Option<Vec<MISSION_ITEM_INT_DATA>>,
     ) -> Daemon {
+        Daemon::start_fleet(speedup, autopilot, mission, 1)
+    }
+
+    /// Starts a daemon flying `vehicles` vehicles (system ids 1..).
+    pub fn start_fleet(
+        speedup: f64,
+        autopilot: AutopilotKind,
+        mission: Option<Vec<MISSION_ITEM_INT_DATA>>,
+        vehicles: usize,
+    ) -> Daemon {
         let (addr_tx, addr_rx) = std::sync::mpsc::channel();
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
         let thread = std::thread::spawn(move || {
@@ -63,6 +73,7 @@ impl Daemon {
                     pacing: Pacing::Speedup(speedup),
                     mission,
                     sitl: None,
+                    vehicles,
                 };
                 daemon::run(cfg, vec![tcp, udp], async move {
                     let _ = stop_rx.await;
@@ -180,6 +191,11 @@ impl Client {
 
     /// Sends COMMAND_LONG and waits for its ACK.
     pub fn command(&self, command: MavCmd, p: [f32; 7]) -> Option<MavResult> {
+        self.command_to(1, command, p)
+    }
+
+    /// Sends COMMAND_LONG to system `sys` and waits for its ACK from that system.
+    pub fn command_to(&self, sys: u8, command: MavCmd, p: [f32; 7]) -> Option<MavResult> {
         self.send(&MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
             param1: p[0],
             param2: p[1],
@@ -189,12 +205,14 @@ impl Client {
             param6: p[5],
             param7: p[6],
             command,
-            target_system: 1,
+            target_system: sys,
             target_component: 1,
             confirmation: 0,
         }));
-        self.wait(Duration::from_secs(3), |_, m| match m {
-            MavMessage::COMMAND_ACK(a) if a.command == command => Some(a.result),
+        self.wait(Duration::from_secs(3), |h, m| match m {
+            MavMessage::COMMAND_ACK(a) if a.command == command && h.system_id == sys as u32 => {
+                Some(a.result)
+            }
             _ => None,
         })
     }
