@@ -29,6 +29,9 @@ pub struct BenchArgs {
     /// Print one JSON line only.
     #[arg(long)]
     pub json: bool,
+    /// Skip the fleet search (max real-time vehicles) and the memory figures.
+    #[arg(long)]
+    pub skip_fleet: bool,
 }
 
 fn step_ns() -> (f64, f64) {
@@ -109,6 +112,12 @@ fn pct(v: &mut [u32], q: f64) -> f64 {
 
 /// Runs the daemon on loopback for `secs` and measures it from a client.
 fn live(secs: f64) -> Result<serde_json::Value> {
+    live_fleet(secs, 1).map(|(v, _)| v)
+}
+
+/// Runs a daemon with `vehicles` vehicles on loopback for `secs`, a client connected and
+/// draining all telemetry; returns the figures and the daemon's report.
+fn live_fleet(secs: f64, vehicles: usize) -> Result<(serde_json::Value, daemon::Report)> {
     let (addr_tx, addr_rx) = std::sync::mpsc::channel();
     let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
     let server = std::thread::spawn(move || -> Result<daemon::Report> {
@@ -129,7 +138,7 @@ fn live(secs: f64) -> Result<serde_json::Value> {
                 pacing: Pacing::Speedup(1.0),
                 mission: None,
                 sitl: None,
-                vehicles: 1,
+                vehicles,
             };
             Ok(daemon::run(cfg, vec![tcp], async move {
                 let _ = stop_rx.await;
@@ -201,7 +210,7 @@ fn live(secs: f64) -> Result<serde_json::Value> {
     let report = server
         .join()
         .map_err(|_| anyhow::anyhow!("daemon thread panicked"))??;
-    Ok(json!({
+    let fig = json!({
         "daemon_realtime_factor": report.realtime_factor,
         "daemon_overruns": report.overruns,
         "telemetry_lateness_p50_ms": report.telemetry_lateness_p50_ms,
@@ -212,6 +221,82 @@ fn live(secs: f64) -> Result<serde_json::Value> {
         "command_ack_p50_ms": pct(&mut ack_us, 0.5),
         "command_ack_p99_ms": pct(&mut ack_us, 0.99),
         "command_samples": ack_us.len(),
+    });
+    Ok((fig, report))
+}
+
+/// Physics-only fleet throughput: ns per vehicle-step for 1000 hovering vehicles stepped as the
+/// daemon does (in parallel on all cores).
+fn fleet_ns_per_vehicle_step() -> f64 {
+    use coaxsim::sim::stepper::Craft;
+    use rayon::prelude::*;
+    let mut fleet: Vec<Craft> = (0..1000).map(|_| Craft::new(Params::default())).collect();
+    for c in fleet.iter_mut() {
+        c.vehicle.state.p_n.z = -5.0;
+        c.vehicle.landed = false;
+        let _ = c.flight.arm(true, false, &c.vehicle);
+        let _ = c.flight.set_mode(coaxsim::sim::Mode::Loiter, &c.vehicle);
+    }
+    let steps = 500;
+    let t = Instant::now();
+    for _ in 0..steps {
+        fleet.par_iter_mut().for_each(Craft::step);
+    }
+    black_box(&fleet);
+    t.elapsed().as_nanos() as f64 / (steps * fleet.len()) as f64
+}
+
+/// Whether a fleet of `n` holds real time (1 kHz physics, default telemetry to a client).
+fn holds_real_time(n: usize) -> Result<bool> {
+    let (_, r) = live_fleet(3.0, n)?;
+    Ok(r.overruns == 0 && r.realtime_factor > 0.97)
+}
+
+/// The largest fleet (≤ 250, the system ids one endpoint can carry) that holds real time.
+fn max_realtime_vehicles() -> Result<usize> {
+    let mut lo = 1;
+    let mut hi = 250;
+    if holds_real_time(hi)? {
+        return Ok(hi);
+    }
+    while hi - lo > (lo / 10).max(1) {
+        let mid = (lo + hi) / 2;
+        if holds_real_time(mid)? {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(lo)
+}
+
+/// Resident memory of a `coaxsim run --vehicles n` process after 2 s, MB (Linux /proc).
+fn rss_mb(n: usize) -> Result<Option<f64>> {
+    let exe = std::env::current_exe()?;
+    let mut child = std::process::Command::new(exe)
+        .args([
+            "run",
+            "--no-default-endpoints",
+            "--endpoint",
+            "udpin:127.0.0.1:0",
+            "--vehicles",
+            &n.to_string(),
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()?;
+    std::thread::sleep(Duration::from_secs(2));
+    let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).ok();
+    let _ = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status();
+    let _ = child.wait();
+    Ok(status.and_then(|s| {
+        s.lines()
+            .find(|l| l.starts_with("VmRSS:"))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|kb| kb.parse::<f64>().ok())
+            .map(|kb| kb / 1024.0)
     }))
 }
 
@@ -230,6 +315,16 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
     out.as_object_mut()
         .expect("object")
         .extend(live.as_object().expect("object").clone());
+    let per = fleet_ns_per_vehicle_step();
+    out["fleet_ns_per_vehicle_step"] = json!(per);
+    out["physics_vehicles_at_1khz"] = json!((1e6 / per).floor());
+    if !args.skip_fleet {
+        let n = max_realtime_vehicles()?;
+        out["max_realtime_vehicles"] = json!(n);
+        out["rss_mb_one_vehicle"] = json!(rss_mb(1)?);
+        out["rss_mb_n_vehicles"] = json!(rss_mb(n)?);
+        out["rss_n_vehicles"] = json!(n);
+    }
     if args.json {
         println!("{out}");
     } else {

@@ -110,7 +110,8 @@ impl Craft {
         }
     }
 
-    fn step(&mut self) {
+    /// One physics step of the flight logic and the airframe.
+    pub fn step(&mut self) {
         let dt = self.vehicle.dt();
         if !self.vehicle.is_finite() {
             return; // a numerical fault freezes this craft; the others fly on
