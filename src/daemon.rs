@@ -20,6 +20,7 @@ use crate::link::modes::Identity;
 use crate::link::protocol::Protocol;
 use crate::link::transport::{self, LinkStats, Wiring};
 use crate::model::{Params, Vehicle};
+use crate::record::tlog::{now_us, TlogWriter};
 use crate::sim::geo::Home;
 use crate::sim::stepper::{Pacing, Stepper};
 use crate::sitl::{server, ChannelMap, Lockstep, LockstepStats, StepSize};
@@ -37,6 +38,14 @@ pub enum DaemonError {
     /// The fleet does not fit.
     #[error("fleet: {0}")]
     Fleet(String),
+    /// The record file could not be created.
+    #[error("record {path}: {source}")]
+    Record {
+        /// File.
+        path: String,
+        /// OS error.
+        source: std::io::Error,
+    },
 }
 
 /// ArduPilot SITL drives the physics instead of the internal stepper.
@@ -67,6 +76,8 @@ pub struct DaemonConfig {
     pub sitl: Option<SitlSetup>,
     /// Vehicles in the fleet (system ids `identity.sysid` onward; 1 with SITL).
     pub vehicles: usize,
+    /// Record every sent and received frame to this `.tlog`.
+    pub record: Option<std::path::PathBuf>,
 }
 
 /// What happened, reported at shutdown.
@@ -109,6 +120,16 @@ pub fn quantile(v: &mut [u32], q: f64) -> u32 {
     v[((v.len() - 1) as f64 * q).round() as usize]
 }
 
+/// Appends a frame to the tlog, if recording; a write error stops recording (and says so).
+fn record(tlog: &mut Option<TlogWriter>, frame: &[u8]) {
+    if let Some(t) = tlog.as_mut() {
+        if let Err(e) = t.write(now_us(), frame) {
+            tracing::error!("tlog: {e}; recording stopped");
+            *tlog = None;
+        }
+    }
+}
+
 /// The parameters of vehicle `i` of a fleet: vehicle 0 at home, the others 3 m apart toward East.
 pub fn fleet_params(p: &Params, i: usize) -> Params {
     let mut q = p.clone();
@@ -143,6 +164,15 @@ pub async fn run(
         )));
     }
     let params: Vec<Params> = (0..n).map(|i| fleet_params(&cfg.params, i)).collect();
+    let mut tlog = match &cfg.record {
+        None => None,
+        Some(path) => Some(
+            TlogWriter::create(path).map_err(|source| DaemonError::Record {
+                path: path.display().to_string(),
+                source,
+            })?,
+        ),
+    };
     let (req_tx, req_rx) = std::sync::mpsc::channel();
     let (ev_tx, mut ev_rx) = mpsc::unbounded_channel();
     let stop = Arc::new(AtomicBool::new(false));
@@ -227,6 +257,7 @@ pub async fn run(
         tokio::select! {
             _ = &mut shutdown => break,
             Some(inc) = in_rx.recv() => {
+                record(&mut tlog, &inc.raw);
                 // Route by target system: one vehicle, or all for broadcasts and heartbeats.
                 let target = inc.msg.target_system_id().unwrap_or(0);
                 if target == 0 {
@@ -247,6 +278,12 @@ pub async fn run(
                 for p in protos.iter_mut() {
                     p.tick(now);
                 }
+                if let Some(t) = tlog.as_mut() {
+                    if let Err(e) = t.maybe_flush() {
+                        tracing::error!("tlog: {e}; recording stopped");
+                        tlog = None;
+                    }
+                }
                 if last_report.elapsed() >= Duration::from_secs(10) {
                     last_report = Instant::now();
                     let s = protos[0].status();
@@ -256,6 +293,7 @@ pub async fn run(
         }
         for p in protos.iter_mut() {
             for f in p.take_frames() {
+                record(&mut tlog, &f);
                 let _ = out_tx.send(Arc::new(f));
             }
         }
@@ -273,7 +311,13 @@ pub async fn run(
     }
     for p in protos.iter_mut() {
         for f in p.take_frames() {
+            record(&mut tlog, &f);
             let _ = out_tx.send(Arc::new(f));
+        }
+    }
+    if let Some(t) = tlog.as_mut() {
+        if let Err(e) = t.finish() {
+            tracing::error!("tlog: {e}");
         }
     }
     tokio::time::sleep(Duration::from_millis(50)).await;

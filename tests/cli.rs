@@ -214,3 +214,97 @@ fn run_sitl_mode_answers_servo_packets_on_its_port() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("\"sitl\":{\"packets\":"));
 }
+
+fn start_recording(port: u16, tlog: &std::path::Path) -> std::process::Child {
+    coaxsim()
+        .args([
+            "run",
+            "--no-default-endpoints",
+            "--endpoint",
+            &format!("tcpin:127.0.0.1:{port}"),
+            "--record",
+        ])
+        .arg(tlog)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
+fn connect(port: u16) -> mavlink::Connection<mavlink::dialects::ardupilotmega::MavMessage> {
+    for _ in 0..100 {
+        if let Ok(c) = mavlink::connect(&format!("tcpout:127.0.0.1:{port}")) {
+            return c;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    panic!("daemon not listening on {port}");
+}
+
+#[test]
+fn tlog_record_survives_sigterm_and_sigkill() {
+    use coaxsim::link::codec::decode_frame;
+    use coaxsim::record::tlog::read;
+    use mavlink::dialects::ardupilotmega::*;
+    use mavlink::MavConnection;
+    let dir = std::env::temp_dir().join(format!("coaxsim-tlog-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for signal in ["-TERM", "-KILL"] {
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .port();
+        let path = dir.join(format!("rec{signal}.tlog"));
+        let mut child = start_recording(port, &path);
+        let conn = connect(port);
+        let h = mavlink::MavHeader {
+            system_id: 255,
+            component_id: 190,
+            sequence: 0,
+        };
+        conn.send(
+            &h,
+            &MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+                param1: 5.0,
+                param2: 0.0,
+                param3: 0.0,
+                param4: 0.0,
+                param5: 0.0,
+                param6: 0.0,
+                param7: 0.0,
+                command: MavCmd::MAV_CMD_DO_SET_MODE,
+                target_system: 1,
+                target_component: 1,
+                confirmation: 0,
+            }),
+        )
+        .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        std::process::Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .unwrap();
+        let _ = child.wait();
+        let records = read(&std::fs::read(&path).unwrap());
+        assert!(records.len() > 20, "{signal}: {} records", records.len());
+        let msgs: Vec<MavMessage> = records
+            .iter()
+            .filter_map(|(_, f)| decode_frame(f).map(|(_, m)| m))
+            .collect();
+        assert_eq!(msgs.len(), records.len(), "{signal}: every record decodes");
+        assert!(
+            records.windows(2).all(|w| w[0].0 <= w[1].0),
+            "timestamps in order"
+        );
+        assert!(
+            msgs.iter()
+                .any(|m| matches!(m, MavMessage::COMMAND_LONG(_))),
+            "{signal}: received frame recorded"
+        );
+        if signal == "-TERM" {
+            // SIGTERM loses nothing: the ACK and the last heartbeats are there.
+            assert!(msgs.iter().any(|m| matches!(m, MavMessage::COMMAND_ACK(_))));
+        }
+    }
+}

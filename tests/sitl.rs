@@ -49,6 +49,7 @@ impl Physics {
                         no_time_sync: false,
                     }),
                     vehicles: 1,
+                    record: None,
                 };
                 daemon::run(cfg, vec![tcp], async move {
                     let _ = stop_rx.await;

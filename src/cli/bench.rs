@@ -139,6 +139,7 @@ fn live_fleet(secs: f64, vehicles: usize) -> Result<(serde_json::Value, daemon::
                 mission: None,
                 sitl: None,
                 vehicles,
+                record: None,
             };
             Ok(daemon::run(cfg, vec![tcp], async move {
                 let _ = stop_rx.await;

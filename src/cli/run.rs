@@ -36,6 +36,9 @@ pub struct RunArgs {
     /// Preload a mission: a QGroundControl .plan or a `QGC WPL 110` waypoint file.
     #[arg(long, value_name = "FILE")]
     pub mission: Option<PathBuf>,
+    /// Record every MAVLink frame sent and received to FILE (tlog: 8-byte big-endian µs + frame).
+    #[arg(long, value_name = "FILE.tlog")]
+    pub record: Option<PathBuf>,
     /// Vehicles in this daemon (system ids from --sysid / instance+1 upward, homes 3 m apart
     /// toward East), all on the same endpoints.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=250))]
@@ -200,6 +203,7 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         mission,
         sitl,
         vehicles: args.vehicles as usize,
+        record: args.record.clone(),
     };
     let report = daemon::run(cfg, bound, shutdown_signal()).await?;
     tracing::info!(

@@ -57,7 +57,11 @@ pub struct Protocol {
     /// second, first samples only).
     pub lateness_us: Vec<u32>,
     started: Instant,
+    fault_reported: bool,
 }
+
+/// Streams that carry no vehicle state and keep going after a numerical fault.
+const FAULT_SAFE: &[u32] = &[0, 1, 2, 42, 242, 436];
 
 /// Telemetry lateness samples kept for the report.
 const LATENESS_SAMPLES: usize = 1 << 20;
@@ -116,6 +120,7 @@ impl Protocol {
             commands_acked: 0,
             lateness_us: Vec::new(),
             started: now,
+            fault_reported: false,
         }
     }
 
@@ -179,9 +184,21 @@ impl Protocol {
 
     /// Sends every stream that is due; also runs mission-upload timeouts.
     pub fn tick(&mut self, now: Instant) {
+        let finite = self.status().finite;
+        if !finite && !self.fault_reported {
+            self.fault_reported = true;
+            tracing::error!("system {}: the vehicle state is no longer finite; it is frozen and its state is not sent", self.id.sysid);
+            self.statustext(
+                MavSeverity::MAV_SEVERITY_CRITICAL,
+                "Numerical fault: state not finite, vehicle frozen",
+            );
+        }
         for i in 0..self.streams.len() {
             let st = self.streams[i];
             let Some(iv) = st.interval else { continue };
+            if !finite && !FAULT_SAFE.contains(&st.id) {
+                continue; // never send a non-finite state
+            }
             if now >= st.next {
                 let warm = now.duration_since(self.started) > Duration::from_secs(1);
                 if warm && st.emitted && self.lateness_us.len() < LATENESS_SAMPLES {
@@ -676,6 +693,67 @@ impl Protocol {
             system_id: self.id.sysid as u32,
             component_id: self.id.compid,
             sequence: self.seq,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::link::codec::Decoder;
+    use crate::sim::{MissionState, Mode, Snapshot};
+    use std::sync::Arc;
+
+    #[test]
+    fn a_non_finite_state_is_reported_and_never_sent() {
+        let snap = Snapshot {
+            pos_n: [f64::NAN; 3],
+            euler: [f64::NAN; 3],
+            ..Default::default()
+        };
+        let st = Status {
+            snap,
+            mode: Mode::Loiter,
+            armed: true,
+            mission_seq: 0,
+            mission_len: 0,
+            mission_state: MissionState::NoMission,
+            landing: false,
+            realtime_factor: 1.0,
+            steps: 10,
+            overruns: 0,
+            finite: false,
+        };
+        let (_tx, rx) = watch::channel(Arc::new(vec![st]));
+        let (req, _r) = std::sync::mpsc::channel();
+        let id = Identity {
+            sysid: 1,
+            compid: 1,
+            autopilot: AutopilotKind::ArduPilot,
+        };
+        let mut p = Protocol::new(id, Params::default(), 0, req, rx);
+        p.tick(Instant::now() + Duration::from_secs(2));
+        let mut d = Decoder::new();
+        for f in p.take_frames() {
+            d.push(&f);
+        }
+        let mut ids = Vec::new();
+        let mut critical = false;
+        while let Some((_, m, _)) = d.next_frame() {
+            if let MavMessage::STATUSTEXT(t) = &m {
+                critical |= t.severity == MavSeverity::MAV_SEVERITY_CRITICAL;
+            }
+            if let MavMessage::HEARTBEAT(h) = &m {
+                assert_eq!(h.system_status, MavState::MAV_STATE_CRITICAL);
+            }
+            ids.push(m.message_id());
+        }
+        assert!(critical && ids.contains(&0));
+        for state in [24u32, 30, 31, 32, 33, 74, 105, 141] {
+            assert!(
+                !ids.contains(&state),
+                "message {state} sent with a non-finite state"
+            );
         }
     }
 }

@@ -29,6 +29,8 @@ pub struct Incoming {
     pub msg: MavMessage,
     /// Where it came from.
     pub from: SocketAddr,
+    /// The frame as received (for records).
+    pub raw: Arc<Vec<u8>>,
 }
 
 /// Counters shared by all transports.
@@ -65,9 +67,18 @@ pub struct Wiring {
 }
 
 fn drain(dec: &mut Decoder, from: SocketAddr, w: &Wiring) {
-    while let Some((header, msg, _raw)) = dec.next_frame() {
+    while let Some((header, msg, raw)) = dec.next_frame() {
         w.stats.rx_frames.fetch_add(1, Ordering::Relaxed);
-        if w.inbound.try_send(Incoming { header, msg, from }).is_err() {
+        let raw = Arc::new(raw);
+        if w.inbound
+            .try_send(Incoming {
+                header,
+                msg,
+                from,
+                raw,
+            })
+            .is_err()
+        {
             w.stats.dropped_in.fetch_add(1, Ordering::Relaxed);
         }
     }

@@ -1,4 +1,5 @@
-//! Records: telemetry CSV and PNG plots.
+//! Records: telemetry CSV, MAVLink tlogs and PNG plots.
 
 pub mod csv;
 pub mod plot;
+pub mod tlog;

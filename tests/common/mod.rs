@@ -74,6 +74,7 @@ impl Daemon {
                     mission,
                     sitl: None,
                     vehicles,
+                    record: None,
                 };
                 daemon::run(cfg, vec![tcp, udp], async move {
                     let _ = stop_rx.await;
