@@ -108,3 +108,30 @@ fn lqr_solves_the_riccati_equation() {
         .all(|v| *v > 0.0));
     assert!(closed_loop_eigenvalues(&lin, &k).iter().all(|e| e.re < 0.0));
 }
+
+#[test]
+fn computed_gain_follows_the_design_chosen_in_the_parameters() {
+    use coaxsim::control::gains::resolve;
+    use coaxsim::control::GainSpec;
+    let mut p = Params::default();
+    let poles = resolve(&GainSpec::Computed, &p).unwrap();
+    let lin = linear_model(&p);
+    assert_eq!(
+        poles,
+        block_design(&lin, p.controller.poles_y, p.controller.poles_xtheta).unwrap()
+    );
+    let text =
+        coaxsim::model::params::DEFAULT_TOML.replace("design = \"poles\"", "design = \"lqr\"");
+    p = Params::from_toml(&text).unwrap();
+    let k = resolve(&GainSpec::Computed, &p).unwrap();
+    let (want, sol) = lqr_design(&lin, &p, p.controller.lqr_q, p.controller.lqr_r).unwrap();
+    assert_eq!(k, want);
+    assert!(sol.residual < 1e-9);
+    assert!(closed_loop_eigenvalues(&lin, &k).iter().all(|e| e.re < 0.0));
+    let bad =
+        coaxsim::model::params::DEFAULT_TOML.replace("design = \"poles\"", "design = \"magic\"");
+    assert!(Params::from_toml(&bad)
+        .unwrap_err()
+        .to_string()
+        .contains("design"));
+}

@@ -604,3 +604,44 @@ fn a_port_in_use_is_a_clear_error() {
         );
     });
 }
+
+#[test]
+fn mavlink_ftp_gets_a_quick_nak_and_timesync_an_answer() {
+    let d = Daemon::start(1.0);
+    let c = d.tcp_client();
+    c.vehicle_heartbeat().unwrap();
+    // MAVProxy/QGC open @PARAM/param.pck (OpenFileRO = 4) first.
+    let mut payload = [0u8; 251];
+    payload[0] = 7; // seq
+    payload[3] = 4; // OpenFileRO
+    c.send(&MavMessage::FILE_TRANSFER_PROTOCOL(
+        FILE_TRANSFER_PROTOCOL_DATA {
+            target_network: 0,
+            target_system: 1,
+            target_component: 1,
+            payload,
+        },
+    ));
+    let nak = c
+        .wait(Duration::from_secs(1), |_, m| match m {
+            MavMessage::FILE_TRANSFER_PROTOCOL(f) => Some(f.payload),
+            _ => None,
+        })
+        .expect("FTP answer");
+    assert_eq!(
+        (nak[0], nak[3], nak[5], nak[12]),
+        (8, 129, 4, 10),
+        "NAK FileNotFound for the open"
+    );
+    c.send(&MavMessage::TIMESYNC(TIMESYNC_DATA {
+        tc1: 0,
+        ts1: 12345,
+        target_system: 1,
+        target_component: 1,
+    }));
+    let ts = c.wait(Duration::from_secs(1), |_, m| match m {
+        MavMessage::TIMESYNC(t) if t.tc1 != 0 => Some(t.ts1),
+        _ => None,
+    });
+    assert_eq!(ts, Some(12345));
+}

@@ -236,3 +236,38 @@ fn plot_writes_a_png() {
     assert_eq!(&png[1..4], b"PNG");
     assert!(png.len() > 20_000);
 }
+
+#[test]
+fn a_scenario_flies_a_mission_file_in_auto_and_lands_home() {
+    let sc = scenario("mission_square.toml");
+    let r = rows(&sc);
+    assert!(r.iter().any(|x| x.mode == "AUTO"));
+    let last = r.last().unwrap();
+    assert_eq!(
+        last.mode, "DISARMED",
+        "landed and disarmed at the end of the mission"
+    );
+    assert!(last.snap.landed);
+    assert!(
+        last.snap.pos_n[0].hypot(last.snap.pos_n[1]) < 1.0,
+        "back home: {:?}",
+        last.snap.pos_n
+    );
+    // It did fly the square: 8 m North and 8 m East were both reached (within 1 m).
+    assert!(r
+        .iter()
+        .any(|x| (x.snap.pos_n[0] - 8.0).abs() < 1.0 && (x.snap.pos_n[1] - 8.0).abs() < 1.0));
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/scenarios");
+    let bad =
+        "name = \"m\"\nmodel = \"planar\"\nend_time = 5.0\nmission = \"../missions/square.plan\"\n";
+    let e = Scenario::parse(bad, "m.toml", Some(&dir))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("m.toml:4") && e.contains("6dof"), "{e}");
+    let bad =
+        "name = \"m\"\nmodel = \"6dof\"\nend_time = 5.0\nmission = \"../missions/nope.plan\"\n";
+    let e = Scenario::parse(bad, "m.toml", Some(&dir))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nope.plan"), "{e}");
+}

@@ -156,3 +156,49 @@ fn cli_writes_csv_plot_and_summary_and_shards_merge_back() {
     assert!(!st.status.success());
     assert!(String::from_utf8_lossy(&st.stderr).contains("bad.csv:2"));
 }
+
+#[test]
+fn controllers_can_come_from_a_file() {
+    let dir = std::env::temp_dir().join(format!("coaxsim-sweep-gains-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("gains.txt");
+    std::fs::write(
+        &f,
+        "# two designs\nthesis-printed\nknv:-1.5/-1.6/-1.7/-1.8/-1.9/-2.0  # robust placement\n",
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
+        .args([
+            "sweep",
+            "--durations",
+            "0.3",
+            "--kinds",
+            "torque",
+            "--signs",
+            "plus",
+        ])
+        .arg(format!("--gains=@{}", f.display()))
+        .arg("--out")
+        .arg(dir.join("o"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.join("o/envelope.csv")).unwrap();
+    assert!(
+        csv.contains("\nthesis-printed,torque,1,0.3,")
+            && csv.contains("\nknv:-1.5/-1.6/-1.7/-1.8/-1.9/-2.0,torque,1,0.3,"),
+        "{csv}"
+    );
+    std::fs::write(&f, "thesis-printed\nknv:1/2\n").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
+        .arg("sweep")
+        .arg(format!("--gains=@{}", f.display()))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("gains.txt:2"));
+}

@@ -82,7 +82,7 @@ pub fn run(args: &GainsArgs, p: &Params) -> Result<()> {
                 args.preset
             );
         };
-        if spec == GainSpec::Computed {
+        if spec == GainSpec::Computed && p.controller.design == coaxsim::model::Design::Poles {
             let mut poles: Vec<f64> = p.controller.poles_xtheta.to_vec();
             poles.extend(p.controller.poles_y);
             extra.insert("requested_poles".into(), json!(poles));

@@ -42,7 +42,7 @@ pub fn run_replay(args: &ReplayArgs) -> Result<i32> {
     let start = Instant::now();
     let plant = run(&sc, |r| {
         if io_err.is_none() {
-            if let Err(e) = csv.row(&r.snap, if r.feedback { "feedback" } else { "manual" }) {
+            if let Err(e) = csv.row(&r.snap, r.mode) {
                 io_err = Some(e);
             }
         }

@@ -52,6 +52,9 @@ pub struct RunArgs {
     /// Fixed SITL step, s (default: 1/frame_rate of each packet, clamped to 0.2–10 ms).
     #[arg(long)]
     pub dt: Option<f64>,
+    /// SITL channel map: roll servo, pitch servo, upper motor, lower motor (1-based).
+    #[arg(long, value_delimiter = ',', num_args = 1, default_value = "1,2,5,6")]
+    pub sitl_channels: Vec<usize>,
     /// Reverse the roll servo channel in SITL mode.
     #[arg(long)]
     pub sitl_reverse_roll: bool,
@@ -175,6 +178,14 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
             Some(dt) => bail!("--dt {dt}: expected 1e-5 to 0.02 s"),
         };
         let mut map = ChannelMap::coax(&params);
+        match args.sitl_channels.as_slice() {
+            [r, p, u, l] if [r, p, u, l].iter().all(|c| (1..=32).contains(*c)) => {
+                (map.roll_ch, map.pitch_ch, map.upper_ch, map.lower_ch) = (*r, *p, *u, *l);
+            }
+            other => {
+                bail!("--sitl-channels {other:?}: four channels 1..32 (roll, pitch, upper, lower)")
+            }
+        }
         if args.sitl_reverse_roll {
             map.servo_sign[0] = -1.0;
         }

@@ -35,7 +35,8 @@ pub struct SweepArgs {
     #[arg(long, default_value = "both")]
     pub signs: String,
     /// Controller (repeatable): a preset (thesis-matlab, thesis-printed, computed),
-    /// `knv:P1/P2/P3/P4/P5/P6` (robust placement) or `lqr:Q1/../Q6/R1/R2`.
+    /// `knv:P1/P2/P3/P4/P5/P6` (robust placement), `lqr:Q1/../Q6/R1/R2`, or `@FILE` with one
+    /// such definition per line.
     #[arg(long = "gains", default_value = "thesis-matlab")]
     pub gains: Vec<String>,
     /// Vary a parameter: KEY=V1,V2,… (dotted TOML key or MAVLink name), e.g. vehicle.mass=0.8,0.9,1.0.
@@ -132,7 +133,25 @@ fn series(args: &SweepArgs, base: &Params) -> Result<Vec<Series>> {
         }
     };
     let mut out = Vec::new();
+    let mut names = Vec::new();
     for g in &args.gains {
+        match g.strip_prefix('@') {
+            // A file of controller definitions, one per line (# comments allowed).
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("reading --gains file {path}"))?;
+                for (i, line) in text.lines().enumerate() {
+                    let l = line.split('#').next().unwrap_or("").trim();
+                    if !l.is_empty() {
+                        gain_spec(l).with_context(|| format!("{path}:{}", i + 1))?;
+                        names.push(l.to_string());
+                    }
+                }
+            }
+            None => names.push(g.clone()),
+        }
+    }
+    for g in &names {
         let spec = gain_spec(g)?;
         for (suffix, p) in &variants {
             let gain = resolve(&spec, p).with_context(|| format!("designing `{g}`"))?;

@@ -46,7 +46,8 @@ pub fn thesis_matlab() -> Gain {
 /// A named gain preset or a design rule.
 #[derive(Debug, Clone, PartialEq)]
 pub enum GainSpec {
-    /// Block design from the poles in the parameters (`controller.poles_*`).
+    /// Designed from the parameters: block design at `controller.poles_*`, or LQR with
+    /// `controller.lqr_*` when `controller.design = "lqr"`.
     Computed,
     /// The thesis's rounded K.
     ThesisPrinted,
@@ -203,7 +204,14 @@ pub fn lqr_design(
 pub fn resolve(spec: &GainSpec, p: &Params) -> Result<Gain, PlaceError> {
     let lin = linear_model(p);
     match spec {
-        GainSpec::Computed => block_design(&lin, p.controller.poles_y, p.controller.poles_xtheta),
+        GainSpec::Computed => match p.controller.design {
+            crate::model::Design::Poles => {
+                block_design(&lin, p.controller.poles_y, p.controller.poles_xtheta)
+            }
+            crate::model::Design::Lqr => {
+                lqr_design(&lin, p, p.controller.lqr_q, p.controller.lqr_r).map(|r| r.0)
+            }
+        },
         GainSpec::ThesisPrinted => Ok(thesis_printed()),
         GainSpec::ThesisMatlab => Ok(thesis_matlab()),
         GainSpec::Knv(poles) => knv_design(&lin, poles).map(|r| r.0),

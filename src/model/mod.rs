@@ -13,7 +13,7 @@ pub mod rigid;
 pub mod thrust;
 pub mod vehicle;
 
-pub use params::{ActuatorKind, ParamError, Params};
+pub use params::{ActuatorKind, Design, ParamError, Params};
 pub use planar::{PlanarDisturbance, PlanarModel, PlanarState};
 pub use rigid::{AirframeInput, Disturbance, RigidModel, RigidState};
 pub use vehicle::{Command, Throttle, Vehicle};

@@ -163,6 +163,22 @@ pub struct Controller {
     pub yaw_kd: f64,
     /// Yaw torque limit, N·m.
     pub yaw_torque_max: f64,
+    /// How the gain is designed.
+    pub design: Design,
+    /// LQR state weights (diagonal of Q).
+    pub lqr_q: [f64; 6],
+    /// LQR input weights (diagonal of R).
+    pub lqr_r: [f64; 2],
+}
+
+/// How the state-feedback gain is designed from the parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Design {
+    /// Block pole placement at `poles_y` and `poles_xtheta`.
+    Poles,
+    /// LQR with `lqr_q` and `lqr_r`.
+    Lqr,
 }
 
 /// Simulation settings.
@@ -389,6 +405,14 @@ specs! {
     "controller.yaw_kp", "CTL_YAW_KP", "N·m/rad", [0.0, 10.0], |p| p.controller.yaw_kp;
     "controller.yaw_kd", "CTL_YAW_KD", "N·m·s/rad", [0.0, 10.0], |p| p.controller.yaw_kd;
     "controller.yaw_torque_max", "CTL_YAW_TQ_MAX", "N·m", [0.0, 10.0], |p| p.controller.yaw_torque_max;
+    "controller.lqr_q[0]", "CTL_LQR_Q1", "1", [1e-9, 1e9], |p| p.controller.lqr_q[0];
+    "controller.lqr_q[1]", "CTL_LQR_Q2", "1", [1e-9, 1e9], |p| p.controller.lqr_q[1];
+    "controller.lqr_q[2]", "CTL_LQR_Q3", "1", [1e-9, 1e9], |p| p.controller.lqr_q[2];
+    "controller.lqr_q[3]", "CTL_LQR_Q4", "1", [1e-9, 1e9], |p| p.controller.lqr_q[3];
+    "controller.lqr_q[4]", "CTL_LQR_Q5", "1", [1e-9, 1e9], |p| p.controller.lqr_q[4];
+    "controller.lqr_q[5]", "CTL_LQR_Q6", "1", [1e-9, 1e9], |p| p.controller.lqr_q[5];
+    "controller.lqr_r[0]", "CTL_LQR_R1", "1", [1e-9, 1e9], |p| p.controller.lqr_r[0];
+    "controller.lqr_r[1]", "CTL_LQR_R2", "1", [1e-9, 1e9], |p| p.controller.lqr_r[1];
     "simulation.dt", "SIM_DT", "s", [1e-5, 0.02], |p| p.simulation.dt;
     "simulation.home_lat_deg", "SIM_HOME_LAT", "deg", [-90.0, 90.0], |p| p.simulation.home_lat_deg;
     "simulation.home_lon_deg", "SIM_HOME_LON", "deg", [-180.0, 180.0], |p| p.simulation.home_lon_deg;

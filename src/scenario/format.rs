@@ -164,6 +164,9 @@ pub struct ScenarioFile {
     pub rate_hz: f64,
     /// A parameter file to start from, relative to the scenario file.
     pub params: Option<String>,
+    /// A mission to fly in AUTO (QGC `.plan` or `QGC WPL 110`), relative to the scenario file;
+    /// 6-DOF only. The vehicle arms on the ground and starts it at t = 0.
+    pub mission: Option<String>,
     /// Parameter overrides by dotted key, e.g. `"vehicle.mass" = 0.9`.
     #[serde(default)]
     pub set: std::collections::BTreeMap<String, f64>,

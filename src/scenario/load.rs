@@ -35,6 +35,8 @@ pub struct Scenario {
     pub initial: Initial,
     /// Events sorted by time (stable: file order among equal times).
     pub events: Vec<Event>,
+    /// Mission to fly (entries from seq 1), if any.
+    pub mission: Option<Vec<crate::sim::MissionEntry>>,
 }
 
 impl Scenario {
@@ -148,6 +150,50 @@ impl Scenario {
             events.push(sp.get_ref().clone());
         }
         events.sort_by(|a, b| a.at.total_cmp(&b.at));
+        let mission = match &f.mission {
+            None => None,
+            Some(rel) => {
+                if f.model != ModelKind::SixDof {
+                    return Err(top("mission", "a mission needs model = \"6dof\"".into()));
+                }
+                if events
+                    .iter()
+                    .any(|e| e.setpoint.is_some() || e.controller.is_some() || e.manual.is_some())
+                {
+                    return Err(top(
+                        "mission",
+                        "a mission flies the vehicle: drop setpoint, controller and manual events"
+                            .into(),
+                    ));
+                }
+                let path = base.map(|b| b.join(rel)).unwrap_or_else(|| rel.into());
+                let mtext = std::fs::read_to_string(&path).map_err(|e| ScenarioError::Io {
+                    file: file.into(),
+                    path: path.display().to_string(),
+                    reason: e.to_string(),
+                })?;
+                let s = &params.simulation;
+                let home = crate::sim::geo::Home {
+                    lat_deg: s.home_lat_deg,
+                    lon_deg: s.home_lon_deg,
+                    alt_m: s.home_alt_m,
+                };
+                let kind = crate::link::modes::AutopilotKind::ArduPilot;
+                let items = crate::link::missionfile::parse(
+                    &mtext,
+                    &path.display().to_string(),
+                    &home,
+                    kind,
+                )
+                .map_err(|e| top("mission", e.to_string()))?;
+                let entries = crate::link::mission::to_entries(&items, &home, kind)
+                    .map_err(|e| top("mission", e.to_string()))?;
+                if entries.is_empty() {
+                    return Err(top("mission", "the mission has no items".into()));
+                }
+                Some(entries)
+            }
+        };
         Ok(Scenario {
             name: f.name,
             model: f.model,
@@ -161,6 +207,7 @@ impl Scenario {
             rate_hz: f.rate_hz,
             initial: f.initial,
             events,
+            mission,
         })
     }
 }

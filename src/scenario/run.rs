@@ -26,8 +26,8 @@ struct Pulse {
 pub struct Row {
     /// The vehicle.
     pub snap: Snapshot,
-    /// State feedback on.
-    pub feedback: bool,
+    /// Mode label: `feedback` or `manual`, or the flight mode when a mission flies.
+    pub mode: &'static str,
 }
 
 /// Gauss–Markov turbulence (1 s correlation time) from a seeded ChaCha8 generator.
@@ -68,6 +68,9 @@ impl Turbulence {
 
 /// Runs `sc`, calling `sink` with each output row; returns the final plant.
 pub fn run(sc: &Scenario, mut sink: impl FnMut(&Row)) -> Plant {
+    if let Some(mission) = &sc.mission {
+        return run_mission(sc, mission, sink);
+    }
     let p = &sc.params;
     let dt = p.simulation.dt;
     let mut plant = Plant::new(sc.model, p.clone());
@@ -101,7 +104,7 @@ pub fn run(sc: &Scenario, mut sink: impl FnMut(&Row)) -> Plant {
         if k % every == 0 {
             sink(&Row {
                 snap: plant.snapshot(),
-                feedback: feedback_on,
+                mode: if feedback_on { "feedback" } else { "manual" },
             });
         }
         if k == steps || !plant.is_finite() {
@@ -177,4 +180,75 @@ fn apply(
             torque_b: torque,
         });
     }
+}
+
+/// Flies a mission in AUTO with the daemon's flight logic (arming on the ground at t = 0);
+/// disturbance events apply as in any scenario.
+fn run_mission(
+    sc: &Scenario,
+    mission: &[crate::sim::MissionEntry],
+    mut sink: impl FnMut(&Row),
+) -> Plant {
+    let p = &sc.params;
+    let dt = p.simulation.dt;
+    let mut craft = crate::sim::stepper::Craft::new(p.clone());
+    let i = &sc.initial;
+    craft.vehicle.state.p_n = Vector3::from(i.position);
+    craft.vehicle.state.v_n = Vector3::from(i.velocity);
+    craft.flight.set_mission(mission.to_vec());
+    let _ = craft.flight.arm(true, false, &craft.vehicle);
+    let _ = craft.flight.mission_start(None, &craft.vehicle);
+    let (mut sp, mut feedback_on, mut manual) = (
+        Setpoint::hold(Vector3::zeros(), 0.0),
+        true,
+        Command::default(),
+    );
+    let mut wind = Vector3::zeros();
+    let mut pulses: Vec<Pulse> = Vec::new();
+    let mut turb = Turbulence::new(sc.seed, sc.turbulence, dt);
+    let mut next_event = 0;
+    let steps = (sc.end_time / dt).round() as u64;
+    let every = ((1.0 / (sc.rate_hz * dt)).round() as u64).max(1);
+    for k in 0..=steps {
+        let t = k as f64 * dt;
+        while next_event < sc.events.len() && sc.events[next_event].at <= t + 1e-12 {
+            apply(
+                &sc.events[next_event],
+                t,
+                &mut sp,
+                &mut feedback_on,
+                &mut manual,
+                &mut wind,
+                &mut pulses,
+            );
+            next_event += 1;
+        }
+        if k % every == 0 {
+            let mode = if craft.flight.armed {
+                craft.flight.mode.name()
+            } else {
+                "DISARMED"
+            };
+            sink(&Row {
+                snap: Plant::snapshot_of(&craft.vehicle),
+                mode,
+            });
+        }
+        if k == steps || !craft.vehicle.is_finite() {
+            break;
+        }
+        let mut dist = Disturbance {
+            wind_n: wind + turb.step(),
+            ..Default::default()
+        };
+        for pl in &pulses {
+            if t + 1e-12 >= pl.start && t + 1e-12 < pl.end {
+                dist.force_n += pl.force_n;
+                dist.torque_b += pl.torque_b;
+            }
+        }
+        craft.step_with(&dist);
+        craft.flight.events.clear();
+    }
+    Plant::SixDof(Box::new(craft.vehicle))
 }

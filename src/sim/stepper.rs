@@ -112,12 +112,17 @@ impl Craft {
 
     /// One physics step of the flight logic and the airframe.
     pub fn step(&mut self) {
+        self.step_with(&Disturbance::default());
+    }
+
+    /// One physics step with a disturbance acting.
+    pub fn step_with(&mut self, dist: &Disturbance) {
         let dt = self.vehicle.dt();
         if !self.vehicle.is_finite() {
             return; // a numerical fault freezes this craft; the others fly on
         }
         let cmd = self.flight.step(&self.vehicle, dt);
-        self.vehicle.step(&cmd, &Disturbance::default());
+        self.vehicle.step(&cmd, dist);
     }
 
     fn handle(&mut self, r: Request) {
