@@ -12,6 +12,7 @@ if [ -d tests/python ] && ls tests/python/test_*.py >/dev/null 2>&1; then
         python3 -m venv .venv
         .venv/bin/pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
     fi
-    cargo build --release --bin coaxsim
-    COAXSIM_BIN="$PWD/target/release/coaxsim" .venv/bin/python -m pytest -q tests/python
+    # The binary `cargo test` just built (dev profile, optimised: see Cargo.toml) is fast enough.
+    cargo build --bin coaxsim
+    COAXSIM_BIN="$PWD/target/debug/coaxsim" .venv/bin/python -m pytest -q tests/python
 fi
