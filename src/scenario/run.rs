@@ -66,6 +66,112 @@ impl Turbulence {
     }
 }
 
+/// The scenario's timeline state: events applied as their time comes, the setpoint, controller
+/// switch and manual command they set, and the disturbance (wind, turbulence, pulses) at a step.
+struct Timeline<'a> {
+    events: &'a [Event],
+    next: usize,
+    sp: Setpoint,
+    feedback_on: bool,
+    manual: Command,
+    wind: Vector3<f64>,
+    pulses: Vec<Pulse>,
+    turb: Turbulence,
+}
+
+impl<'a> Timeline<'a> {
+    fn new(sc: &'a Scenario) -> Self {
+        let i = &sc.initial;
+        Timeline {
+            events: &sc.events,
+            next: 0,
+            sp: Setpoint::hold(Vector3::from(i.position), i.euler_deg[2].to_radians()),
+            feedback_on: sc.controller,
+            manual: Command::default(),
+            wind: Vector3::zeros(),
+            pulses: Vec::new(),
+            turb: Turbulence::new(sc.seed, sc.turbulence, sc.params.simulation.dt),
+        }
+    }
+
+    /// Applies every event due at `t`.
+    fn apply_due(&mut self, t: f64) {
+        while self.next < self.events.len() && self.events[self.next].at <= t + 1e-12 {
+            self.apply(t);
+            self.next += 1;
+        }
+    }
+
+    fn apply(&mut self, t: f64) {
+        let e = &self.events[self.next];
+        if let Some(s) = e.setpoint {
+            self.sp.pos_n = Vector3::from(s);
+        }
+        if let Some(y) = e.yaw_deg {
+            self.sp.yaw = y.to_radians();
+        }
+        if let Some(c) = e.controller {
+            self.feedback_on = c;
+        }
+        if let Some(m) = e.manual {
+            self.manual = Command {
+                throttle: Throttle::Thrust {
+                    thrust_n: m.thrust,
+                    yaw_torque_nm: m.yaw_torque,
+                },
+                gimbal_rad: [
+                    m.gimbal_roll_deg.to_radians(),
+                    m.gimbal_pitch_deg.to_radians(),
+                ],
+            };
+        }
+        if let Some(w) = e.wind {
+            self.wind = Vector3::from(w);
+        }
+        let end = e.duration.map(|d| t + d).unwrap_or(f64::INFINITY);
+        let mut force = Vector3::zeros();
+        if let Some(f) = e.force {
+            force += Vector3::from(f);
+        }
+        if let Some(g) = e.gust {
+            force += Vector3::from(g.force_ned());
+        }
+        let torque = e.torque.map(Vector3::from).unwrap_or_else(Vector3::zeros);
+        if force != Vector3::zeros() || torque != Vector3::zeros() {
+            self.pulses.push(Pulse {
+                start: t,
+                end,
+                force_n: force,
+                torque_b: torque,
+            });
+        }
+    }
+
+    /// The disturbance acting during the step that starts at `t`.
+    fn disturbance(&mut self, t: f64) -> Disturbance {
+        let mut dist = Disturbance {
+            wind_n: self.wind + self.turb.step(),
+            ..Default::default()
+        };
+        for pl in &self.pulses {
+            if t + 1e-12 >= pl.start && t + 1e-12 < pl.end {
+                dist.force_n += pl.force_n;
+                dist.torque_b += pl.torque_b;
+            }
+        }
+        dist
+    }
+}
+
+/// Steps and output interval (in steps) of a scenario.
+fn schedule(sc: &Scenario) -> (u64, u64) {
+    let dt = sc.params.simulation.dt;
+    (
+        (sc.end_time / dt).round() as u64,
+        ((1.0 / (sc.rate_hz * dt)).round() as u64).max(1),
+    )
+}
+
 /// Runs `sc`, calling `sink` with each output row; returns the final plant.
 pub fn run(sc: &Scenario, mut sink: impl FnMut(&Row)) -> Plant {
     if let Some(mission) = &sc.mission {
@@ -78,108 +184,29 @@ pub fn run(sc: &Scenario, mut sink: impl FnMut(&Row)) -> Plant {
     let deg = |v: [f64; 3]| v.map(f64::to_radians);
     plant.set_state(i.position, i.velocity, deg(i.euler_deg), i.rates);
     let fb = plant.feedback(sc.gain, p);
-    let mut feedback_on = sc.controller;
-    let mut sp = Setpoint::hold(Vector3::from(i.position), i.euler_deg[2].to_radians());
-    let mut manual = Command::default();
-    let mut wind = Vector3::zeros();
-    let mut pulses: Vec<Pulse> = Vec::new();
-    let mut turb = Turbulence::new(sc.seed, sc.turbulence, dt);
-    let mut next_event = 0;
-    let steps = (sc.end_time / dt).round() as u64;
-    let every = ((1.0 / (sc.rate_hz * dt)).round() as u64).max(1);
+    let mut tl = Timeline::new(sc);
+    let (steps, every) = schedule(sc);
     for k in 0..=steps {
         let t = k as f64 * dt;
-        while next_event < sc.events.len() && sc.events[next_event].at <= t + 1e-12 {
-            apply(
-                &sc.events[next_event],
-                t,
-                &mut sp,
-                &mut feedback_on,
-                &mut manual,
-                &mut wind,
-                &mut pulses,
-            );
-            next_event += 1;
-        }
+        tl.apply_due(t);
         if k % every == 0 {
             sink(&Row {
                 snap: plant.snapshot(),
-                mode: if feedback_on { "feedback" } else { "manual" },
+                mode: if tl.feedback_on { "feedback" } else { "manual" },
             });
         }
         if k == steps || !plant.is_finite() {
             break;
         }
-        let mut dist = Disturbance {
-            wind_n: wind + turb.step(),
-            ..Default::default()
-        };
-        for pl in &pulses {
-            if t + 1e-12 >= pl.start && t + 1e-12 < pl.end {
-                dist.force_n += pl.force_n;
-                dist.torque_b += pl.torque_b;
-            }
-        }
-        let cmd = if feedback_on {
-            plant.feedback_command(&fb, &sp)
+        let dist = tl.disturbance(t);
+        let cmd = if tl.feedback_on {
+            plant.feedback_command(&fb, &tl.sp)
         } else {
-            manual
+            tl.manual
         };
         plant.step(&cmd, &dist);
     }
     plant
-}
-
-fn apply(
-    e: &Event,
-    t: f64,
-    sp: &mut Setpoint,
-    feedback_on: &mut bool,
-    manual: &mut Command,
-    wind: &mut Vector3<f64>,
-    pulses: &mut Vec<Pulse>,
-) {
-    if let Some(s) = e.setpoint {
-        sp.pos_n = Vector3::from(s);
-    }
-    if let Some(y) = e.yaw_deg {
-        sp.yaw = y.to_radians();
-    }
-    if let Some(c) = e.controller {
-        *feedback_on = c;
-    }
-    if let Some(m) = e.manual {
-        *manual = Command {
-            throttle: Throttle::Thrust {
-                thrust_n: m.thrust,
-                yaw_torque_nm: m.yaw_torque,
-            },
-            gimbal_rad: [
-                m.gimbal_roll_deg.to_radians(),
-                m.gimbal_pitch_deg.to_radians(),
-            ],
-        };
-    }
-    if let Some(w) = e.wind {
-        *wind = Vector3::from(w);
-    }
-    let end = e.duration.map(|d| t + d).unwrap_or(f64::INFINITY);
-    let mut force = Vector3::zeros();
-    if let Some(f) = e.force {
-        force += Vector3::from(f);
-    }
-    if let Some(g) = e.gust {
-        force += Vector3::from(g.force_ned());
-    }
-    let torque = e.torque.map(Vector3::from).unwrap_or_else(Vector3::zeros);
-    if force != Vector3::zeros() || torque != Vector3::zeros() {
-        pulses.push(Pulse {
-            start: t,
-            end,
-            force_n: force,
-            torque_b: torque,
-        });
-    }
 }
 
 /// Flies a mission in AUTO with the daemon's flight logic (arming on the ground at t = 0);
@@ -198,31 +225,11 @@ fn run_mission(
     craft.flight.set_mission(mission.to_vec());
     let _ = craft.flight.arm(true, false, &craft.vehicle);
     let _ = craft.flight.mission_start(None, &craft.vehicle);
-    let (mut sp, mut feedback_on, mut manual) = (
-        Setpoint::hold(Vector3::zeros(), 0.0),
-        true,
-        Command::default(),
-    );
-    let mut wind = Vector3::zeros();
-    let mut pulses: Vec<Pulse> = Vec::new();
-    let mut turb = Turbulence::new(sc.seed, sc.turbulence, dt);
-    let mut next_event = 0;
-    let steps = (sc.end_time / dt).round() as u64;
-    let every = ((1.0 / (sc.rate_hz * dt)).round() as u64).max(1);
+    let mut tl = Timeline::new(sc);
+    let (steps, every) = schedule(sc);
     for k in 0..=steps {
         let t = k as f64 * dt;
-        while next_event < sc.events.len() && sc.events[next_event].at <= t + 1e-12 {
-            apply(
-                &sc.events[next_event],
-                t,
-                &mut sp,
-                &mut feedback_on,
-                &mut manual,
-                &mut wind,
-                &mut pulses,
-            );
-            next_event += 1;
-        }
+        tl.apply_due(t);
         if k % every == 0 {
             let mode = if craft.flight.armed {
                 craft.flight.mode.name()
@@ -237,16 +244,7 @@ fn run_mission(
         if k == steps || !craft.vehicle.is_finite() {
             break;
         }
-        let mut dist = Disturbance {
-            wind_n: wind + turb.step(),
-            ..Default::default()
-        };
-        for pl in &pulses {
-            if t + 1e-12 >= pl.start && t + 1e-12 < pl.end {
-                dist.force_n += pl.force_n;
-                dist.torque_b += pl.torque_b;
-            }
-        }
+        let dist = tl.disturbance(t);
         craft.step_with(&dist);
         craft.flight.events.clear();
     }
