@@ -14,6 +14,8 @@ use crate::sim::Mode;
 
 /// The magic param2 of COMPONENT_ARM_DISARM that forces a disarm in the air.
 pub const FORCE_DISARM: f32 = 21196.0;
+/// Longest message interval accepted, µs (one hour).
+pub const MAX_INTERVAL_US: f32 = 3.6e9;
 /// Highest take-off altitude accepted, m above home.
 pub const MAX_TAKEOFF_ALT: f32 = 500.0;
 
@@ -176,15 +178,16 @@ impl Protocol {
                     None
                 } else if p2 == 0.0 {
                     Some(None)
-                } else if p2 > 0.0 {
+                } else if p2 > 0.0 && p2 <= MAX_INTERVAL_US {
                     Some(Some(
                         Duration::from_micros(p2 as u64).max(Duration::from_millis(1)),
                     ))
                 } else {
                     return MAV_RESULT_DENIED;
                 };
-                if id == 0 && iv.is_none() {
-                    return MAV_RESULT_DENIED; // the heartbeat cannot be switched off
+                let too_slow = matches!(iv, Some(Some(d)) if d > Duration::from_secs(1));
+                if id == 0 && (iv.is_none() || too_slow) {
+                    return MAV_RESULT_DENIED; // the heartbeat stays at 1 Hz or faster
                 }
                 if self.set_interval(id, iv) {
                     MAV_RESULT_ACCEPTED

@@ -210,9 +210,10 @@ impl Protocol {
                 }
                 let msgs = self.build(st.id);
                 self.out.extend(msgs);
-                let mut next = st.next + iv;
+                let far = now + Duration::from_secs(3600);
+                let mut next = st.next.checked_add(iv).unwrap_or(far);
                 if next <= now {
-                    next = now + iv;
+                    next = now.checked_add(iv).unwrap_or(far);
                 }
                 self.streams[i].next = next;
                 self.streams[i].emitted = true;
@@ -241,7 +242,9 @@ impl Protocol {
             Some(None) => st.default,
             Some(Some(d)) => Some(d),
         };
-        st.next = Instant::now() + st.interval.unwrap_or_default();
+        st.next = Instant::now()
+            .checked_add(st.interval.unwrap_or_default())
+            .unwrap_or_else(Instant::now);
         st.emitted = false;
         true
     }
