@@ -78,6 +78,8 @@ pub struct DaemonConfig {
     pub vehicles: usize,
     /// Record every sent and received frame to this `.tlog`.
     pub record: Option<std::path::PathBuf>,
+    /// Ground-station link-loss failsafe time, s (0 = off); see [`Protocol::set_failsafe`].
+    pub failsafe_s: f64,
 }
 
 /// What happened, reported at shutdown.
@@ -211,7 +213,9 @@ pub async fn run(
                 sysid: cfg.identity.sysid + i as u8,
                 ..cfg.identity
             };
-            Protocol::new(id, p.clone(), i, req_tx.clone(), status_rx.clone())
+            let mut proto = Protocol::new(id, p.clone(), i, req_tx.clone(), status_rx.clone());
+            proto.set_failsafe(cfg.failsafe_s);
+            proto
         })
         .collect();
     drop(req_tx);

@@ -645,3 +645,68 @@ fn mavlink_ftp_gets_a_quick_nak_and_timesync_an_answer() {
     });
     assert_eq!(ts, Some(12345));
 }
+
+#[test]
+fn link_loss_failsafe_holds_then_lands_and_reconnecting_restores_control() {
+    let d = Daemon::start_failsafe(2.0, 1.0);
+    let c = d.tcp_client();
+    c.vehicle_heartbeat().unwrap();
+    assert_eq!(c.set_mode(4), Some(MavResult::MAV_RESULT_ACCEPTED));
+    assert_eq!(c.arm(true), Some(MavResult::MAV_RESULT_ACCEPTED));
+    assert_eq!(
+        c.command(
+            MavCmd::MAV_CMD_NAV_TAKEOFF,
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 4.0]
+        ),
+        Some(MavResult::MAV_RESULT_ACCEPTED)
+    );
+    c.wait_position(Duration::from_secs(10), |p| p.relative_alt > 3500)
+        .expect("airborne");
+    // The ground station falls silent.
+    c.silent.set(true);
+    let t0 = Instant::now();
+    let mut texts = Vec::new();
+    let mut saw_loiter = None;
+    let landing = c.wait(Duration::from_secs(6), |_, m| {
+        match m {
+            MavMessage::STATUSTEXT(t) => texts.push(
+                t.text
+                    .to_str()
+                    .unwrap_or("")
+                    .trim_end_matches('\0')
+                    .to_string(),
+            ),
+            MavMessage::HEARTBEAT(h) if h.mavtype == MavType::MAV_TYPE_COAXIAL => {
+                if h.custom_mode == 5 && saw_loiter.is_none() {
+                    saw_loiter = Some(t0.elapsed());
+                }
+                if h.custom_mode == 9 {
+                    return Some(t0.elapsed());
+                }
+            }
+            _ => {}
+        }
+        None
+    });
+    let hold = saw_loiter.expect("failsafe switched to LOITER");
+    let land = landing.expect("then to LAND");
+    // The last heartbeat went out up to 0.9 s before the silence began; the timeout is 1 s.
+    assert!(
+        hold >= Duration::from_millis(50) && hold < Duration::from_millis(2500),
+        "hold after {hold:?}"
+    );
+    assert!(land > hold, "land after {land:?}");
+    assert!(
+        texts.iter().any(|t| t.contains("GCS link lost, LOITER")),
+        "{texts:?}"
+    );
+    // The link comes back: announced, and the ground station can take control again.
+    c.silent.set(false);
+    c.heartbeat();
+    let back = c.wait(Duration::from_secs(3), |_, m| match m {
+        MavMessage::STATUSTEXT(t) if t.text.to_str().unwrap_or("").contains("regained") => Some(()),
+        _ => None,
+    });
+    assert!(back.is_some());
+    assert_eq!(c.set_mode(5), Some(MavResult::MAV_RESULT_ACCEPTED));
+}

@@ -50,6 +50,7 @@ impl Physics {
                     }),
                     vehicles: 1,
                     record: None,
+                    failsafe_s: 0.0,
                 };
                 daemon::run(cfg, vec![tcp], async move {
                     let _ = stop_rx.await;

@@ -140,6 +140,7 @@ fn live_fleet(secs: f64, vehicles: usize) -> Result<(serde_json::Value, daemon::
                 sitl: None,
                 vehicles,
                 record: None,
+                failsafe_s: 0.0,
             };
             Ok(daemon::run(cfg, vec![tcp], async move {
                 let _ = stop_rx.await;

@@ -36,6 +36,10 @@ pub struct RunArgs {
     /// Preload a mission: a QGroundControl .plan or a `QGC WPL 110` waypoint file.
     #[arg(long, value_name = "FILE")]
     pub mission: Option<PathBuf>,
+    /// Ground-station link-loss failsafe, s (0 = off): once a GCS heartbeat has been seen, if
+    /// every GCS falls silent this long while armed in GUIDED or STABILIZE, hold (LOITER), then land.
+    #[arg(long, default_value_t = 5.0)]
+    pub gcs_failsafe: f64,
     /// Record every MAVLink frame sent and received to FILE (tlog: 8-byte big-endian µs + frame).
     #[arg(long, value_name = "FILE.tlog")]
     pub record: Option<PathBuf>,
@@ -204,6 +208,9 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     } else {
         None
     };
+    if !(args.gcs_failsafe.is_finite() && (0.0..=3600.0).contains(&args.gcs_failsafe)) {
+        bail!("--gcs-failsafe: 0 (off) to 3600 s");
+    }
     if sitl.is_some() && args.vehicles != 1 {
         bail!("--vehicles: SITL pairing flies one vehicle per coaxsim (use --instance for more)");
     }
@@ -215,6 +222,7 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         sitl,
         vehicles: args.vehicles as usize,
         record: args.record.clone(),
+        failsafe_s: args.gcs_failsafe,
     };
     let report = daemon::run(cfg, bound, shutdown_signal()).await?;
     tracing::info!(

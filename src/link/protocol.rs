@@ -58,6 +58,19 @@ pub struct Protocol {
     pub lateness_us: Vec<u32>,
     started: Instant,
     fault_reported: bool,
+    failsafe: Option<Duration>,
+    failsafe_stage: Failsafe,
+}
+
+/// Link-loss failsafe progress.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Failsafe {
+    /// Link fine (or never seen).
+    Idle,
+    /// Link lost: holding since the instant.
+    Holding(Instant),
+    /// Link lost: landing.
+    Landing,
 }
 
 /// Streams that carry no vehicle state and keep going after a numerical fault.
@@ -121,6 +134,8 @@ impl Protocol {
             lateness_us: Vec::new(),
             started: now,
             fault_reported: false,
+            failsafe: None,
+            failsafe_stage: Failsafe::Idle,
         }
     }
 
@@ -220,6 +235,71 @@ impl Protocol {
             }
         }
         self.upload_timeouts(now);
+        self.run_failsafe(now);
+    }
+
+    /// Sets the ground-station link-loss failsafe: once a GCS heartbeat has been seen, if every
+    /// GCS is silent for `secs` while armed in GUIDED or STABILIZE (the modes that need one), the
+    /// vehicle holds with state feedback (LOITER), and lands if the link is still lost `secs`
+    /// later. Both steps are announced by STATUSTEXT; a heartbeat again says the link is back and
+    /// the ground station has control (modes can be set again). 0 turns it off.
+    pub fn set_failsafe(&mut self, secs: f64) {
+        self.failsafe = (secs > 0.0 && secs.is_finite()).then(|| Duration::from_secs_f64(secs));
+    }
+
+    fn run_failsafe(&mut self, now: Instant) {
+        let Some(timeout) = self.failsafe else { return };
+        let Some(last) = self.gcs_seen.values().max().copied() else {
+            return;
+        };
+        let lost = now.duration_since(last) > timeout;
+        let st = self.status();
+        let mode_to = |m: crate::sim::Mode| {
+            let (tx, _rx) = oneshot::channel();
+            Request::SetMode(m, tx)
+        };
+        match self.failsafe_stage {
+            Failsafe::Idle
+                if lost
+                    && st.armed
+                    && matches!(
+                        st.mode,
+                        crate::sim::Mode::Guided | crate::sim::Mode::Stabilize
+                    ) =>
+            {
+                self.failsafe_stage = Failsafe::Holding(now);
+                tracing::warn!(
+                    "system {}: ground-station link lost, holding (LOITER)",
+                    self.id.sysid
+                );
+                self.statustext(
+                    MavSeverity::MAV_SEVERITY_CRITICAL,
+                    "Failsafe: GCS link lost, LOITER",
+                );
+                self.tell(mode_to(crate::sim::Mode::Loiter));
+            }
+            Failsafe::Holding(t0) if lost && now.duration_since(t0) > timeout => {
+                self.failsafe_stage = Failsafe::Landing;
+                tracing::warn!(
+                    "system {}: ground-station link still lost, landing",
+                    self.id.sysid
+                );
+                self.statustext(
+                    MavSeverity::MAV_SEVERITY_CRITICAL,
+                    "Failsafe: GCS link lost, LAND",
+                );
+                self.tell(mode_to(crate::sim::Mode::Land));
+            }
+            Failsafe::Holding(_) | Failsafe::Landing if !lost => {
+                self.failsafe_stage = Failsafe::Idle;
+                tracing::info!("system {}: ground-station link regained", self.id.sysid);
+                self.statustext(
+                    MavSeverity::MAV_SEVERITY_INFO,
+                    "GCS link regained: ground station in control",
+                );
+            }
+            _ => {}
+        }
     }
 
     /// When the next stream is due (at most 100 ms ahead, for upload timeouts).

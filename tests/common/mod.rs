@@ -38,12 +38,27 @@ impl Daemon {
         Daemon::start_fleet(speedup, autopilot, mission, 1)
     }
 
+    /// Starts a one-vehicle daemon with a link-loss failsafe of `failsafe_s` s.
+    pub fn start_failsafe(speedup: f64, failsafe_s: f64) -> Daemon {
+        Daemon::start_full(speedup, AutopilotKind::ArduPilot, None, 1, failsafe_s)
+    }
+
     /// Starts a daemon flying `vehicles` vehicles (system ids 1..).
     pub fn start_fleet(
         speedup: f64,
         autopilot: AutopilotKind,
         mission: Option<Vec<MISSION_ITEM_INT_DATA>>,
         vehicles: usize,
+    ) -> Daemon {
+        Daemon::start_full(speedup, autopilot, mission, vehicles, 0.0)
+    }
+
+    fn start_full(
+        speedup: f64,
+        autopilot: AutopilotKind,
+        mission: Option<Vec<MISSION_ITEM_INT_DATA>>,
+        vehicles: usize,
+        failsafe_s: f64,
     ) -> Daemon {
         let (addr_tx, addr_rx) = std::sync::mpsc::channel();
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
@@ -75,6 +90,7 @@ impl Daemon {
                     sitl: None,
                     vehicles,
                     record: None,
+                    failsafe_s,
                 };
                 daemon::run(cfg, vec![tcp, udp], async move {
                     let _ = stop_rx.await;
@@ -127,6 +143,8 @@ pub struct Client {
     /// Our system id.
     pub sysid: u8,
     seq: std::cell::Cell<u8>,
+    /// When set, `wait` stops sending GCS heartbeats (to simulate a lost link).
+    pub silent: std::cell::Cell<bool>,
 }
 
 impl Client {
@@ -137,6 +155,7 @@ impl Client {
             conn,
             sysid,
             seq: std::cell::Cell::new(0),
+            silent: std::cell::Cell::new(false),
         };
         c.heartbeat();
         c
@@ -174,7 +193,7 @@ impl Client {
         let end = Instant::now() + timeout;
         let mut last_hb = Instant::now();
         while Instant::now() < end {
-            if last_hb.elapsed() > Duration::from_millis(900) {
+            if !self.silent.get() && last_hb.elapsed() > Duration::from_millis(900) {
                 self.heartbeat();
                 last_hb = Instant::now();
             }
