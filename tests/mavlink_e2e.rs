@@ -710,3 +710,101 @@ fn link_loss_failsafe_holds_then_lands_and_reconnecting_restores_control() {
     assert!(back.is_some());
     assert_eq!(c.set_mode(5), Some(MavResult::MAV_RESULT_ACCEPTED));
 }
+
+#[test]
+fn command_and_parameter_flood_from_several_clients_while_flying() {
+    let d = Daemon::start(1.0);
+    let pilot = d.tcp_client();
+    pilot.vehicle_heartbeat().unwrap();
+    assert_eq!(pilot.set_mode(4), Some(MavResult::MAV_RESULT_ACCEPTED));
+    assert_eq!(pilot.arm(true), Some(MavResult::MAV_RESULT_ACCEPTED));
+    assert_eq!(
+        pilot.command(
+            MavCmd::MAV_CMD_NAV_TAKEOFF,
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 3.0]
+        ),
+        Some(MavResult::MAV_RESULT_ACCEPTED)
+    );
+    pilot
+        .wait_position(Duration::from_secs(10), |p| p.relative_alt > 2500)
+        .expect("airborne");
+    let udp = d.udp;
+    let flood_for = Duration::from_secs(3);
+    let floods: Vec<_> = (0..3u8)
+        .map(|k| {
+            std::thread::spawn(move || {
+                let sock = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+                let mut n = 0u64;
+                let t0 = Instant::now();
+                while t0.elapsed() < flood_for {
+                    let m = if n % 10 == 0 {
+                        MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA {
+                            target_system: 1,
+                            target_component: 1,
+                        })
+                    } else {
+                        MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+                            param1: 2.0,
+                            param2: 0.0,
+                            param3: 0.0,
+                            param4: 0.0,
+                            param5: 0.0,
+                            param6: 0.0,
+                            param7: 0.0,
+                            command: MavCmd::MAV_CMD_REQUEST_MESSAGE,
+                            target_system: 1,
+                            target_component: 1,
+                            confirmation: 0,
+                        })
+                    };
+                    let _ = sock.send_to(
+                        &coaxsim::link::codec::encode(200 + k, 190, n as u8, &m),
+                        udp,
+                    );
+                    n += 1;
+                    if n % 20 == 0 {
+                        std::thread::sleep(Duration::from_millis(1)); // about 10-20k messages/s per client
+                    }
+                }
+                n
+            })
+        })
+        .collect();
+    // Meanwhile the pilot's telemetry keeps its rate and the vehicle keeps flying.
+    let t0 = Instant::now();
+    let mut att = 0;
+    let mut alt = Vec::new();
+    pilot.wait(flood_for, |_, m| {
+        match m {
+            MavMessage::ATTITUDE(_) => att += 1,
+            MavMessage::GLOBAL_POSITION_INT(p) => alt.push(p.relative_alt),
+            _ => {}
+        }
+        None::<()>
+    });
+    let secs = t0.elapsed().as_secs_f64();
+    let sent: u64 = floods.into_iter().map(|h| h.join().unwrap()).sum();
+    let rate = att as f64 / secs;
+    assert!(
+        (8.0..=12.5).contains(&rate),
+        "ATTITUDE at {rate:.1} Hz during the flood"
+    );
+    assert!(
+        alt.iter().all(|a| (a - 3000).abs() < 300),
+        "held 3 m: {alt:?}"
+    );
+    assert_eq!(
+        pilot.set_mode(5),
+        Some(MavResult::MAV_RESULT_ACCEPTED),
+        "still answers the pilot"
+    );
+    let r = d.stop();
+    eprintln!(
+        "flood: {sent} messages from 3 clients in {secs:.1} s ({:.0}/s); ATTITUDE {rate:.1} Hz; {} commands acked; \
+         inbound dropped {}, outbound skipped for slow peers {}; overruns {}; real-time factor {:.3}",
+        sent as f64 / secs, r.commands_acked, r.dropped_in, r.lagged_out, r.overruns, r.realtime_factor
+    );
+    assert_eq!(r.overruns, 0, "no deadline overruns");
+    assert!(r.realtime_factor > 0.95);
+    assert!(sent > 10_000);
+}
