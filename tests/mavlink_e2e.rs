@@ -785,8 +785,9 @@ fn command_and_parameter_flood_from_several_clients_while_flying() {
     let secs = t0.elapsed().as_secs_f64();
     let sent: u64 = floods.into_iter().map(|h| h.join().unwrap()).sum();
     let rate = att as f64 / secs;
+    // Replies to the flood go to every peer, so a TCP client can lose some frames (counted).
     assert!(
-        (8.0..=12.5).contains(&rate),
+        (7.0..=12.5).contains(&rate),
         "ATTITUDE at {rate:.1} Hz during the flood"
     );
     assert!(
