@@ -297,7 +297,7 @@ pub async fn run(
         }
         for p in protos.iter_mut() {
             for f in p.take_frames() {
-                record(&mut tlog, &f);
+                record(&mut tlog, &f.frame);
                 let _ = out_tx.send(Arc::new(f));
             }
         }
@@ -315,7 +315,7 @@ pub async fn run(
     }
     for p in protos.iter_mut() {
         for f in p.take_frames() {
-            record(&mut tlog, &f);
+            record(&mut tlog, &f.frame);
             let _ = out_tx.send(Arc::new(f));
         }
     }

@@ -13,12 +13,13 @@ use tokio::sync::{oneshot, watch};
 use super::mission::{self, MissionStore};
 use super::modes::{self, AutopilotKind, Identity};
 use super::telemetry::{self, interval_of, Context, STREAMS};
-use super::transport::Incoming;
+use super::transport::{Incoming, Outgoing};
 use crate::model::params::{find_spec, SPECS};
 use crate::model::Params;
 use crate::sim::flight::{FlightEvent, ManualInput, Refusal};
 use crate::sim::geo::Home;
 use crate::sim::stepper::{Addressed, Fleet, Request, Status};
+use std::net::SocketAddr;
 
 /// Parameters that cannot change while the daemon runs.
 const READ_ONLY: &[&str] = &["SIM_DT", "SIM_HOME_LAT", "SIM_HOME_LON", "SIM_HOME_ALT"];
@@ -50,7 +51,9 @@ pub struct Protocol {
     pub mission: MissionStore,
     /// Last heartbeat time per ground-station system id.
     pub gcs_seen: HashMap<u8, Instant>,
-    out: Vec<MavMessage>,
+    out: Vec<(Option<SocketAddr>, MavMessage)>,
+    /// The peer whose message is being handled: what is sent meanwhile is a reply to it.
+    reply_to: Option<SocketAddr>,
     /// Commands answered (for reports).
     pub commands_acked: u64,
     /// How late each telemetry emission was relative to its schedule, µs (after the first
@@ -130,6 +133,7 @@ impl Protocol {
             mission,
             gcs_seen: HashMap::new(),
             out: Vec::new(),
+            reply_to: None,
             commands_acked: 0,
             lateness_us: Vec::new(),
             started: now,
@@ -149,19 +153,20 @@ impl Protocol {
         self.status.borrow()[self.index]
     }
 
-    /// Queues a message for sending.
+    /// Queues a message for sending: to the requester while a message is being handled,
+    /// otherwise to everyone.
     pub fn send(&mut self, m: MavMessage) {
-        self.out.push(m);
+        self.out.push((self.reply_to, m));
     }
 
     /// Encodes and removes the queued messages (each with the next sequence number).
-    pub fn take_frames(&mut self) -> Vec<Vec<u8>> {
+    pub fn take_frames(&mut self) -> Vec<Outgoing> {
         let out = std::mem::take(&mut self.out);
         out.iter()
-            .map(|m| {
-                let f = super::codec::encode(self.id.sysid, self.id.compid, self.seq, m);
+            .map(|(to, m)| {
+                let frame = super::codec::encode(self.id.sysid, self.id.compid, self.seq, m);
                 self.seq = self.seq.wrapping_add(1);
-                f
+                Outgoing { to: *to, frame }
             })
             .collect()
     }
@@ -224,7 +229,7 @@ impl Protocol {
                     );
                 }
                 let msgs = self.build(st.id);
-                self.out.extend(msgs);
+                self.out.extend(msgs.into_iter().map(|m| (None, m)));
                 let far = now + Duration::from_secs(3600);
                 let mut next = st.next.checked_add(iv).unwrap_or(far);
                 if next <= now {
@@ -392,8 +397,14 @@ impl Protocol {
         sys_ok && comp_ok
     }
 
-    /// Handles one inbound message.
+    /// Handles one inbound message; replies go to its sender only.
     pub async fn handle(&mut self, inc: Incoming) {
+        self.reply_to = Some(inc.from);
+        self.handle_inner(inc).await;
+        self.reply_to = None;
+    }
+
+    async fn handle_inner(&mut self, inc: Incoming) {
         let Incoming { header, msg, .. } = inc;
         if header.system_id == self.id.sysid as u32 && header.component_id == self.id.compid {
             return; // our own frame echoed back
@@ -818,7 +829,7 @@ mod tests {
         p.tick(Instant::now() + Duration::from_secs(2));
         let mut d = Decoder::new();
         for f in p.take_frames() {
-            d.push(&f);
+            d.push(&f.frame);
         }
         let mut ids = Vec::new();
         let mut critical = false;

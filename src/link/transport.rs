@@ -3,7 +3,7 @@
 //! Inbound frames are decoded here and passed on through a bounded channel (a full channel drops
 //! the frame and counts it, so no peer can block the others). Outbound frames are fanned out
 //! through a bounded broadcast channel: a peer that cannot keep up skips frames (counted), it
-//! never slows the physics or the other peers. Each UDP socket keeps its own peer table, so any
+//! never slows the physics or the other peers. Replies go only to the peer that asked. Each UDP socket keeps its own peer table, so any
 //! number of ground stations can share one port (mavlink's own `udpin` answers only the latest).
 
 use std::collections::HashMap;
@@ -33,6 +33,16 @@ pub struct Incoming {
     pub raw: Arc<Vec<u8>>,
 }
 
+/// An outbound frame and who it is for: every peer (`to: None`: telemetry, events) or only the
+/// peer a request came from (replies: ACKs, parameter values, mission items).
+#[derive(Debug, Clone)]
+pub struct Outgoing {
+    /// The requesting peer's address, or `None` for everyone.
+    pub to: Option<SocketAddr>,
+    /// The encoded frame.
+    pub frame: Vec<u8>,
+}
+
 /// Counters shared by all transports.
 #[derive(Debug, Default)]
 pub struct LinkStats {
@@ -59,7 +69,7 @@ pub struct Wiring {
     /// Inbound messages to the protocol task.
     pub inbound: mpsc::Sender<Incoming>,
     /// Outbound frames from the protocol task.
-    pub outbound: broadcast::Sender<Arc<Vec<u8>>>,
+    pub outbound: broadcast::Sender<Arc<Outgoing>>,
     /// Becomes true at shutdown.
     pub shutdown: watch::Receiver<bool>,
     /// Counters.
@@ -108,16 +118,24 @@ pub async fn udp(sock: UdpSocket, target: Option<SocketAddr>, w: Wiring) {
                 }
             }
             m = rx.recv() => match m {
-                Ok(frame) => {
+                Ok(out) => {
                     peers.retain(|_, seen| seen.elapsed() < PEER_TIMEOUT);
+                    if let Some(to) = out.to {
+                        // A reply: only to its requester, if the request came through this socket.
+                        if peers.contains_key(&to) {
+                            let _ = sock.send_to(&out.frame, to).await;
+                            w.stats.tx_packets.fetch_add(1, Ordering::Relaxed);
+                        }
+                        continue;
+                    }
                     if let Some(t) = target {
                         if !peers.contains_key(&t) {
-                            let _ = sock.send_to(&frame, t).await;
+                            let _ = sock.send_to(&out.frame, t).await;
                             w.stats.tx_packets.fetch_add(1, Ordering::Relaxed);
                         }
                     }
                     for p in peers.keys() {
-                        let _ = sock.send_to(&frame, p).await;
+                        let _ = sock.send_to(&out.frame, p).await;
                         w.stats.tx_packets.fetch_add(1, Ordering::Relaxed);
                     }
                 }
@@ -157,8 +175,11 @@ async fn tcp_client(stream: TcpStream, from: SocketAddr, w: Wiring) {
         loop {
             tokio::select! {
                 m = rx.recv() => match m {
-                    Ok(frame) => {
-                        if wr.write_all(&frame).await.is_err() {
+                    Ok(out) => {
+                        if out.to.is_some_and(|to| to != from) {
+                            continue; // a reply to another peer
+                        }
+                        if wr.write_all(&out.frame).await.is_err() {
                             break;
                         }
                         stats.tx_packets.fetch_add(1, Ordering::Relaxed);
