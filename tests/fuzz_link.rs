@@ -130,25 +130,37 @@ fn arbitrary_messages_of_every_id_leave_the_vehicle_sane() {
     let c = d.tcp_client();
     c.vehicle_heartbeat().expect("heartbeat after the fuzz");
     assert!(c.set_mode(0).is_some(), "answers a command afterwards");
-    // The fuzz may legitimately have switched streams off (SET_MESSAGE_INTERVAL −1): ask.
-    for id in [30.0, 33.0] {
-        assert_eq!(
-            c.command(
-                MavCmd::MAV_CMD_REQUEST_MESSAGE,
-                [id, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-            ),
-            Some(MavResult::MAV_RESULT_ACCEPTED)
-        );
+    // The fuzz may legitimately have switched streams off (SET_MESSAGE_INTERVAL −1): ask for
+    // the messages, and collect ACKs and messages in one pass (each message follows its ACK).
+    for id in [30.0f32, 33.0] {
+        c.send(&MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            param1: id,
+            param2: 0.0,
+            param3: 0.0,
+            param4: 0.0,
+            param5: 0.0,
+            param6: 0.0,
+            param7: 0.0,
+            command: MavCmd::MAV_CMD_REQUEST_MESSAGE,
+            target_system: 1,
+            target_component: 1,
+            confirmation: 0,
+        }));
     }
     let mut att = None;
     let mut pos = None;
+    let mut acks = 0;
     c.wait(Duration::from_secs(3), |_, m| {
         match m {
             MavMessage::ATTITUDE(a) => att = Some(a.clone()),
             MavMessage::GLOBAL_POSITION_INT(p) => pos = Some(p.clone()),
+            MavMessage::COMMAND_ACK(a) if a.command == MavCmd::MAV_CMD_REQUEST_MESSAGE => {
+                assert_eq!(a.result, MavResult::MAV_RESULT_ACCEPTED);
+                acks += 1;
+            }
             _ => {}
         }
-        (att.is_some() && pos.is_some()).then_some(())
+        (att.is_some() && pos.is_some() && acks == 2).then_some(())
     })
     .expect("attitude and position on request");
     let att = att.unwrap();
