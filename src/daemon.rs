@@ -12,12 +12,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use mavlink::dialects::ardupilotmega::MISSION_ITEM_INT_DATA;
+use mavlink::dialects::ardupilotmega::{MavSeverity, MISSION_ITEM_INT_DATA};
 use tokio::sync::{broadcast, mpsc, watch};
 
 use crate::link::endpoint::Bound;
 use crate::link::modes::Identity;
 use crate::link::protocol::Protocol;
+use crate::link::signing::{Signer, SigningSetup};
 use crate::link::transport::{self, LinkStats, Wiring};
 use crate::model::{Params, Vehicle};
 use crate::record::tlog::{now_us, TlogWriter};
@@ -80,6 +81,8 @@ pub struct DaemonConfig {
     pub record: Option<std::path::PathBuf>,
     /// Ground-station link-loss failsafe time, s (0 = off); see [`Protocol::set_failsafe`].
     pub failsafe_s: f64,
+    /// MAVLink 2 signing (off when `None`).
+    pub signing: Option<SigningSetup>,
 }
 
 /// What happened, reported at shutdown.
@@ -105,6 +108,12 @@ pub struct Report {
     pub lagged_out: u64,
     /// Commands acknowledged.
     pub commands_acked: u64,
+    /// Frames refused by signing: unsigned.
+    pub refused_unsigned: u64,
+    /// Frames refused by signing: wrong signature.
+    pub refused_bad_signature: u64,
+    /// Frames refused by signing: replayed (old timestamp).
+    pub refused_replayed: u64,
     /// Median lateness of telemetry emissions against their schedule, ms.
     pub telemetry_lateness_p50_ms: f64,
     /// 99th-percentile lateness of telemetry emissions, ms.
@@ -205,6 +214,10 @@ pub async fn run(
     };
     let physics = physics.map_err(|e| DaemonError::Thread(e.to_string()))?;
 
+    let signer = cfg
+        .signing
+        .as_ref()
+        .map(|s| Arc::new(Signer::new(&s.key, 0, s.allow_unsigned_read)));
     let mut protos: Vec<Protocol> = params
         .iter()
         .enumerate()
@@ -215,6 +228,9 @@ pub async fn run(
             };
             let mut proto = Protocol::new(id, p.clone(), i, req_tx.clone(), status_rx.clone());
             proto.set_failsafe(cfg.failsafe_s);
+            if let Some(s) = &signer {
+                proto.set_signer(s.clone());
+            }
             proto
         })
         .collect();
@@ -237,6 +253,7 @@ pub async fn run(
         outbound: out_tx.clone(),
         shutdown: sd_rx,
         stats: stats.clone(),
+        signer: signer.clone(),
     };
     let mut tasks = Vec::new();
     for b in endpoints {
@@ -251,6 +268,11 @@ pub async fn run(
     let base_sysid = cfg.identity.sysid;
     let start = Instant::now();
     let mut last_report = Instant::now();
+    let mut last_refusal_notice = Instant::now()
+        .checked_sub(Duration::from_secs(5))
+        .unwrap_or_else(Instant::now);
+    let mut refused_told = 0u64;
+    let ld = |a: &std::sync::atomic::AtomicU64| a.load(Ordering::Relaxed);
     tokio::pin!(shutdown);
     loop {
         let due = protos
@@ -262,6 +284,12 @@ pub async fn run(
             _ = &mut shutdown => break,
             Some(inc) = in_rx.recv() => {
                 record(&mut tlog, &inc.raw);
+                if let Some(s) = &signer {
+                    if !s.admits(inc.auth, &inc.msg) {
+                        stats.refuse(inc.auth);
+                        continue;
+                    }
+                }
                 // Route by target system: one vehicle, or all for broadcasts and heartbeats.
                 let target = inc.msg.target_system_id().unwrap_or(0);
                 if target == 0 {
@@ -286,6 +314,16 @@ pub async fn run(
                     if let Err(e) = t.maybe_flush() {
                         tracing::error!("tlog: {e}; recording stopped");
                         tlog = None;
+                    }
+                }
+                let refused = stats.refused();
+                if refused > refused_told && last_refusal_notice.elapsed() >= Duration::from_secs(5) {
+                    last_refusal_notice = Instant::now();
+                    let text = format!("Signing: refused {} frame(s) (unsigned {}, bad signature {}, replayed {})", refused - refused_told, ld(&stats.refused_unsigned), ld(&stats.refused_bad_signature), ld(&stats.refused_replayed));
+                    refused_told = refused;
+                    tracing::warn!("{text}");
+                    for p in protos.iter_mut() {
+                        p.statustext(MavSeverity::MAV_SEVERITY_WARNING, &text);
                     }
                 }
                 if last_report.elapsed() >= Duration::from_secs(10) {
@@ -332,7 +370,6 @@ pub async fn run(
     let proto = &mut protos[0];
     let wall = start.elapsed().as_secs_f64();
     let s = proto.status();
-    let ld = |a: &std::sync::atomic::AtomicU64| a.load(Ordering::Relaxed);
     Ok(Report {
         sim_time_s: s.snap.t,
         wall_time_s: wall,
@@ -344,6 +381,9 @@ pub async fn run(
         dropped_in: ld(&stats.dropped_in),
         lagged_out: ld(&stats.lagged_out),
         commands_acked: proto.commands_acked,
+        refused_unsigned: ld(&stats.refused_unsigned),
+        refused_bad_signature: ld(&stats.refused_bad_signature),
+        refused_replayed: ld(&stats.refused_replayed),
         telemetry_lateness_p50_ms: quantile(&mut proto.lateness_us, 0.5) as f64 / 1000.0,
         telemetry_lateness_p99_ms: quantile(&mut proto.lateness_us, 0.99) as f64 / 1000.0,
         sitl: sitl_stats,

@@ -51,6 +51,7 @@ impl Physics {
                     vehicles: 1,
                     record: None,
                     failsafe_s: 0.0,
+                    signing: None,
                 };
                 daemon::run(cfg, vec![tcp], async move {
                     let _ = stop_rx.await;

@@ -141,6 +141,7 @@ fn live_fleet(secs: f64, vehicles: usize) -> Result<(serde_json::Value, daemon::
                 vehicles,
                 record: None,
                 failsafe_s: 0.0,
+                signing: None,
             };
             Ok(daemon::run(cfg, vec![tcp], async move {
                 let _ = stop_rx.await;

@@ -7,6 +7,7 @@ use coaxsim::daemon::{self, DaemonConfig, SitlSetup};
 use coaxsim::link::endpoint::{bind, Endpoint};
 use coaxsim::link::missionfile;
 use coaxsim::link::modes::{AutopilotKind, Identity};
+use coaxsim::link::signing::{SigningKey, SigningSetup};
 use coaxsim::model::Params;
 use coaxsim::sim::geo::Home;
 use coaxsim::sim::stepper::Pacing;
@@ -40,6 +41,20 @@ pub struct RunArgs {
     /// every GCS falls silent this long while armed in GUIDED or STABILIZE, hold (LOITER), then land.
     #[arg(long, default_value_t = 5.0)]
     pub gcs_failsafe: f64,
+    /// MAVLink 2 signing key, 64 hex digits: sign everything sent, refuse unsigned, wrongly
+    /// signed and replayed frames. Visible to other users in `ps`; prefer --signing-key-file.
+    #[arg(long, value_name = "HEX", conflicts_with_all = ["signing_key_file", "signing_passphrase"])]
+    pub signing_key: Option<String>,
+    /// Read the signing key (64 hex digits) from FILE.
+    #[arg(long, value_name = "FILE", conflicts_with = "signing_passphrase")]
+    pub signing_key_file: Option<PathBuf>,
+    /// Signing key derived from a passphrase as MAVProxy does (`signing setup PASSPHRASE`): SHA-256.
+    #[arg(long, value_name = "TEXT")]
+    pub signing_passphrase: Option<String>,
+    /// With signing on, still answer unsigned read-only requests (parameter reads, mission
+    /// downloads, TIMESYNC) for telemetry-only observers; unsigned writes stay refused.
+    #[arg(long)]
+    pub signing_allow_unsigned_read: bool,
     /// Record every MAVLink frame sent and received to FILE (tlog: 8-byte big-endian µs + frame).
     #[arg(long, value_name = "FILE.tlog")]
     pub record: Option<PathBuf>,
@@ -214,7 +229,30 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     if sitl.is_some() && args.vehicles != 1 {
         bail!("--vehicles: SITL pairing flies one vehicle per coaxsim (use --instance for more)");
     }
+    let key = match (
+        &args.signing_key,
+        &args.signing_key_file,
+        &args.signing_passphrase,
+    ) {
+        (Some(hex), _, _) => Some(SigningKey::from_hex(hex).context("--signing-key")?),
+        (_, Some(path), _) => Some(SigningKey::from_file(path).context("--signing-key-file")?),
+        (_, _, Some(p)) => Some(SigningKey::from_passphrase(p)),
+        _ => None,
+    };
+    if key.is_none() && args.signing_allow_unsigned_read {
+        bail!("--signing-allow-unsigned-read needs a key (--signing-key, --signing-key-file or --signing-passphrase)");
+    }
+    if key.is_some() {
+        tracing::info!(
+            "MAVLink 2 signing on: unsigned, wrongly signed and replayed frames are refused"
+        );
+    }
+    let signing = key.map(|key| SigningSetup {
+        key,
+        allow_unsigned_read: args.signing_allow_unsigned_read,
+    });
     let cfg = DaemonConfig {
+        signing,
         params,
         identity,
         pacing,
@@ -226,7 +264,7 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     };
     let report = daemon::run(cfg, bound, shutdown_signal()).await?;
     tracing::info!(
-        "stopped: simulated {:.3} s in {:.3} s, real-time factor {:.4}, {} steps, {} overruns, {} frames in ({} bad), {} commands acked",
+        "stopped: simulated {:.3} s in {:.3} s, real-time factor {:.4}, {} steps, {} overruns, {} frames in ({} bad, {} refused by signing), {} commands acked",
         report.sim_time_s,
         report.wall_time_s,
         report.realtime_factor,
@@ -234,6 +272,7 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         report.overruns,
         report.rx_frames,
         report.bad_frames,
+        report.refused_unsigned + report.refused_bad_signature + report.refused_replayed,
         report.commands_acked
     );
     println!("{}", serde_json::to_string(&report)?);

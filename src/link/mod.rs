@@ -17,5 +17,7 @@ pub mod modes;
 #[allow(deprecated)]
 pub mod protocol;
 #[allow(deprecated)]
+pub mod signing;
+#[allow(deprecated)]
 pub mod telemetry;
 pub mod transport;

@@ -4,6 +4,7 @@
 
 use std::collections::HashMap;
 use std::sync::mpsc::Sender;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::*;
@@ -12,6 +13,7 @@ use tokio::sync::{oneshot, watch};
 
 use super::mission::{self, MissionStore};
 use super::modes::{self, AutopilotKind, Identity};
+use super::signing::Signer;
 use super::telemetry::{self, interval_of, Context, STREAMS};
 use super::transport::{Incoming, Outgoing};
 use crate::model::params::{find_spec, SPECS};
@@ -63,6 +65,7 @@ pub struct Protocol {
     fault_reported: bool,
     failsafe: Option<Duration>,
     failsafe_stage: Failsafe,
+    signer: Option<Arc<Signer>>,
 }
 
 /// Link-loss failsafe progress.
@@ -140,6 +143,7 @@ impl Protocol {
             fault_reported: false,
             failsafe: None,
             failsafe_stage: Failsafe::Idle,
+            signer: None,
         }
     }
 
@@ -164,11 +168,20 @@ impl Protocol {
         let out = std::mem::take(&mut self.out);
         out.iter()
             .map(|(to, m)| {
-                let frame = super::codec::encode(self.id.sysid, self.id.compid, self.seq, m);
+                let (sys, comp, seq) = (self.id.sysid, self.id.compid, self.seq);
+                let frame = match &self.signer {
+                    Some(s) => s.encode(sys, comp, seq, m),
+                    None => super::codec::encode(sys, comp, seq, m),
+                };
                 self.seq = self.seq.wrapping_add(1);
                 Outgoing { to: *to, frame }
             })
             .collect()
+    }
+
+    /// Signs every frame sent from now on with `signer`.
+    pub fn set_signer(&mut self, signer: Arc<Signer>) {
+        self.signer = Some(signer);
     }
 
     /// Sends a request to the physics thread and waits for its verdict.
@@ -342,7 +355,7 @@ impl Protocol {
         }
     }
 
-    fn statustext(&mut self, severity: MavSeverity, text: &str) {
+    pub fn statustext(&mut self, severity: MavSeverity, text: &str) {
         self.send(MavMessage::STATUSTEXT(STATUSTEXT_DATA {
             severity,
             text: text.into(),

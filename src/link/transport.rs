@@ -19,6 +19,7 @@ use tokio::net::{TcpListener, TcpStream, UdpSocket};
 use tokio::sync::{broadcast, mpsc, watch};
 
 use super::codec::Decoder;
+use super::signing::{Auth, Signer};
 
 /// A decoded inbound message.
 #[derive(Debug, Clone)]
@@ -31,6 +32,8 @@ pub struct Incoming {
     pub from: SocketAddr,
     /// The frame as received (for records).
     pub raw: Arc<Vec<u8>>,
+    /// Its signature, as checked on arrival ([`Auth::Unsigned`] when no key is set).
+    pub auth: Auth,
 }
 
 /// An outbound frame and who it is for: every peer (`to: None`: telemetry, events) or only the
@@ -58,6 +61,32 @@ pub struct LinkStats {
     pub lagged_out: AtomicU64,
     /// Datagrams or segments sent.
     pub tx_packets: AtomicU64,
+    /// Frames refused because they were not signed (signing on).
+    pub refused_unsigned: AtomicU64,
+    /// Frames refused because their signature was wrong.
+    pub refused_bad_signature: AtomicU64,
+    /// Correctly signed frames refused as replays (old timestamp).
+    pub refused_replayed: AtomicU64,
+}
+
+impl LinkStats {
+    /// Counts a frame refused for `auth`.
+    pub fn refuse(&self, auth: Auth) {
+        let c = match auth {
+            Auth::Unsigned => &self.refused_unsigned,
+            Auth::BadSignature => &self.refused_bad_signature,
+            Auth::Replayed => &self.refused_replayed,
+            Auth::Signed => return,
+        };
+        c.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Frames refused by signing so far.
+    pub fn refused(&self) -> u64 {
+        self.refused_unsigned.load(Ordering::Relaxed)
+            + self.refused_bad_signature.load(Ordering::Relaxed)
+            + self.refused_replayed.load(Ordering::Relaxed)
+    }
 }
 
 /// UDP peers that have not been heard from for this long stop receiving telemetry.
@@ -74,11 +103,14 @@ pub struct Wiring {
     pub shutdown: watch::Receiver<bool>,
     /// Counters.
     pub stats: Arc<LinkStats>,
+    /// Checks signatures on arrival, when a key is set.
+    pub signer: Option<Arc<Signer>>,
 }
 
 fn drain(dec: &mut Decoder, from: SocketAddr, w: &Wiring) {
     while let Some((header, msg, raw)) = dec.next_frame() {
         w.stats.rx_frames.fetch_add(1, Ordering::Relaxed);
+        let auth = w.signer.as_ref().map_or(Auth::Unsigned, |s| s.check(&raw));
         let raw = Arc::new(raw);
         if w.inbound
             .try_send(Incoming {
@@ -86,6 +118,7 @@ fn drain(dec: &mut Decoder, from: SocketAddr, w: &Wiring) {
                 msg,
                 from,
                 raw,
+                auth,
             })
             .is_err()
         {

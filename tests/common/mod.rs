@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 use coaxsim::daemon::{self, DaemonConfig, Report};
 use coaxsim::link::endpoint::{bind, Endpoint};
 use coaxsim::link::modes::{AutopilotKind, Identity};
+use coaxsim::link::signing::SigningSetup;
 use coaxsim::model::Params;
 use coaxsim::sim::stepper::Pacing;
 use mavlink::dialects::ardupilotmega::*;
@@ -53,12 +54,35 @@ impl Daemon {
         Daemon::start_full(speedup, autopilot, mission, vehicles, 0.0)
     }
 
+    /// Starts a one-vehicle daemon with MAVLink 2 signing.
+    pub fn start_signed(speedup: f64, signing: SigningSetup) -> Daemon {
+        Daemon::start_config(
+            speedup,
+            AutopilotKind::ArduPilot,
+            None,
+            1,
+            0.0,
+            Some(signing),
+        )
+    }
+
     fn start_full(
         speedup: f64,
         autopilot: AutopilotKind,
         mission: Option<Vec<MISSION_ITEM_INT_DATA>>,
         vehicles: usize,
         failsafe_s: f64,
+    ) -> Daemon {
+        Daemon::start_config(speedup, autopilot, mission, vehicles, failsafe_s, None)
+    }
+
+    fn start_config(
+        speedup: f64,
+        autopilot: AutopilotKind,
+        mission: Option<Vec<MISSION_ITEM_INT_DATA>>,
+        vehicles: usize,
+        failsafe_s: f64,
+        signing: Option<SigningSetup>,
     ) -> Daemon {
         let (addr_tx, addr_rx) = std::sync::mpsc::channel();
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
@@ -91,6 +115,7 @@ impl Daemon {
                     vehicles,
                     record: None,
                     failsafe_s,
+                    signing,
                 };
                 daemon::run(cfg, vec![tcp, udp], async move {
                     let _ = stop_rx.await;
@@ -118,6 +143,13 @@ impl Daemon {
         Client::new(&format!("udpout:{}", self.udp), sysid)
     }
 
+    /// A UDP client that signs what it sends with `key` (link id `link`) and accepts only
+    /// correctly signed frames.
+    pub fn signed_udp_client(&self, sysid: u8, key: [u8; 32], link: u8) -> Client {
+        let cfg = mavlink::SigningConfig::new(key, link, true, false);
+        Client::with_signing(&format!("udpout:{}", self.udp), sysid, Some(cfg))
+    }
+
     /// Stops the daemon and returns its report.
     pub fn stop(mut self) -> Report {
         let _ = self.stop.take().unwrap().send(());
@@ -136,6 +168,17 @@ impl Drop for Daemon {
     }
 }
 
+/// PARAM_SET of `name` to `v` on system 1.
+pub fn param_set(name: &str, v: f32) -> MavMessage {
+    MavMessage::PARAM_SET(PARAM_SET_DATA {
+        param_value: v,
+        target_system: 1,
+        target_component: 1,
+        param_id: name.into(),
+        param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+    })
+}
+
 /// A ground-station client.
 pub struct Client {
     /// The connection.
@@ -149,8 +192,13 @@ pub struct Client {
 
 impl Client {
     fn new(addr: &str, sysid: u8) -> Client {
+        Client::with_signing(addr, sysid, None)
+    }
+
+    pub fn with_signing(addr: &str, sysid: u8, signing: Option<mavlink::SigningConfig>) -> Client {
         let mut conn = mavlink::connect::<MavMessage>(addr).unwrap();
         conn.set_protocol_version(mavlink::MavlinkVersion::V2);
+        conn.setup_signing(signing);
         let c = Client {
             conn,
             sysid,
@@ -232,6 +280,34 @@ impl Client {
         self.wait(Duration::from_secs(3), |h, m| match m {
             MavMessage::COMMAND_ACK(a) if a.command == command && h.system_id == sys as u32 => {
                 Some(a.result)
+            }
+            _ => None,
+        })
+    }
+
+    /// Reads parameter `name` of system 1 (None: no answer within 2 s).
+    pub fn read_param(&self, name: &str) -> Option<f32> {
+        self.send(&MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+            param_index: -1,
+            target_system: 1,
+            target_component: 1,
+            param_id: name.into(),
+        }));
+        self.param_value(name)
+    }
+
+    /// Sets parameter `name` of system 1; the value the vehicle echoes (None: no answer).
+    pub fn set_param(&self, name: &str, v: f32) -> Option<f32> {
+        self.send(&param_set(name, v));
+        self.param_value(name)
+    }
+
+    fn param_value(&self, name: &str) -> Option<f32> {
+        self.wait(Duration::from_secs(2), |_, m| match m {
+            MavMessage::PARAM_VALUE(p)
+                if p.param_id.to_str().unwrap().trim_end_matches('\0') == name =>
+            {
+                Some(p.param_value)
             }
             _ => None,
         })

@@ -1,4 +1,5 @@
 """Fixtures: a coaxsim daemon on a free loopback TCP port, and a pymavlink connection to it."""
+import json
 import os
 import socket
 import subprocess
@@ -24,26 +25,39 @@ def coaxsim_bin():
     return b
 
 
+class Daemon:
+    """A `coaxsim run` child process on a free loopback TCP port."""
+
+    def __init__(self, *extra):
+        self.port = free_port()
+        self.proc = subprocess.Popen(
+            [coaxsim_bin(), "run", "--no-default-endpoints", "--endpoint", f"tcpin:127.0.0.1:{self.port}",
+             "--speedup", "5", *extra],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+        )
+        deadline = time.time() + 10
+        while time.time() < deadline:
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", self.port)) == 0:
+                    break
+            time.sleep(0.05)
+
+    def stop(self):
+        """SIGTERM; asserts a clean exit; returns the JSON report line."""
+        self.proc.terminate()
+        out, err = self.proc.communicate(timeout=10)
+        assert self.proc.returncode == 0, err.decode()
+        assert b"realtime_factor" in out, "the daemon reports its real-time factor at exit"
+        return json.loads(out.decode().strip().splitlines()[-1])
+
+
 @pytest.fixture
 def daemon():
     """Starts `coaxsim run` at 5x real time; yields its TCP port; stops it with SIGTERM."""
-    port = free_port()
-    proc = subprocess.Popen(
-        [coaxsim_bin(), "run", "--no-default-endpoints", "--endpoint", f"tcpin:127.0.0.1:{port}", "--speedup", "5"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-    )
-    deadline = time.time() + 10
-    while time.time() < deadline:
-        with socket.socket() as s:
-            if s.connect_ex(("127.0.0.1", port)) == 0:
-                break
-        time.sleep(0.05)
-    yield port
-    proc.terminate()
-    out, err = proc.communicate(timeout=10)
-    assert proc.returncode == 0, err.decode()
-    assert b"realtime_factor" in out, "the daemon reports its real-time factor at exit"
+    d = Daemon()
+    yield d.port
+    d.stop()
 
 
 @pytest.fixture
