@@ -308,3 +308,46 @@ fn tlog_record_survives_sigterm_and_sigkill() {
         }
     }
 }
+
+#[test]
+fn replay_csv_survives_sigkill_with_whole_rows() {
+    let dir = std::env::temp_dir().join(format!("coaxsim-kill-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scen = dir.join("long.toml");
+    std::fs::write(
+        &scen,
+        "name = \"long\"\nmodel = \"6dof\"\ncontroller = true\nend_time = 36000.0\nrate_hz = 1000\n\
+         [[event]]\nat = 0.0\nsetpoint = [2.0, 1.0, -3.0]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let mut child = coaxsim()
+        .args([
+            "replay",
+            scen.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    assert!(child.try_wait().unwrap().is_none(), "still running");
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let text = std::fs::read_to_string(out.join("telemetry.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let cols = lines[0].split(',').count();
+    assert_eq!(cols, 23);
+    assert!(
+        lines.len() > 1000,
+        "rows written during the run: {}",
+        lines.len()
+    );
+    assert!(text.ends_with('\n'), "the last row is whole");
+    for l in &lines[1..] {
+        assert_eq!(l.split(',').count(), cols, "whole row: {l}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,7 +1,6 @@
 //! `coaxsim replay FILE --out DIR`: runs a scenario as fast as possible and writes
 //! `DIR/telemetry.csv`, `DIR/summary.json` and, with `--plot`, `DIR/state_response.png`.
 
-use std::io::BufWriter;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -36,7 +35,7 @@ pub fn run_replay(args: &ReplayArgs) -> Result<i32> {
     let csv_path = args.out.join("telemetry.csv");
     let file = std::fs::File::create(&csv_path)
         .with_context(|| format!("creating {}", csv_path.display()))?;
-    let mut csv = CsvWriter::new(BufWriter::new(file))?;
+    let mut csv = CsvWriter::new(file)?;
     let mut rows = Vec::new();
     let mut io_err = None;
     let start = Instant::now();

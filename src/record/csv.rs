@@ -4,8 +4,12 @@
 //! batt_voltage (V), batt_current (A), batt_remaining (%).
 //!
 //! Numbers are written with Rust's shortest round-trip formatting, so equal runs give equal files.
+//!
+//! Rows are buffered and written whole, at least every [`FLUSH_EVERY`] of wall time: a killed
+//! run leaves a file of complete rows that lacks at most the last fraction of a second.
 
 use std::io::{self, Write};
+use std::time::{Duration, Instant};
 
 use crate::sim::Snapshot;
 
@@ -14,20 +18,50 @@ pub const HEADER: &str =
     "t,north,east,down,vn,ve,vd,roll,pitch,yaw,p,q,r,thrust,gimbal_roll,gimbal_pitch,\
 rpm_upper,rpm_lower,mode,landed,batt_voltage,batt_current,batt_remaining";
 
-/// Writes telemetry rows to any writer.
+/// Longest wall time between writes of buffered rows.
+pub const FLUSH_EVERY: Duration = Duration::from_millis(100);
+
+/// Buffered bytes that force a write regardless of time.
+const FLUSH_BYTES: usize = 256 * 1024;
+
+/// Writes telemetry rows to any writer (unbuffered is best: rows are buffered here).
 pub struct CsvWriter<W: Write> {
     out: W,
+    buf: Vec<u8>,
+    last_flush: Instant,
 }
 
 impl<W: Write> CsvWriter<W> {
     /// Writes the header and returns the writer.
     pub fn new(mut out: W) -> io::Result<Self> {
         writeln!(out, "{HEADER}")?;
-        Ok(CsvWriter { out })
+        out.flush()?;
+        Ok(CsvWriter {
+            out,
+            buf: Vec::with_capacity(FLUSH_BYTES),
+            last_flush: Instant::now(),
+        })
     }
 
     /// Writes one row; `mode` is a short label without commas.
     pub fn row(&mut self, s: &Snapshot, mode: &str) -> io::Result<()> {
+        self.format_row(s, mode)?;
+        if self.buf.len() >= FLUSH_BYTES || self.last_flush.elapsed() >= FLUSH_EVERY {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Writes the buffered rows out.
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.out.write_all(&self.buf)?;
+        self.buf.clear();
+        self.out.flush()?;
+        self.last_flush = Instant::now();
+        Ok(())
+    }
+
+    fn format_row(&mut self, s: &Snapshot, mode: &str) -> io::Result<()> {
         let v = [
             s.t,
             s.pos_n[0],
@@ -49,10 +83,10 @@ impl<W: Write> CsvWriter<W> {
             s.rpm[1],
         ];
         for x in v {
-            write!(self.out, "{x},")?;
+            write!(self.buf, "{x},")?;
         }
         writeln!(
-            self.out,
+            self.buf,
             "{mode},{},{},{},{}",
             u8::from(s.landed),
             s.batt_voltage,
@@ -61,9 +95,9 @@ impl<W: Write> CsvWriter<W> {
         )
     }
 
-    /// Flushes and returns the inner writer.
+    /// Writes what is buffered and returns the inner writer.
     pub fn finish(mut self) -> io::Result<W> {
-        self.out.flush()?;
+        self.flush()?;
         Ok(self.out)
     }
 }
