@@ -319,7 +319,7 @@ pub async fn run(
                 let refused = stats.refused();
                 if refused > refused_told && last_refusal_notice.elapsed() >= Duration::from_secs(5) {
                     last_refusal_notice = Instant::now();
-                    let text = format!("Signing: refused {} frame(s) (unsigned {}, bad signature {}, replayed {})", refused - refused_told, ld(&stats.refused_unsigned), ld(&stats.refused_bad_signature), ld(&stats.refused_replayed));
+                    let text = format!("Signing: refused {} frame(s) (unsigned {}, bad signature {}, replayed {} in all)", refused - refused_told, ld(&stats.refused_unsigned), ld(&stats.refused_bad_signature), ld(&stats.refused_replayed));
                     refused_told = refused;
                     tracing::warn!("{text}");
                     for p in protos.iter_mut() {

@@ -182,6 +182,7 @@ fn tilt_signs_follow_design() {
 fn torque_free_spin_conserves_angular_momentum() {
     let m = RigidModel {
         cd: 0.0,
+        cr: 0.0,
         g: 0.0,
         ground: false,
         ..rigid()
@@ -200,6 +201,25 @@ fn torque_free_spin_conserves_angular_momentum() {
     let e1 = s.w_b.dot(&m.inertia.component_mul(&s.w_b));
     assert!(rel < 1e-8, "angular momentum drift {rel:e}");
     assert!(((e1 - e0) / e0).abs() < 1e-8);
+}
+
+#[test]
+fn yaw_drag_bleeds_a_spin_and_only_the_spin() {
+    let m = RigidModel {
+        g: 0.0,
+        ground: false,
+        ..rigid()
+    };
+    assert!(m.cr > 0.0);
+    let s = RigidState {
+        w_b: Vector3::new(0.0, 0.0, 20.0),
+        ..Default::default()
+    };
+    let d = m
+        .evaluate(&s, &AirframeInput::default(), &Disturbance::default())
+        .deriv;
+    assert!((d.w_b.z + m.cr * 400.0 / m.inertia.z).abs() < 1e-12);
+    assert_eq!((d.w_b.x, d.w_b.y), (0.0, 0.0));
 }
 
 #[test]

@@ -66,6 +66,7 @@ pub struct Protocol {
     failsafe: Option<Duration>,
     failsafe_stage: Failsafe,
     signer: Option<Arc<Signer>>,
+    text_id: u16,
 }
 
 /// Link-loss failsafe progress.
@@ -84,6 +85,26 @@ const FAULT_SAFE: &[u32] = &[0, 1, 2, 42, 242, 436];
 
 /// Telemetry lateness samples kept for the report.
 const LATENESS_SAMPLES: usize = 1 << 20;
+
+/// `text` cut into STATUSTEXT chunks of at most 50 bytes on character boundaries (at most 255);
+/// a text that fills its last chunk exactly gets an empty chunk to end it.
+pub fn statustext_chunks(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    for ch in text.chars() {
+        if cur.len() + ch.len_utf8() > 50 {
+            out.push(std::mem::take(&mut cur));
+        }
+        cur.push(ch);
+    }
+    let full = cur.len() == 50;
+    out.push(cur);
+    if full && out.len() > 1 {
+        out.push(String::new());
+    }
+    out.truncate(255);
+    out
+}
 
 /// Result of a physics-thread request as a MAV_RESULT.
 pub fn result_of(r: Result<(), Refusal>) -> MavResult {
@@ -144,6 +165,7 @@ impl Protocol {
             failsafe: None,
             failsafe_stage: Failsafe::Idle,
             signer: None,
+            text_id: 0,
         }
     }
 
@@ -355,13 +377,24 @@ impl Protocol {
         }
     }
 
+    /// Texts longer than 50 bytes go out in chunks with a common nonzero `id` and increasing
+    /// `chunk_seq`, as the MAVLink spec describes (QGroundControl and pymavlink join them).
     pub fn statustext(&mut self, severity: MavSeverity, text: &str) {
-        self.send(MavMessage::STATUSTEXT(STATUSTEXT_DATA {
-            severity,
-            text: text.into(),
-            id: 0,
-            chunk_seq: 0,
-        }));
+        let chunks = statustext_chunks(text);
+        let id = if chunks.len() > 1 {
+            self.text_id = self.text_id.wrapping_add(1).max(1);
+            self.text_id
+        } else {
+            0
+        };
+        for (k, c) in chunks.iter().enumerate() {
+            self.send(MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+                severity,
+                text: c.as_str().into(),
+                id,
+                chunk_seq: k as u8,
+            }));
+        }
     }
 
     /// Reports a flight event.
@@ -565,12 +598,21 @@ impl Protocol {
         let Some(spec) = find_spec(&name) else { return };
         let i = SPECS.iter().position(|s| s.mav == spec.mav).unwrap_or(0);
         let v = p.param_value as f64;
+        let mut announce = None;
         let refusal = if READ_ONLY.contains(&spec.mav) {
             Some("read-only while running".to_string())
         } else {
             let mut next = self.params.clone();
             match next.set(spec.mav, v) {
                 Ok(()) => {
+                    let (before, after) = (self.params.faults.describe(), next.faults.describe());
+                    if before != after {
+                        announce = Some(if after.is_empty() {
+                            "Faults cleared".to_string()
+                        } else {
+                            format!("Fault injected: {}", after.join(", "))
+                        });
+                    }
                     self.params = next.clone();
                     self.tell(Request::Params(Box::new(next)));
                     None
@@ -585,6 +627,13 @@ impl Protocol {
             );
         }
         self.param_value(i);
+        if let Some(text) = announce {
+            // Everyone should know, not only the peer that injected it.
+            tracing::warn!("system {}: {text}", self.id.sysid);
+            let to = self.reply_to.take();
+            self.statustext(MavSeverity::MAV_SEVERITY_WARNING, &text);
+            self.reply_to = to;
+        }
     }
 
     fn manual_control(&mut self, m: &MANUAL_CONTROL_DATA) {
@@ -862,5 +911,19 @@ mod tests {
                 "message {state} sent with a non-finite state"
             );
         }
+    }
+
+    #[test]
+    fn long_statustexts_are_chunked() {
+        assert_eq!(statustext_chunks("short"), vec!["short".to_string()]);
+        let t = "é".repeat(30); // 60 bytes, 2-byte characters
+        let c = statustext_chunks(&t);
+        assert_eq!(c.len(), 2);
+        assert!(c.iter().all(|x| x.len() <= 50));
+        assert_eq!(c.concat(), t);
+        let exact = "x".repeat(100);
+        let c = statustext_chunks(&exact);
+        assert_eq!(c.len(), 3, "two full chunks and an empty end");
+        assert_eq!(c[2], "");
     }
 }

@@ -143,7 +143,7 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Vec<MavMessage> {
     let ground_speed = sn.vel_n[0].hypot(sn.vel_n[1]);
     let m = match id {
         0 => modes::heartbeat(c.id, s),
-        1 => MavMessage::SYS_STATUS(sys_status(s)),
+        1 => MavMessage::SYS_STATUS(sys_status(s, &c.params.faults)),
         2 => MavMessage::SYSTEM_TIME(SYSTEM_TIME_DATA {
             time_unix_usec: SystemTime::now()
                 .duration_since(UNIX_EPOCH)
@@ -289,7 +289,9 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Vec<MavMessage> {
     vec![m]
 }
 
-fn sys_status(s: &Status) -> SYS_STATUS_DATA {
+/// SYS_STATUS; injected faults clear the health of what they affect (rotor or servo faults:
+/// motor outputs; battery sag: battery).
+fn sys_status(s: &Status, faults: &crate::model::params::Faults) -> SYS_STATUS_DATA {
     type F = MavSysStatusSensor;
     let sensors = F::MAV_SYS_STATUS_SENSOR_3D_GYRO
         | F::MAV_SYS_STATUS_SENSOR_3D_ACCEL
@@ -304,11 +306,21 @@ fn sys_status(s: &Status) -> SYS_STATUS_DATA {
         | F::MAV_SYS_STATUS_SENSOR_BATTERY
         | F::MAV_SYS_STATUS_AHRS
         | F::MAV_SYS_STATUS_PREARM_CHECK;
-    let health = if s.finite {
+    let mut health = if s.finite {
         sensors | F::MAV_SYS_STATUS_GEOFENCE
     } else {
         F::empty()
     };
+    if faults.rotor_upper_efficiency < 1.0
+        || faults.rotor_lower_efficiency < 1.0
+        || faults.servo_roll_stuck != 0
+        || faults.servo_pitch_stuck != 0
+    {
+        health.remove(F::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS);
+    }
+    if faults.battery_sag_ohm > 0.0 {
+        health.remove(F::MAV_SYS_STATUS_SENSOR_BATTERY);
+    }
     SYS_STATUS_DATA {
         onboard_control_sensors_present: sensors,
         onboard_control_sensors_enabled: sensors,

@@ -80,6 +80,14 @@ pub struct Actuators {
     pub rotor_tau: f64,
     /// Yaw torque limit for thrust commands, N·m (from the rotor model at full differential).
     pub yaw_torque_max: f64,
+    /// Rotor efficiencies (upper, lower) from the injected faults, 1 (0 = stopped).
+    pub efficiency: [f64; 2],
+    /// Servos stuck (roll, pitch).
+    pub stuck: [bool; 2],
+    /// Whether any fault is injected (the general, slower path).
+    pub faulty: bool,
+    /// Fraction of `rpm_max` the supply allows (battery sag), 1; set by the vehicle each step.
+    pub supply: f64,
 }
 
 impl Actuators {
@@ -96,6 +104,16 @@ impl Actuators {
             servo_tau: p.servo.time_constant,
             rotor_tau: p.rotor.time_constant,
             yaw_torque_max: 0.5 * thrust.kq * p.limits.rotor_rpm_max.powi(2),
+            efficiency: [
+                p.faults.rotor_upper_efficiency,
+                p.faults.rotor_lower_efficiency,
+            ],
+            stuck: [
+                p.faults.servo_roll_stuck != 0,
+                p.faults.servo_pitch_stuck != 0,
+            ],
+            faulty: p.faults.any(),
+            supply: 1.0,
         }
     }
 
@@ -107,7 +125,7 @@ impl Actuators {
             clamp_finite(cmd.gimbal_rad[1], -g, g),
         ];
         let ideal = self.kind == ActuatorKind::Ideal;
-        let gimbal = if ideal {
+        let mut gimbal = if ideal {
             gimbal_cmd
         } else {
             let a = 1.0 - (-dt / self.servo_tau).exp();
@@ -118,7 +136,14 @@ impl Actuators {
                 mv(s.gimbal[1], gimbal_cmd[1]),
             ]
         };
-        let (rpm, thrust_n, rotor_torque) = match (cmd.throttle, ideal) {
+        if self.faulty {
+            for (g, (stuck, held)) in gimbal.iter_mut().zip(self.stuck.iter().zip(s.gimbal)) {
+                if *stuck {
+                    *g = held;
+                }
+            }
+        }
+        let (rpm, thrust_n, rotor_torque) = match (cmd.throttle, ideal && !self.faulty) {
             (
                 Throttle::Thrust {
                     thrust_n,
@@ -131,7 +156,7 @@ impl Actuators {
                 let (u, l) = self.thrust.split(f, tq);
                 ([u, l], f, tq)
             }
-            (throttle, ideal) => {
+            (throttle, _) => {
                 let target = match throttle {
                     Throttle::Thrust {
                         thrust_n,
@@ -145,7 +170,13 @@ impl Actuators {
                     }
                     Throttle::Rotors { rpm } => rpm,
                 };
-                let target = target.map(|w| clamp_finite(w, 0.0, self.rpm_max));
+                let cap = self.rpm_max * self.supply.clamp(0.0, 1.0);
+                let mut target = target.map(|w| clamp_finite(w, 0.0, cap));
+                for (t, e) in target.iter_mut().zip(self.efficiency) {
+                    if e == 0.0 {
+                        *t = 0.0; // a stopped rotor
+                    }
+                }
                 let rpm = if ideal {
                     target
                 } else {
@@ -155,8 +186,16 @@ impl Actuators {
                         s.rpm[1] + (target[1] - s.rpm[1]) * a,
                     ]
                 };
-                let f = self.thrust.thrust(rpm[0], rpm[1]);
-                (rpm, f, self.thrust.yaw_torque(rpm[0], rpm[1]))
+                if self.faulty {
+                    let [eu, el] = self.efficiency;
+                    let f = self.thrust.rotor_thrust(rpm[0]) * eu
+                        + self.thrust.rotor_thrust(rpm[1]) * el;
+                    let tq = self.thrust.kq * (eu * rpm[0] * rpm[0] - el * rpm[1] * rpm[1]);
+                    (rpm, f, tq)
+                } else {
+                    let f = self.thrust.thrust(rpm[0], rpm[1]);
+                    (rpm, f, self.thrust.yaw_torque(rpm[0], rpm[1]))
+                }
             }
         };
         ActuatorState {
@@ -230,5 +269,78 @@ mod tests {
         let s = a.step(&ActuatorState::default(), &cmd, 1e-3);
         assert!(s.rpm.iter().chain(s.gimbal.iter()).all(|v| v.is_finite()));
         assert!(s.out.thrust_n.is_finite());
+    }
+
+    fn hover_cmd() -> Command {
+        thrust_cmd(8.829, 0.0)
+    }
+
+    fn settle(a: &Actuators, cmd: &Command) -> ActuatorState {
+        let mut s = ActuatorState::default();
+        for _ in 0..3000 {
+            s = a.step(&s, cmd, 1e-3);
+        }
+        s
+    }
+
+    #[test]
+    fn a_stopped_rotor_spins_down_and_unbalances_yaw() {
+        let mut p = Params::default();
+        p.faults.rotor_lower_efficiency = 0.0;
+        let a = Actuators::new(&p);
+        assert!(a.faulty);
+        let s = settle(&a, &hover_cmd());
+        assert_eq!(s.rpm[1], 0.0, "lower rotor reports 0 rpm");
+        let healthy = settle(&Actuators::new(&Params::default()), &hover_cmd());
+        assert!((s.out.thrust_n - 0.5 * healthy.out.thrust_n).abs() < 1e-6);
+        // Only the upper rotor's drag torque is left: it is no longer balanced.
+        assert!(healthy.out.rotor_torque_nm.abs() < 1e-9);
+        assert!((s.out.rotor_torque_nm - a.thrust.kq * s.rpm[0].powi(2)).abs() < 1e-12);
+        // Ideal actuators take the same path when faulty.
+        p.simulation.actuators = ActuatorKind::Ideal;
+        let i = Actuators::new(&p).step(&ActuatorState::default(), &hover_cmd(), 1e-3);
+        assert_eq!(i.rpm[1], 0.0);
+        assert!(i.out.thrust_n < 5.0);
+    }
+
+    #[test]
+    fn lost_efficiency_scales_thrust_at_the_same_speed() {
+        let mut p = Params::default();
+        p.faults.rotor_upper_efficiency = 0.6;
+        let s = settle(&Actuators::new(&p), &hover_cmd());
+        let h = settle(&Actuators::new(&Params::default()), &hover_cmd());
+        assert!((s.rpm[0] - h.rpm[0]).abs() < 1e-9, "same speed");
+        assert!((s.out.thrust_n - 0.8 * h.out.thrust_n).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_stuck_servo_holds_its_angle() {
+        let mut p = Params::default();
+        let a = Actuators::new(&p);
+        let mut s = ActuatorState::default();
+        for _ in 0..500 {
+            s = a.step(&s, &thrust_cmd(8.0, 0.1), 1e-3);
+        }
+        let held = s.gimbal[1];
+        assert!(held > 0.09);
+        p.faults.servo_pitch_stuck = 1;
+        let stuck = Actuators::new(&p);
+        let mut roll_cmd = thrust_cmd(8.0, -0.2);
+        roll_cmd.gimbal_rad[0] = 0.1;
+        for _ in 0..500 {
+            s = stuck.step(&s, &roll_cmd, 1e-3);
+        }
+        assert_eq!(s.gimbal[1], held, "pitch stays where it stuck");
+        assert!(s.gimbal[0] > 0.09, "roll still moves");
+    }
+
+    #[test]
+    fn a_sagging_supply_caps_rotor_speed() {
+        let mut p = Params::default();
+        p.faults.battery_sag_ohm = 0.1; // only marks the actuators faulty here
+        let mut a = Actuators::new(&p);
+        a.supply = 0.5;
+        let s = settle(&a, &thrust_cmd(18.0, 0.0));
+        assert!(s.rpm[0] <= 0.5 * a.rpm_max + 1e-9 && s.rpm[0] > 0.49 * a.rpm_max);
     }
 }

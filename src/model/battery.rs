@@ -15,6 +15,9 @@ pub struct BatteryState {
     pub current: f64,
     /// Charge consumed, mAh.
     pub consumed_mah: f64,
+    /// Terminal voltage over what a healthy battery would give at this current (1 without
+    /// sag); the rotors' top speed scales with it.
+    pub supply_ratio: f64,
 }
 
 impl BatteryState {
@@ -25,6 +28,7 @@ impl BatteryState {
             voltage: p.battery.cells as f64 * cell_ocv(1.0),
             current: 0.0,
             consumed_mah: 0.0,
+            supply_ratio: 1.0,
         }
     }
 
@@ -38,7 +42,8 @@ impl BatteryState {
         let b = &p.battery;
         let power = electrical_power(p, thrust_n);
         let voc = b.cells as f64 * cell_ocv(self.soc);
-        let r = b.internal_resistance;
+        let r0 = b.internal_resistance;
+        let r = r0 + p.faults.battery_sag_ohm;
         // P = (Voc − I R)·I  →  I = (Voc − sqrt(Voc² − 4RP)) / 2R (the smaller root).
         let current = if r > 0.0 {
             let disc = (voc * voc - 4.0 * r * power).max(0.0);
@@ -52,6 +57,11 @@ impl BatteryState {
             voltage: voc - current * r,
             current,
             consumed_mah: consumed,
+            supply_ratio: if r > r0 {
+                ((voc - current * r) / (voc - current * r0)).clamp(0.0, 1.0)
+            } else {
+                1.0
+            },
         }
     }
 }
@@ -87,6 +97,28 @@ mod tests {
         // Thesis: 44 A at about 10.7 V (471 W).
         assert!((b.current - 44.0).abs() < 6.0, "current {}", b.current);
         assert!((b.voltage * b.current - 471.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn sag_drops_the_voltage_and_the_supply_ratio() {
+        let p = Params::default();
+        let mut q = p.clone();
+        q.faults.battery_sag_ohm = 0.2;
+        let healthy = BatteryState::full(&p).step(&p, p.hover_thrust(), 1e-3);
+        let sagging = BatteryState::full(&q).step(&q, q.hover_thrust(), 1e-3);
+        assert_eq!(healthy.supply_ratio, 1.0);
+        assert!(
+            healthy.voltage - sagging.voltage > 1.5,
+            "{} vs {}",
+            healthy.voltage,
+            sagging.voltage
+        );
+        assert!(
+            sagging.current > healthy.current,
+            "same power at a lower voltage"
+        );
+        let r = sagging.voltage / (sagging.voltage + sagging.current * 0.2);
+        assert!((sagging.supply_ratio - r).abs() < 1e-12);
     }
 
     #[test]

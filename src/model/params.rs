@@ -71,6 +71,10 @@ pub struct Vehicle {
     pub gravity: f64,
     /// Quadratic drag coefficient per NED axis, N/(m/s)².
     pub drag_coeff: f64,
+    /// Quadratic aerodynamic drag of the body against yaw rotation, N·m/(rad/s)² (0 in files
+    /// written before it existed).
+    #[serde(default)]
+    pub yaw_drag_coeff: f64,
 }
 
 /// Input limits.
@@ -197,6 +201,69 @@ pub struct Simulation {
     pub home_alt_m: f64,
 }
 
+/// Injected vehicle faults (6-DOF model). All healthy by default; a file without a `[faults]`
+/// section is healthy.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Faults {
+    /// Upper rotor's thrust and drag torque as a fraction of healthy (0 = stopped: it spins
+    /// down and reports 0 rpm), 1.
+    pub rotor_upper_efficiency: f64,
+    /// Lower rotor's thrust and drag torque as a fraction of healthy, 1.
+    pub rotor_lower_efficiency: f64,
+    /// Gimbal roll servo stuck where it is (1) or free (0).
+    pub servo_roll_stuck: u32,
+    /// Gimbal pitch servo stuck where it is (1) or free (0).
+    pub servo_pitch_stuck: u32,
+    /// Battery sag: extra internal resistance, ohm; the terminal voltage drops under load and
+    /// the rotors' top speed falls in proportion.
+    pub battery_sag_ohm: f64,
+}
+
+impl Default for Faults {
+    fn default() -> Self {
+        Faults {
+            rotor_upper_efficiency: 1.0,
+            rotor_lower_efficiency: 1.0,
+            servo_roll_stuck: 0,
+            servo_pitch_stuck: 0,
+            battery_sag_ohm: 0.0,
+        }
+    }
+}
+
+impl Faults {
+    /// Whether anything is faulty.
+    pub fn any(&self) -> bool {
+        *self != Faults::default()
+    }
+
+    /// A short description of each active fault, for reports and STATUSTEXT.
+    pub fn describe(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        for (name, e) in [
+            ("upper", self.rotor_upper_efficiency),
+            ("lower", self.rotor_lower_efficiency),
+        ] {
+            if e == 0.0 {
+                v.push(format!("{name} rotor stopped"));
+            } else if e < 1.0 {
+                v.push(format!("{name} rotor at {:.0} % efficiency", 100.0 * e));
+            }
+        }
+        if self.servo_roll_stuck != 0 {
+            v.push("roll servo stuck".into());
+        }
+        if self.servo_pitch_stuck != 0 {
+            v.push("pitch servo stuck".into());
+        }
+        if self.battery_sag_ohm > 0.0 {
+            v.push(format!("battery sag +{} ohm", self.battery_sag_ohm));
+        }
+        v
+    }
+}
+
 /// The whole parameter set.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -219,6 +286,9 @@ pub struct Params {
     pub controller: Controller,
     /// Simulation.
     pub simulation: Simulation,
+    /// Injected faults (healthy when absent).
+    #[serde(default)]
+    pub faults: Faults,
 }
 
 impl Default for Params {
@@ -374,6 +444,7 @@ specs! {
     "vehicle.thrust_arm", "VEH_ARM", "m", [0.001, 2.0], |p| p.vehicle.thrust_arm;
     "vehicle.gravity", "VEH_GRAVITY", "m/s²", [0.0, 30.0], |p| p.vehicle.gravity;
     "vehicle.drag_coeff", "VEH_DRAG", "N/(m/s)²", [0.0, 10.0], |p| p.vehicle.drag_coeff;
+    "vehicle.yaw_drag_coeff", "VEH_YAW_DRAG", "N·m/(rad/s)²", [0.0, 1.0], |p| p.vehicle.yaw_drag_coeff;
     "limits.thrust_max", "LIM_THR_MAX", "N", [0.1, 500.0], |p| p.limits.thrust_max;
     "limits.gimbal_max_deg", "LIM_GIMBAL_DEG", "deg", [0.1, 45.0], |p| p.limits.gimbal_max_deg;
     "limits.rotor_rpm_max", "LIM_RPM_MAX", "rpm", [100.0, 50000.0], |p| p.limits.rotor_rpm_max;
@@ -417,6 +488,11 @@ specs! {
     "simulation.home_lat_deg", "SIM_HOME_LAT", "deg", [-90.0, 90.0], |p| p.simulation.home_lat_deg;
     "simulation.home_lon_deg", "SIM_HOME_LON", "deg", [-180.0, 180.0], |p| p.simulation.home_lon_deg;
     "simulation.home_alt_m", "SIM_HOME_ALT", "m", [-500.0, 9000.0], |p| p.simulation.home_alt_m;
+    "faults.rotor_upper_efficiency", "FLT_ROT_UP_EFF", "1", [0.0, 1.0], |p| p.faults.rotor_upper_efficiency;
+    "faults.rotor_lower_efficiency", "FLT_ROT_LO_EFF", "1", [0.0, 1.0], |p| p.faults.rotor_lower_efficiency;
+    "faults.servo_roll_stuck", "FLT_SRV_R_STUCK", "1", [0.0, 1.0], |p| p.faults.servo_roll_stuck;
+    "faults.servo_pitch_stuck", "FLT_SRV_P_STUCK", "1", [0.0, 1.0], |p| p.faults.servo_pitch_stuck;
+    "faults.battery_sag_ohm", "FLT_BATT_SAG", "ohm", [0.0, 5.0], |p| p.faults.battery_sag_ohm;
 }
 
 #[cfg(test)]

@@ -12,6 +12,9 @@ use super::params::Params;
 /// Time constant with which the ground stops roll/pitch rotation of a vehicle resting on it, s.
 const GROUND_SETTLE_S: f64 = 0.01;
 
+/// Effective radius at which the feet's friction resists yaw on the ground, m.
+const FEET_RADIUS_M: f64 = 0.1;
+
 /// Rigid-body state. Field names carry frame and unit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RigidState {
@@ -128,6 +131,8 @@ pub struct RigidModel {
     pub g: f64,
     /// Quadratic drag per NED axis, N/(m/s)².
     pub cd: f64,
+    /// Yaw rotational drag coefficient, N·m/(rad/s)².
+    pub cr: f64,
     /// Ground friction coefficient.
     pub mu: f64,
     /// Whether the ground (down = 0) pushes back.
@@ -170,6 +175,7 @@ impl RigidModel {
             d: v.thrust_arm,
             g: v.gravity,
             cd: v.drag_coeff,
+            cr: v.yaw_drag_coeff,
             mu: p.ground.friction,
             ground: true,
         }
@@ -228,10 +234,20 @@ impl RigidModel {
         }
         let iw = self.inertia.component_mul(&s.w_b);
         let mut w_dot = (l.tau_b - s.w_b.cross(&iw)).component_mul(&l.inv_inertia);
+        w_dot.z -= self.cr * s.w_b.z * s.w_b.z.abs() * l.inv_inertia.z;
         if normal > 0.0 {
             // Resting on its feet, the ground takes the roll/pitch torques and stops tipping.
             w_dot.x = -s.w_b.x / GROUND_SETTLE_S;
             w_dot.y = -s.w_b.y / GROUND_SETTLE_S;
+            // Coulomb friction of the feet against yaw, with stiction.
+            let limit = self.mu * normal * FEET_RADIUS_M * l.inv_inertia.z;
+            if s.w_b.z.abs() > 1e-3 {
+                w_dot.z -= limit * s.w_b.z.signum();
+            } else if w_dot.z.abs() <= limit {
+                w_dot.z = -s.w_b.z / GROUND_SETTLE_S;
+            } else {
+                w_dot.z -= limit * w_dot.z.signum();
+            }
         }
         let omega = Quaternion::new(0.0, s.w_b.x, s.w_b.y, s.w_b.z);
         Evaluated {

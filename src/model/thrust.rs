@@ -41,6 +41,12 @@ impl ThrustModel {
     }
 
     /// The common rotor speed, rpm, that gives total thrust `f` N (inverse at equal speeds).
+    /// Thrust of one rotor at `rpm`, N (half the pair's at equal speeds), never negative.
+    #[inline]
+    pub fn rotor_thrust(&self, rpm: f64) -> f64 {
+        (0.5 * self.k2 * rpm * rpm + 0.5 * self.k1 * rpm).max(0.0)
+    }
+
     #[inline]
     pub fn rpm_for_thrust(&self, f: f64) -> f64 {
         if f <= 0.0 {

@@ -88,6 +88,7 @@ impl Vehicle {
     }
 
     fn advance(&mut self, cmd: &Command, dist: &Disturbance, dt: f64) {
+        self.actuators.supply = self.battery.supply_ratio;
         self.act = self.actuators.step(&self.act, cmd, dt);
         let mut w = *dist;
         w.wind_n += Vector3::from(self.params.environment.wind_ned);

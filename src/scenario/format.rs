@@ -112,7 +112,14 @@ pub struct Event {
     pub wind: Option<[f64; 3]>,
     /// Direct actuator command from now on (used while the controller is off).
     pub manual: Option<Manual>,
+    /// Parameter changes from now on by dotted key (6-DOF only; `faults.*`, `vehicle.*`,
+    /// `environment.*`, `battery.*`, `ground.*`), e.g. `{ "faults.rotor_lower_efficiency" = 0.0 }`
+    /// to stop the lower rotor. The controller's gain stays the one designed at t = 0.
+    pub set: Option<std::collections::BTreeMap<String, f64>>,
 }
+
+/// Parameter sections a scenario event may change mid-run.
+pub const EVENT_SECTIONS: &[&str] = &["faults.", "vehicle.", "environment.", "battery.", "ground."];
 
 /// Initial condition.
 #[derive(Debug, Clone, Deserialize, PartialEq, Default)]

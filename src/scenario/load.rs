@@ -143,13 +143,23 @@ impl Scenario {
                 "initial down must be ≤ 0 (the ground is at 0)".into(),
             ));
         }
-        let mut events = Vec::with_capacity(f.event.len());
+        let mut timed = Vec::with_capacity(f.event.len());
         for sp in &f.event {
             let line = line_of(text, sp.span().start);
             check_event(sp.get_ref(), f.model, &|key, reason| bad(line, key, reason))?;
-            events.push(sp.get_ref().clone());
+            timed.push((line, sp.get_ref().clone()));
         }
-        events.sort_by(|a, b| a.at.total_cmp(&b.at));
+        timed.sort_by(|a, b| a.1.at.total_cmp(&b.1.at));
+        // Parameter changes must stay valid as they accumulate over time.
+        let mut running = params.clone();
+        for (line, e) in &timed {
+            for (key, v) in e.set.iter().flatten() {
+                running
+                    .set(key, *v)
+                    .map_err(|err| bad(*line, key, err.to_string()))?;
+            }
+        }
+        let events: Vec<Event> = timed.into_iter().map(|(_, e)| e).collect();
         let mission = match &f.mission {
             None => None,
             Some(rel) => {
@@ -219,6 +229,23 @@ fn check_event(
 ) -> Result<(), ScenarioError> {
     if !(e.at.is_finite() && e.at >= 0.0) {
         return Err(bad("at", format!("{} must be a finite time ≥ 0 s", e.at)));
+    }
+    for key in e.set.iter().flat_map(|m| m.keys()) {
+        if model != ModelKind::SixDof {
+            return Err(bad(key, "parameter changes need model = \"6dof\"".into()));
+        }
+        if !super::format::EVENT_SECTIONS
+            .iter()
+            .any(|s| key.starts_with(s))
+        {
+            return Err(bad(
+                key,
+                format!(
+                    "only {} keys may change during a run",
+                    super::format::EVENT_SECTIONS.join("*, ")
+                ) + "*",
+            ));
+        }
     }
     if let Some(d) = e.duration {
         if !(d.is_finite() && d > 0.0) {

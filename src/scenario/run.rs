@@ -9,7 +9,7 @@ use rand_core::{RngCore, SeedableRng};
 use super::format::Event;
 use super::load::Scenario;
 use crate::control::Setpoint;
-use crate::model::{Command, Disturbance, Throttle};
+use crate::model::{Command, Disturbance, Params, Throttle};
 use crate::sim::{Plant, Snapshot};
 
 /// A pulse (or a permanent force/torque when `end` is infinite).
@@ -77,6 +77,8 @@ struct Timeline<'a> {
     wind: Vector3<f64>,
     pulses: Vec<Pulse>,
     turb: Turbulence,
+    params: Params,
+    params_changed: bool,
 }
 
 impl<'a> Timeline<'a> {
@@ -91,7 +93,14 @@ impl<'a> Timeline<'a> {
             wind: Vector3::zeros(),
             pulses: Vec::new(),
             turb: Turbulence::new(sc.seed, sc.turbulence, sc.params.simulation.dt),
+            params: sc.params.clone(),
+            params_changed: false,
         }
+    }
+
+    /// The parameters, if an event changed them since the last call.
+    fn changed_params(&mut self) -> Option<Params> {
+        std::mem::take(&mut self.params_changed).then(|| self.params.clone())
     }
 
     /// Applies every event due at `t`.
@@ -127,6 +136,13 @@ impl<'a> Timeline<'a> {
         }
         if let Some(w) = e.wind {
             self.wind = Vector3::from(w);
+        }
+        if let Some(set) = &e.set {
+            for (key, v) in set {
+                // Checked when the scenario was loaded.
+                let _ = self.params.set(key, *v);
+            }
+            self.params_changed = true;
         }
         let end = e.duration.map(|d| t + d).unwrap_or(f64::INFINITY);
         let mut force = Vector3::zeros();
@@ -189,6 +205,9 @@ pub fn run(sc: &Scenario, mut sink: impl FnMut(&Row)) -> Plant {
     for k in 0..=steps {
         let t = k as f64 * dt;
         tl.apply_due(t);
+        if let Some(p) = tl.changed_params() {
+            plant.set_params(p);
+        }
         if k % every == 0 {
             sink(&Row {
                 snap: plant.snapshot(),
@@ -230,6 +249,9 @@ fn run_mission(
     for k in 0..=steps {
         let t = k as f64 * dt;
         tl.apply_due(t);
+        if let Some(p) = tl.changed_params() {
+            craft.vehicle.set_params(p);
+        }
         if k % every == 0 {
             let mode = if craft.flight.armed {
                 craft.flight.mode.name()

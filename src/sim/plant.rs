@@ -152,6 +152,13 @@ impl Plant {
         }
     }
 
+    /// Replaces the parameters mid-run (6-DOF; the planar model keeps its own).
+    pub fn set_params(&mut self, p: Params) {
+        if let Plant::SixDof(v) = self {
+            v.set_params(p);
+        }
+    }
+
     /// Advances one step with `cmd` and disturbance `dist` (NED force, body torque, wind).
     pub fn step(&mut self, cmd: &Command, dist: &Disturbance) {
         match self {
