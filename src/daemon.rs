@@ -141,7 +141,8 @@ fn record(tlog: &mut Option<TlogWriter>, frame: &[u8]) {
     }
 }
 
-/// The parameters of vehicle `i` of a fleet: vehicle 0 at home, the others 3 m apart toward East.
+/// The parameters of vehicle `i` of a fleet: vehicle 0 at home, the others where the
+/// `[swarm]` layout puts them (by default 3 m apart toward East).
 pub fn fleet_params(p: &Params, i: usize) -> Params {
     let mut q = p.clone();
     if i > 0 {
@@ -151,7 +152,8 @@ pub fn fleet_params(p: &Params, i: usize) -> Params {
             lon_deg: s.home_lon_deg,
             alt_m: s.home_alt_m,
         };
-        let (_, lon, _) = home.to_global([0.0, 3.0 * i as f64, 0.0]);
+        let (lat, lon, _) = home.to_global(p.swarm.offset(i));
+        q.simulation.home_lat_deg = lat;
         q.simulation.home_lon_deg = lon;
     }
     q

@@ -3,5 +3,6 @@
 pub mod bench;
 pub mod gains;
 pub mod replay;
+pub mod replay_swarm;
 pub mod run;
 pub mod sweep;

@@ -32,6 +32,9 @@ pub fn run_replay(args: &ReplayArgs) -> Result<i32> {
     let sc = Scenario::load(&args.file)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
+    if sc.swarm.vehicles > 1 {
+        return super::replay_swarm::run_swarm_replay(&sc, args);
+    }
     let csv_path = args.out.join("telemetry.csv");
     let file = std::fs::File::create(&csv_path)
         .with_context(|| format!("creating {}", csv_path.display()))?;

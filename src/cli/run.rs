@@ -58,10 +58,11 @@ pub struct RunArgs {
     /// Record every MAVLink frame sent and received to FILE (tlog: 8-byte big-endian µs + frame).
     #[arg(long, value_name = "FILE.tlog")]
     pub record: Option<PathBuf>,
-    /// Vehicles in this daemon (system ids from --sysid / instance+1 upward, homes 3 m apart
-    /// toward East), all on the same endpoints.
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=250))]
-    pub vehicles: u16,
+    /// Vehicles in this daemon (system ids from --sysid / instance+1 upward, homes as the
+    /// parameter file's `[swarm]` section lays them out: by default 3 m apart toward East), all
+    /// on the same endpoints. Default: `swarm.vehicles` (1).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=250))]
+    pub vehicles: Option<u16>,
     /// Be the physics engine of ArduPilot SITL (`ardupilot`: the JSON backend, CoaxCopter frame).
     #[arg(long, value_name = "KIND")]
     pub sitl: Option<String>,
@@ -226,7 +227,11 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     if !(args.gcs_failsafe.is_finite() && (0.0..=3600.0).contains(&args.gcs_failsafe)) {
         bail!("--gcs-failsafe: 0 (off) to 3600 s");
     }
-    if sitl.is_some() && args.vehicles != 1 {
+    let vehicles = args
+        .vehicles
+        .map(usize::from)
+        .unwrap_or(params.swarm.vehicles);
+    if sitl.is_some() && vehicles != 1 {
         bail!("--vehicles: SITL pairing flies one vehicle per coaxsim (use --instance for more)");
     }
     let key = match (
@@ -258,7 +263,7 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         pacing,
         mission,
         sitl,
-        vehicles: args.vehicles as usize,
+        vehicles,
         record: args.record.clone(),
         failsafe_s: args.gcs_failsafe,
     };

@@ -10,6 +10,7 @@ pub mod linearize;
 pub mod params;
 pub mod planar;
 pub mod rigid;
+pub mod swarm;
 pub mod thrust;
 pub mod vehicle;
 

@@ -289,6 +289,9 @@ pub struct Params {
     /// Injected faults (healthy when absent).
     #[serde(default)]
     pub faults: Faults,
+    /// How many vehicles the daemon flies and where their homes are (one when absent).
+    #[serde(default)]
+    pub swarm: super::swarm::Swarm,
 }
 
 impl Default for Params {
@@ -336,6 +339,12 @@ impl Params {
             }
             Ok(())
         };
+        if let Some((key, reason)) = self.swarm.problem() {
+            return Err(ParamError::Invalid {
+                key: key.into(),
+                reason,
+            });
+        }
         distinct("controller.poles_y", &self.controller.poles_y)?;
         distinct("controller.poles_xtheta", &self.controller.poles_xtheta)?;
         let hover = self.vehicle.mass * self.vehicle.gravity;

@@ -177,6 +177,9 @@ pub struct ScenarioFile {
     /// Parameter overrides by dotted key, e.g. `"vehicle.mass" = 0.9`.
     #[serde(default)]
     pub set: std::collections::BTreeMap<String, f64>,
+    /// Fly several vehicles: each starts at its home (offset from the initial position as the
+    /// layout says), flies the same timeline shifted by that offset, with seed `seed + i`.
+    pub swarm: Option<crate::model::swarm::Swarm>,
     /// Initial state.
     #[serde(default)]
     pub initial: Initial,

@@ -37,6 +37,8 @@ pub struct Scenario {
     pub events: Vec<Event>,
     /// Mission to fly (entries from seq 1), if any.
     pub mission: Option<Vec<crate::sim::MissionEntry>>,
+    /// Vehicles flown (one unless the file has a `[swarm]` section).
+    pub swarm: crate::model::swarm::Swarm,
 }
 
 impl Scenario {
@@ -204,6 +206,21 @@ impl Scenario {
                 Some(entries)
             }
         };
+        let swarm = f.swarm.clone().unwrap_or_default();
+        if let Some((key, reason)) = swarm.problem() {
+            return Err(top("swarm", format!("`{key}`: {reason}")));
+        }
+        if swarm.vehicles > 1 {
+            if f.model != ModelKind::SixDof {
+                return Err(top("swarm", "a swarm needs model = \"6dof\"".into()));
+            }
+            if mission.is_some() {
+                return Err(top(
+                    "swarm",
+                    "a swarm flies the timeline's setpoints; drop `mission`".into(),
+                ));
+            }
+        }
         Ok(Scenario {
             name: f.name,
             model: f.model,
@@ -218,6 +235,7 @@ impl Scenario {
             initial: f.initial,
             events,
             mission,
+            swarm,
         })
     }
 }

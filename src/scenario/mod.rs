@@ -1,11 +1,13 @@
 //! Scenario replay: a documented TOML timeline (`format`), checked on load (`load`), run in fixed
-//! steps as fast as possible (`run`), and summarised (`metrics`).
+//! steps as fast as possible (`run`), for one vehicle or a swarm (`swarm`), and summarised
+//! (`metrics`).
 
 pub mod bench;
 pub mod format;
 pub mod load;
 pub mod metrics;
 pub mod run;
+pub mod swarm;
 
 pub use format::ScenarioError;
 pub use load::Scenario;

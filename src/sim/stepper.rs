@@ -5,7 +5,7 @@
 //!
 //! Simulated time advances only here, in steps of dt; wall-clock pacing is a policy ([`Pacing`]).
 
-use std::sync::mpsc::{Receiver, TryRecvError};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, TryRecvError};
 use std::sync::Arc;
 
 use rayon::prelude::*;
@@ -300,10 +300,21 @@ impl Stepper {
                 break;
             }
             if let Pacing::Speedup(speed) = self.pacing {
+                // Wait for the next step's deadline, but wake at once for a request (so a
+                // command is answered without waiting for the next step).
                 let next = base + period(speed).mul_f64((self.steps + 1 - base_steps) as f64);
                 let now = Instant::now();
                 if next > now {
-                    std::thread::sleep(next - now);
+                    match self.requests.recv_timeout(next - now) {
+                        Ok((i, r)) => {
+                            if let Some(c) = self.crafts.get_mut(i) {
+                                c.handle(r);
+                            }
+                            self.publish();
+                        }
+                        Err(RecvTimeoutError::Timeout) => {}
+                        Err(RecvTimeoutError::Disconnected) => return,
+                    }
                 }
             }
         }
