@@ -264,6 +264,21 @@ mod tests {
         assert!(crate::link::codec::decode_frame(&g).is_some());
     }
 
+    proptest::proptest! {
+        /// Arbitrary bytes claiming to be a signed MAVLink 2 frame never panic the check and
+        /// never pass it.
+        #[test]
+        fn arbitrary_signed_looking_frames_are_refused(
+            body in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..300),
+        ) {
+            let ours = Signer::new(&key(1), 0, false);
+            let mut f = vec![0xFD, body.first().copied().unwrap_or(0), 0x01];
+            f.extend(&body);
+            f.truncate(crate::link::codec::MAX_FRAME);
+            proptest::prop_assert_ne!(ours.check(&f), Auth::Signed);
+        }
+    }
+
     #[test]
     fn unsigned_reads_only_when_allowed() {
         let list = MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA {
