@@ -620,13 +620,14 @@ impl Protocol {
                 Err(e) => Some(e.to_string()),
             }
         };
+        // The echo first (what a parameter client waits for), then the explanation.
+        self.param_value(i);
         if let Some(why) = refusal {
             self.statustext(
                 MavSeverity::MAV_SEVERITY_WARNING,
                 &format!("{name} refused: {why}"),
             );
         }
-        self.param_value(i);
         if let Some(text) = announce {
             // Everyone should know, not only the peer that injected it.
             tracing::warn!("system {}: {text}", self.id.sysid);
