@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 use mavlink::dialects::ardupilotmega::{MavSeverity, MISSION_ITEM_INT_DATA};
 use tokio::sync::{broadcast, mpsc, watch};
 
+use crate::link::clock::TickClock;
 use crate::link::endpoint::Bound;
 use crate::link::modes::Identity;
 use crate::link::protocol::Protocol;
@@ -276,12 +277,15 @@ pub async fn run(
     let mut refused_told = 0u64;
     let ld = |a: &std::sync::atomic::AtomicU64| a.load(Ordering::Relaxed);
     tokio::pin!(shutdown);
+    let mut clock = TickClock::start().map_err(|e| DaemonError::Thread(e.to_string()))?;
     loop {
         let due = protos
             .iter()
             .map(Protocol::next_due)
             .min()
             .unwrap_or_else(Instant::now);
+        clock.arm(due);
+        let mut run_tick = false;
         tokio::select! {
             _ = &mut shutdown => break,
             Some(inc) = in_rx.recv() => {
@@ -307,32 +311,36 @@ pub async fn run(
                     p.on_event(ev);
                 }
             }
-            _ = tokio::time::sleep_until(due.into()) => {
-                let now = Instant::now();
+            _ = clock.ticked() => run_tick = true,
+            // A fallback should a wake-up from the clock thread ever be missed.
+            _ = tokio::time::sleep_until((due + Duration::from_millis(20)).into()) => run_tick = true,
+        }
+        if run_tick {
+            clock.consumed();
+            let now = Instant::now();
+            for p in protos.iter_mut() {
+                p.tick(now);
+            }
+            if let Some(t) = tlog.as_mut() {
+                if let Err(e) = t.maybe_flush() {
+                    tracing::error!("tlog: {e}; recording stopped");
+                    tlog = None;
+                }
+            }
+            let refused = stats.refused();
+            if refused > refused_told && last_refusal_notice.elapsed() >= Duration::from_secs(5) {
+                last_refusal_notice = Instant::now();
+                let text = format!("Signing: refused {} frame(s) (unsigned {}, bad signature {}, replayed {} in all)", refused - refused_told, ld(&stats.refused_unsigned), ld(&stats.refused_bad_signature), ld(&stats.refused_replayed));
+                refused_told = refused;
+                tracing::warn!("{text}");
                 for p in protos.iter_mut() {
-                    p.tick(now);
+                    p.statustext(MavSeverity::MAV_SEVERITY_WARNING, &text);
                 }
-                if let Some(t) = tlog.as_mut() {
-                    if let Err(e) = t.maybe_flush() {
-                        tracing::error!("tlog: {e}; recording stopped");
-                        tlog = None;
-                    }
-                }
-                let refused = stats.refused();
-                if refused > refused_told && last_refusal_notice.elapsed() >= Duration::from_secs(5) {
-                    last_refusal_notice = Instant::now();
-                    let text = format!("Signing: refused {} frame(s) (unsigned {}, bad signature {}, replayed {} in all)", refused - refused_told, ld(&stats.refused_unsigned), ld(&stats.refused_bad_signature), ld(&stats.refused_replayed));
-                    refused_told = refused;
-                    tracing::warn!("{text}");
-                    for p in protos.iter_mut() {
-                        p.statustext(MavSeverity::MAV_SEVERITY_WARNING, &text);
-                    }
-                }
-                if last_report.elapsed() >= Duration::from_secs(10) {
-                    last_report = Instant::now();
-                    let s = protos[0].status();
-                    tracing::info!("t = {:.1} s, real-time factor {:.3}, {} vehicle(s); system {}: mode {}, armed {}", s.snap.t, s.realtime_factor, n, base_sysid, s.mode.name(), s.armed);
-                }
+            }
+            if last_report.elapsed() >= Duration::from_secs(10) {
+                last_report = Instant::now();
+                let s = protos[0].status();
+                tracing::info!("t = {:.1} s, real-time factor {:.3}, {} vehicle(s); system {}: mode {}, armed {}", s.snap.t, s.realtime_factor, n, base_sysid, s.mode.name(), s.armed);
             }
         }
         for p in protos.iter_mut() {

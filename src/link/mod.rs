@@ -5,6 +5,7 @@
 //! REQUEST_DATA_STREAM, `*_INT` frames), so this layer handles them on purpose: deprecation
 //! warnings are allowed here.
 
+pub mod clock;
 pub mod codec;
 #[allow(deprecated)]
 pub mod commands;
