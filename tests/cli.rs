@@ -1,9 +1,18 @@
 //! The `coaxsim` binary's commands, run as a user would.
 
+mod common;
+
 use std::process::Command;
 
 fn coaxsim() -> Command {
     Command::new(env!("CARGO_BIN_EXE_coaxsim"))
+}
+
+/// Runs `cmd`, asserts that it fails, and returns its stderr.
+fn failure(cmd: &mut Command) -> String {
+    let out = cmd.output().unwrap();
+    assert!(!out.status.success(), "expected a failure");
+    String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 #[test]
@@ -24,24 +33,14 @@ fn a_bad_params_file_is_refused_with_key_and_reason() {
     let text =
         coaxsim::model::params::DEFAULT_TOML.replace("thrust_arm = 0.14", "thrust_arm = 7.0");
     std::fs::write(&path, text).unwrap();
-    let out = coaxsim()
-        .arg("--params")
-        .arg(&path)
-        .arg("params")
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = failure(coaxsim().arg("--params").arg(&path).arg("params"));
     assert!(
         err.contains("vehicle.thrust_arm") && err.contains("out of range"),
         "{err}"
     );
-    let out = coaxsim()
-        .args(["--params", "/nonexistent/x.toml", "params"])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("x.toml"));
+    assert!(
+        failure(coaxsim().args(["--params", "/nonexistent/x.toml", "params"])).contains("x.toml")
+    );
 }
 
 #[test]
@@ -54,19 +53,17 @@ fn run_refuses_a_malformed_mission_file_with_its_line() {
         "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t-35.36\t149.16\t584\t1\n1\t0\t3\t16\t0\t0\t0\n",
     )
     .unwrap();
-    let out = coaxsim()
-        .args([
-            "run",
-            "--no-default-endpoints",
-            "--endpoint",
-            "udpin:127.0.0.1:0",
-            "--mission",
-        ])
-        .arg(&f)
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = failure(
+        coaxsim()
+            .args([
+                "run",
+                "--no-default-endpoints",
+                "--endpoint",
+                "udpin:127.0.0.1:0",
+                "--mission",
+            ])
+            .arg(&f),
+    );
     assert!(
         err.contains("bad.waypoints:3") && err.contains("12 fields"),
         "{err}"
@@ -77,17 +74,12 @@ fn run_refuses_a_malformed_mission_file_with_its_line() {
 fn run_reports_a_port_in_use_and_exits() {
     let busy = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     let port = busy.local_addr().unwrap().port();
-    let out = coaxsim()
-        .args([
-            "run",
-            "--no-default-endpoints",
-            "--endpoint",
-            &format!("udpin:127.0.0.1:{port}"),
-        ])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = failure(coaxsim().args([
+        "run",
+        "--no-default-endpoints",
+        "--endpoint",
+        &format!("udpin:127.0.0.1:{port}"),
+    ]));
     assert!(
         err.contains(&format!("udpin:127.0.0.1:{port}")) && err.to_lowercase().contains("in use"),
         "{err}"
@@ -265,19 +257,11 @@ fn tlog_record_survives_sigterm_and_sigkill() {
         };
         conn.send(
             &h,
-            &MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-                param1: 5.0,
-                param2: 0.0,
-                param3: 0.0,
-                param4: 0.0,
-                param5: 0.0,
-                param6: 0.0,
-                param7: 0.0,
-                command: MavCmd::MAV_CMD_DO_SET_MODE,
-                target_system: 1,
-                target_component: 1,
-                confirmation: 0,
-            }),
+            &common::command_long(
+                1,
+                MavCmd::MAV_CMD_DO_SET_MODE,
+                [5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            ),
         )
         .unwrap();
         std::thread::sleep(std::time::Duration::from_millis(1500));

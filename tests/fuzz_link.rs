@@ -88,19 +88,7 @@ fn arbitrary_messages_of_every_id_leave_the_vehicle_sane() {
     runner
         .run(&strategy, |(i, p, long, xy)| {
             let msg = if long {
-                MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-                    param1: p[0],
-                    param2: p[1],
-                    param3: p[2],
-                    param4: p[3],
-                    param5: p[4],
-                    param6: p[5],
-                    param7: p[6],
-                    command: cmds[i],
-                    target_system: 1,
-                    target_component: 1,
-                    confirmation: 0,
-                })
+                command_long(1, cmds[i], p)
             } else {
                 MavMessage::COMMAND_INT(COMMAND_INT_DATA {
                     param1: p[0],
@@ -133,19 +121,11 @@ fn arbitrary_messages_of_every_id_leave_the_vehicle_sane() {
     // The fuzz may legitimately have switched streams off (SET_MESSAGE_INTERVAL −1): ask for
     // the messages, and collect ACKs and messages in one pass (each message follows its ACK).
     for id in [30.0f32, 33.0] {
-        c.send(&MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            param1: id,
-            param2: 0.0,
-            param3: 0.0,
-            param4: 0.0,
-            param5: 0.0,
-            param6: 0.0,
-            param7: 0.0,
-            command: MavCmd::MAV_CMD_REQUEST_MESSAGE,
-            target_system: 1,
-            target_component: 1,
-            confirmation: 0,
-        }));
+        c.send(&command_long(
+            1,
+            MavCmd::MAV_CMD_REQUEST_MESSAGE,
+            [id, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        ));
     }
     let mut att = None;
     let mut pos = None;

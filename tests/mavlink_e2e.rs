@@ -528,19 +528,11 @@ fn garbage_and_malformed_frames_do_not_disturb_the_vehicle() {
         200,
         190,
         0,
-        &MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            param1: 1.0,
-            param2: 0.0,
-            param3: 0.0,
-            param4: 0.0,
-            param5: 0.0,
-            param6: 0.0,
-            param7: 0.0,
-            command: MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
-            target_system: 1,
-            target_component: 1,
-            confirmation: 0,
-        }),
+        &command_long(
+            1,
+            MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+            [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        ),
     );
     let t0 = Instant::now();
     for i in 0..10_000 {
@@ -743,19 +735,11 @@ fn command_and_parameter_flood_from_several_clients_while_flying() {
                             target_component: 1,
                         })
                     } else {
-                        MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-                            param1: 2.0,
-                            param2: 0.0,
-                            param3: 0.0,
-                            param4: 0.0,
-                            param5: 0.0,
-                            param6: 0.0,
-                            param7: 0.0,
-                            command: MavCmd::MAV_CMD_REQUEST_MESSAGE,
-                            target_system: 1,
-                            target_component: 1,
-                            confirmation: 0,
-                        })
+                        command_long(
+                            1,
+                            MavCmd::MAV_CMD_REQUEST_MESSAGE,
+                            [2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                        )
                     };
                     let _ = sock.send_to(
                         &coaxsim::link::codec::encode(200 + k, 190, n as u8, &m),

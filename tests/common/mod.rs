@@ -168,6 +168,23 @@ impl Drop for Daemon {
     }
 }
 
+/// COMMAND_LONG `command` with parameters `p` to system `sys`, component 1.
+pub fn command_long(sys: u8, command: MavCmd, p: [f32; 7]) -> MavMessage {
+    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        param1: p[0],
+        param2: p[1],
+        param3: p[2],
+        param4: p[3],
+        param5: p[4],
+        param6: p[5],
+        param7: p[6],
+        command,
+        target_system: sys,
+        target_component: 1,
+        confirmation: 0,
+    })
+}
+
 /// PARAM_SET of `name` to `v` on system 1.
 pub fn param_set(name: &str, v: f32) -> MavMessage {
     MavMessage::PARAM_SET(PARAM_SET_DATA {
@@ -264,19 +281,7 @@ impl Client {
 
     /// Sends COMMAND_LONG to system `sys` and waits for its ACK from that system.
     pub fn command_to(&self, sys: u8, command: MavCmd, p: [f32; 7]) -> Option<MavResult> {
-        self.send(&MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            param1: p[0],
-            param2: p[1],
-            param3: p[2],
-            param4: p[3],
-            param5: p[4],
-            param6: p[5],
-            param7: p[6],
-            command,
-            target_system: sys,
-            target_component: 1,
-            confirmation: 0,
-        }));
+        self.send(&command_long(sys, command, p));
         self.wait(Duration::from_secs(3), |h, m| match m {
             MavMessage::COMMAND_ACK(a) if a.command == command && h.system_id == sys as u32 => {
                 Some(a.result)
