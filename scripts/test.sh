@@ -12,7 +12,9 @@ if [ -d tests/python ] && ls tests/python/test_*.py >/dev/null 2>&1; then
         python3 -m venv .venv
         .venv/bin/pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
     fi
-    # The binary `cargo test` just built (dev profile, optimised: see Cargo.toml) is fast enough.
-    cargo build --bin coaxsim
+    # The binary `cargo test --all-targets` just built for the integration tests (dev profile,
+    # optimised: see Cargo.toml). A separate `cargo build` would rebuild several crates, because
+    # without the dev-dependencies their features unify differently.
+    [ -x target/debug/coaxsim ] || cargo build --bin coaxsim
     COAXSIM_BIN="$PWD/target/debug/coaxsim" .venv/bin/python -m pytest -q tests/python
 fi
