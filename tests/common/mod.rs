@@ -290,25 +290,34 @@ impl Client {
         })
     }
 
-    /// Reads parameter `name` of system 1 (None: no answer within 2 s).
+    /// Reads parameter `name` of system 1 (None: no answer to three requests, 0.7 s each). Like
+    /// a ground station it asks again: a UDP reply can be lost when the client's receive buffer
+    /// is full of telemetry it has not read yet.
     pub fn read_param(&self, name: &str) -> Option<f32> {
-        self.send(&MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
+        let req = MavMessage::PARAM_REQUEST_READ(PARAM_REQUEST_READ_DATA {
             param_index: -1,
             target_system: 1,
             target_component: 1,
             param_id: name.into(),
-        }));
-        self.param_value(name)
+        });
+        self.ask_param(&req, name)
     }
 
-    /// Sets parameter `name` of system 1; the value the vehicle echoes (None: no answer).
+    /// Sets parameter `name` of system 1; the value the vehicle echoes (None: no answer to three
+    /// tries).
     pub fn set_param(&self, name: &str, v: f32) -> Option<f32> {
-        self.send(&param_set(name, v));
-        self.param_value(name)
+        self.ask_param(&param_set(name, v), name)
+    }
+
+    fn ask_param(&self, req: &MavMessage, name: &str) -> Option<f32> {
+        (0..3).find_map(|_| {
+            self.send(req);
+            self.param_value(name)
+        })
     }
 
     fn param_value(&self, name: &str) -> Option<f32> {
-        self.wait(Duration::from_secs(2), |_, m| match m {
+        self.wait(Duration::from_millis(700), |_, m| match m {
             MavMessage::PARAM_VALUE(p)
                 if p.param_id.to_str().unwrap().trim_end_matches('\0') == name =>
             {
