@@ -6,7 +6,8 @@
 //! Numbers are written with Rust's shortest round-trip formatting, so equal runs give equal files.
 //!
 //! Rows are buffered and written whole, at least every [`FLUSH_EVERY`] of wall time: a killed
-//! run leaves a file of complete rows that lacks at most the last fraction of a second.
+//! run leaves a file of complete rows that lacks at most the last fraction of a second (a kill
+//! in the middle of a write can cut the last line short).
 
 use std::io::{self, Write};
 use std::time::{Duration, Instant};
