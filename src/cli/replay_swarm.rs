@@ -62,6 +62,8 @@ pub fn run_swarm_replay(sc: &Scenario, args: &ReplayArgs) -> Result<i32> {
     };
     let wall = start.elapsed().as_secs_f64();
     let mut vehicles = Vec::with_capacity(n);
+    let mut tracks = Vec::with_capacity(n);
+    let mut times = Vec::new();
     for (i, (m, plant)) in members.into_iter().zip(&plants).enumerate() {
         if let Some(e) = m.err {
             bail!("writing {}: {e}", path(i).display());
@@ -79,8 +81,7 @@ pub fn run_swarm_replay(sc: &Scenario, args: &ReplayArgs) -> Result<i32> {
             + (last[1] - target[1]).powi(2)
             + (last[2] - target[2]).powi(2))
         .sqrt();
-        vehicles.push((
-            json!({
+        vehicles.push(json!({
                 "vehicle": i,
                 "csv": path(i).display().to_string(),
                 "home_ned_m": sc.swarm.offset(i),
@@ -88,19 +89,18 @@ pub fn run_swarm_replay(sc: &Scenario, args: &ReplayArgs) -> Result<i32> {
                 "target_ned_m": target,
                 "final_error_m": err,
                 "finite": plant.is_finite(),
-            }),
-            m.times,
-            m.track,
-        ));
+        }));
+        if i == 0 {
+            times = m.times;
+        }
+        tracks.push(m.track);
     }
-    let times = vehicles.first().map(|v| v.1.clone()).unwrap_or_default();
-    let tracks: Vec<Vec<[f64; 3]>> = vehicles.iter().map(|v| v.2.clone()).collect();
     let closest = min_separation(&times, &tracks);
     let sim_time = plants.iter().map(|p| p.time()).fold(0.0, f64::max);
     let finite = plants.iter().all(|p| p.is_finite());
     let worst = vehicles
         .iter()
-        .filter_map(|v| v.0["final_error_m"].as_f64())
+        .filter_map(|v| v["final_error_m"].as_f64())
         .fold(0.0, f64::max);
     let summary = json!({
         "name": sc.name,
@@ -119,7 +119,7 @@ pub fn run_swarm_replay(sc: &Scenario, args: &ReplayArgs) -> Result<i32> {
         "min_separation_m": closest.map(|c| c.0),
         "min_separation_at_s": closest.map(|c| c.1),
         "min_separation_pair": closest.map(|c| [c.2, c.3]),
-        "per_vehicle": vehicles.iter().map(|v| v.0.clone()).collect::<Vec<_>>(),
+        "per_vehicle": vehicles,
     });
     std::fs::write(args.out.join("summary.json"), format!("{summary}\n"))?;
     if args.json {
