@@ -1,4 +1,4 @@
-//! One RK4 step of each model (target: the 6-DOF step under 200 ns in release).
+//! One RK4 step of each model (target: the 6-DOF step under 120 ns in release).
 //!
 //! Run with `cargo bench --bench step`.
 

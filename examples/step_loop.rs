@@ -4,6 +4,7 @@
 
 use coaxsim::model::{AirframeInput, Disturbance, Params, RigidModel, RigidState};
 use nalgebra::Vector3;
+use std::hint::black_box;
 
 fn main() {
     let n: usize = std::env::args()
@@ -29,7 +30,8 @@ fn main() {
         if k % 1000 == 0 {
             s = s0;
         }
-        s = m.step(&s, &u, &Disturbance::default(), 1e-3);
+        // The input is opaque to the optimiser, as in flight: the gimbal trigonometry is redone.
+        s = m.step(&s, black_box(&u), &Disturbance::default(), 1e-3);
     }
     println!("{:?}", s.p_n);
 }

@@ -12,6 +12,7 @@ pub mod planar;
 pub mod rigid;
 pub mod swarm;
 pub mod thrust;
+pub mod trig;
 pub mod vehicle;
 
 pub use params::{ActuatorKind, Design, ParamError, Params};

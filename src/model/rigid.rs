@@ -6,7 +6,7 @@
 
 use nalgebra::{Matrix3, Quaternion, Vector3};
 
-use super::integrator::{rk4_step, OdeState};
+use super::integrator::OdeState;
 use super::params::Params;
 
 /// Time constant with which the ground stops roll/pitch rotation of a vehicle resting on it, s.
@@ -79,7 +79,13 @@ impl RigidState {
 #[inline]
 pub fn rotation(q: &Quaternion<f64>) -> Matrix3<f64> {
     let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-    let s = 2.0 / (w * w + x * x + y * y + z * z);
+    rotation_scaled(q, 2.0 / (w * w + x * x + y * y + z * z))
+}
+
+/// The matrix of [`rotation`] with the scale `s` given (`2/|q|²` normalises).
+#[inline]
+fn rotation_scaled(q: &Quaternion<f64>, s: f64) -> Matrix3<f64> {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
     Matrix3::new(
         1.0 - s * (y * y + z * z),
         s * (x * y - w * z),
@@ -90,6 +96,32 @@ pub fn rotation(q: &Quaternion<f64>) -> Matrix3<f64> {
         s * (x * z - w * y),
         s * (y * z + w * x),
         1.0 - s * (x * x + y * y),
+    )
+}
+
+/// `q / |q|`. For a quaternion that RK4 left within 1e-6 of unit length (`|q|² = 1 + ε`) by the
+/// series `1/√(1 + ε) ≈ 1 − ε/2 + 3ε²/8` (error at most 3.2e-19, under rounding), without the square
+/// root and division; exact otherwise.
+#[inline]
+pub fn renormalise(q: Quaternion<f64>) -> Quaternion<f64> {
+    let e = q.norm_squared() - 1.0;
+    if e.abs() < 1e-6 {
+        q * (1.0 - e * (0.5 - 0.375 * e))
+    } else {
+        q / q.norm()
+    }
+}
+
+/// Attitude rate `q̇ = ½ q ⊗ (0, ω)` for a body rate `ω`, rad/s, written out for the pure
+/// quaternion (12 products instead of the general product's 16; the same bits).
+#[inline]
+pub fn quat_rate(q: &Quaternion<f64>, w_b: &Vector3<f64>) -> Quaternion<f64> {
+    let (a, b, c) = (0.5 * w_b.x, 0.5 * w_b.y, 0.5 * w_b.z);
+    Quaternion::new(
+        -q.i * a - q.j * b - q.k * c,
+        q.w * a + q.j * c - q.k * b,
+        q.w * b - q.i * c + q.k * a,
+        q.w * c + q.i * b - q.j * a,
     )
 }
 
@@ -185,8 +217,8 @@ impl RigidModel {
     /// `[−sin β, cos β·sin α, −cos β·cos α]`.
     #[inline]
     pub fn thrust_dir_b(gimbal_roll: f64, gimbal_pitch: f64) -> Vector3<f64> {
-        let (sa, ca) = gimbal_roll.sin_cos();
-        let (sb, cb) = gimbal_pitch.sin_cos();
+        let (sa, ca) = super::trig::sin_cos(gimbal_roll);
+        let (sb, cb) = super::trig::sin_cos(gimbal_pitch);
         Vector3::new(-sb, cb * sa, -cb * ca)
     }
 
@@ -219,9 +251,9 @@ impl RigidModel {
     }
 
     /// State derivative and ground normal force for precomputed loads.
-    #[inline]
+    #[inline(always)]
     pub fn evaluate_loads(&self, s: &RigidState, l: &BodyLoads) -> Evaluated {
-        let r = rotation(&s.q_nb);
+        let r = rotation_scaled(&s.q_nb, 2.0);
         let vr = s.v_n - l.wind_n;
         let drag = Vector3::new(vr.x * vr.x.abs(), vr.y * vr.y.abs(), vr.z * vr.z.abs()) * -self.cd;
         let mut f_n = r * l.f_b + drag + l.force_n;
@@ -249,12 +281,11 @@ impl RigidModel {
                 w_dot.z -= limit * w_dot.z.signum();
             }
         }
-        let omega = Quaternion::new(0.0, s.w_b.x, s.w_b.y, s.w_b.z);
         Evaluated {
             deriv: RigidState {
                 p_n: s.v_n,
                 v_n: f_n * l.inv_m,
-                q_nb: (s.q_nb * omega) * 0.5,
+                q_nb: quat_rate(&s.q_nb, &s.w_b),
                 w_b: w_dot,
             },
             normal_n: normal,
@@ -285,8 +316,19 @@ impl RigidModel {
     #[inline]
     pub fn step(&self, s: &RigidState, u: &AirframeInput, w: &Disturbance, dt: f64) -> RigidState {
         let loads = self.body_loads(u, w);
-        let mut n = rk4_step(s, dt, |x| self.evaluate_loads(x, &loads).deriv);
-        n.q_nb = n.q_nb / n.q_nb.norm();
+        // The four stages written out, so that each derivative is inlined and the stage states
+        // stay in registers (through a called closure they went through memory).
+        let f = |x: &RigidState| self.evaluate_loads(x, &loads).deriv;
+        let k1 = f(s);
+        let k2 = f(&s.add_scaled(&k1, 0.5 * dt));
+        let k3 = f(&s.add_scaled(&k2, 0.5 * dt));
+        let k4 = f(&s.add_scaled(&k3, dt));
+        let sum = k1
+            .add_scaled(&k2, 2.0)
+            .add_scaled(&k3, 2.0)
+            .add_scaled(&k4, 1.0);
+        let mut n = s.add_scaled(&sum, dt / 6.0);
+        n.q_nb = renormalise(n.q_nb);
         if self.ground && n.p_n.z > 0.0 {
             n.p_n.z = 0.0;
             n.v_n.z = n.v_n.z.min(0.0);
@@ -304,5 +346,66 @@ impl RigidModel {
     ) -> Vector3<f64> {
         let a = self.evaluate(s, u, w).deriv.v_n;
         rotation(&s.q_nb).transpose() * (a - Vector3::new(0.0, 0.0, self.g))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spin_state() -> RigidState {
+        RigidState {
+            p_n: Vector3::new(0.0, 0.0, -10.0),
+            v_n: Vector3::new(1.0, -0.5, 0.2),
+            q_nb: RigidState::quat_from_euler(0.3, -0.2, 1.0),
+            w_b: Vector3::new(2.0, -1.5, 3.0),
+        }
+    }
+
+    #[test]
+    fn pure_quaternion_rate_is_the_general_product() {
+        let s = spin_state();
+        let omega = Quaternion::new(0.0, s.w_b.x, s.w_b.y, s.w_b.z);
+        assert_eq!(quat_rate(&s.q_nb, &s.w_b), (s.q_nb * omega) * 0.5);
+    }
+
+    #[test]
+    fn renormalise_matches_the_exact_norm_near_and_far_from_unit() {
+        for scale in [1.0 + 3e-7, 1.0 - 5e-7, 1.0 + 1e-12, 1.3, 0.2] {
+            let q = spin_state().q_nb * scale;
+            let fast = renormalise(q);
+            let exact = q / q.norm();
+            assert!((fast.coords - exact.coords).norm() < 1e-15, "scale {scale}");
+        }
+    }
+
+    #[test]
+    fn unnormalised_stage_rotation_keeps_rk4_fourth_order() {
+        // Fast tumbling with tilted thrust: the error against a fine reference shrinks ~16× per
+        // halving of the step, so skipping the per-stage normalisation costs no order.
+        let m = RigidModel {
+            ground: false,
+            ..RigidModel::new(&Params::default())
+        };
+        let u = AirframeInput {
+            thrust_n: 9.0,
+            gimbal_roll: 0.2,
+            gimbal_pitch: -0.3,
+            rotor_torque_nm: 0.01,
+        };
+        let run = |dt: f64| {
+            let mut s = spin_state();
+            for _ in 0..(0.5 / dt).round() as usize {
+                s = m.step(&s, &u, &Disturbance::default(), dt);
+            }
+            s
+        };
+        let reference = run(1e-4);
+        let err = |dt: f64| {
+            let s = run(dt);
+            (s.p_n - reference.p_n).norm() + (s.q_nb.coords - reference.q_nb.coords).norm()
+        };
+        let ratio = err(0.01) / err(0.005);
+        assert!((12.0..20.0).contains(&ratio), "ratio {ratio}");
     }
 }
