@@ -20,7 +20,8 @@ use crate::link::endpoint::Bound;
 use crate::link::modes::Identity;
 use crate::link::protocol::Protocol;
 use crate::link::signing::{Signer, SigningSetup};
-use crate::link::transport::{self, LinkStats, Wiring};
+use crate::link::transport::{self, LinkStats, Outgoing, Wiring};
+use crate::model::swarm::GROUP_VEHICLES;
 use crate::model::{Params, Vehicle};
 use crate::record::tlog::{now_us, TlogWriter};
 use crate::sim::geo::Home;
@@ -142,6 +143,21 @@ fn record(tlog: &mut Option<TlogWriter>, frame: &[u8]) {
     }
 }
 
+/// Sends (and records) what every vehicle has queued, each through its group's channel.
+fn send_frames(
+    protos: &mut [Protocol],
+    outs: &[broadcast::Sender<Arc<Outgoing>>],
+    per: usize,
+    tlog: &mut Option<TlogWriter>,
+) {
+    for (i, p) in protos.iter_mut().enumerate() {
+        for f in p.take_frames() {
+            record(tlog, &f.frame);
+            let _ = outs[i / per].send(Arc::new(f));
+        }
+    }
+}
+
 /// The parameters of vehicle `i` of a fleet: vehicle 0 at home, the others where the
 /// `[swarm]` layout puts them (by default 3 m apart toward East).
 pub fn fleet_params(p: &Params, i: usize) -> Params {
@@ -160,10 +176,33 @@ pub fn fleet_params(p: &Params, i: usize) -> Params {
     q
 }
 
+/// Vehicles per endpoint group for a fleet whose first system id is `base_sysid`: 250, or fewer
+/// so that no system id passes 254.
+pub fn group_size(base_sysid: u8) -> usize {
+    GROUP_VEHICLES.min(255usize.saturating_sub(base_sysid.max(1) as usize))
+}
+
+/// Endpoint groups a fleet of `n` from system id `base_sysid` needs (vehicle `i` is in group
+/// `i / group_size`, with system id `base_sysid + i % group_size`).
+pub fn groups_needed(n: usize, base_sysid: u8) -> usize {
+    n.max(1).div_ceil(group_size(base_sysid))
+}
+
 /// Runs the daemon on already-bound endpoints until `shutdown` resolves; returns a report.
+/// Every vehicle is on these endpoints, so the fleet must fit one group (see [`run_grouped`]).
 pub async fn run(
     cfg: DaemonConfig,
     endpoints: Vec<Bound>,
+    shutdown: impl Future<Output = ()>,
+) -> Result<Report, DaemonError> {
+    run_grouped(cfg, vec![endpoints], shutdown).await
+}
+
+/// Runs the daemon with one set of bound endpoints per group of up to 250 vehicles (see
+/// [`groups_needed`]); group `g`'s vehicles are reached, and heard, only through `groups[g]`.
+pub async fn run_grouped(
+    cfg: DaemonConfig,
+    groups: Vec<Vec<Bound>>,
     shutdown: impl Future<Output = ()>,
 ) -> Result<Report, DaemonError> {
     let n = if cfg.sitl.is_some() {
@@ -171,10 +210,13 @@ pub async fn run(
     } else {
         cfg.vehicles.max(1)
     };
-    if cfg.identity.sysid as usize + n > 255 {
+    let per = group_size(cfg.identity.sysid);
+    let need = groups_needed(n, cfg.identity.sysid);
+    if need > groups.len() {
         return Err(DaemonError::Fleet(format!(
-            "{n} vehicles from system id {} exceed 254",
-            cfg.identity.sysid
+            "{n} vehicles from system id {} need {need} endpoint groups of {per} (MAVLink system ids are 8 bits), but {} were given",
+            cfg.identity.sysid,
+            groups.len()
         )));
     }
     let params: Vec<Params> = (0..n).map(|i| fleet_params(&cfg.params, i)).collect();
@@ -226,7 +268,7 @@ pub async fn run(
         .enumerate()
         .map(|(i, p)| {
             let id = Identity {
-                sysid: cfg.identity.sysid + i as u8,
+                sysid: cfg.identity.sysid + (i % per) as u8,
                 ..cfg.identity
             };
             let mut proto = Protocol::new(id, p.clone(), i, req_tx.clone(), status_rx.clone());
@@ -248,25 +290,31 @@ pub async fn run(
     }
 
     let (in_tx, mut in_rx) = mpsc::channel(4096);
-    let (out_tx, _) = broadcast::channel(4096 * n.min(16));
     let (sd_tx, sd_rx) = watch::channel(false);
     let stats = Arc::new(LinkStats::default());
-    let wiring = Wiring {
-        inbound: in_tx,
-        outbound: out_tx.clone(),
-        shutdown: sd_rx,
-        stats: stats.clone(),
-        signer: signer.clone(),
-    };
     let mut tasks = Vec::new();
-    for b in endpoints {
-        let w = wiring.clone();
-        tasks.push(match b {
-            Bound::Tcp(l) => tokio::spawn(transport::tcp(l, w)),
-            Bound::Udp(s, target) => tokio::spawn(transport::udp(s, target, w)),
-        });
+    let mut outs = Vec::new();
+    for (group, endpoints) in groups.into_iter().take(need).enumerate() {
+        let members = per.min(n - group * per);
+        let (out_tx, _) = broadcast::channel(4096 * members.min(16));
+        let wiring = Wiring {
+            inbound: in_tx.clone(),
+            outbound: out_tx.clone(),
+            shutdown: sd_rx.clone(),
+            stats: stats.clone(),
+            signer: signer.clone(),
+            group,
+        };
+        for b in endpoints {
+            let w = wiring.clone();
+            tasks.push(match b {
+                Bound::Tcp(l) => tokio::spawn(transport::tcp(l, w)),
+                Bound::Udp(s, target) => tokio::spawn(transport::udp(s, target, w)),
+            });
+        }
+        outs.push(out_tx);
     }
-    drop(wiring);
+    drop(in_tx);
 
     let base_sysid = cfg.identity.sysid;
     let start = Instant::now();
@@ -296,13 +344,16 @@ pub async fn run(
                         continue;
                     }
                 }
-                // Route by target system: one vehicle, or all for broadcasts and heartbeats.
+                // Route by target system within the group it came through: one vehicle, or all
+                // of the group's for broadcasts and heartbeats.
+                let first = inc.group * per;
+                let members = &mut protos[first..(first + per).min(n)];
                 let target = inc.msg.target_system_id().unwrap_or(0);
                 if target == 0 {
-                    for p in protos.iter_mut() {
+                    for p in members.iter_mut() {
                         p.handle(inc.clone()).await;
                     }
-                } else if let Some(p) = (target as usize).checked_sub(base_sysid as usize).and_then(|i| protos.get_mut(i)) {
+                } else if let Some(p) = (target as usize).checked_sub(base_sysid as usize).and_then(|i| members.get_mut(i)) {
                     p.handle(inc).await;
                 }
             }
@@ -343,12 +394,7 @@ pub async fn run(
                 tracing::info!("t = {:.1} s, real-time factor {:.3}, {} vehicle(s); system {}: mode {}, armed {}", s.snap.t, s.realtime_factor, n, base_sysid, s.mode.name(), s.armed);
             }
         }
-        for p in protos.iter_mut() {
-            for f in p.take_frames() {
-                record(&mut tlog, &f.frame);
-                let _ = out_tx.send(Arc::new(f));
-            }
-        }
+        send_frames(&mut protos, &outs, per, &mut tlog);
     }
     // Shutdown: stop the physics, let transports send what is queued, then stop them.
     stop.store(true, Ordering::Relaxed);
@@ -361,12 +407,7 @@ pub async fn run(
             p.on_event(ev);
         }
     }
-    for p in protos.iter_mut() {
-        for f in p.take_frames() {
-            record(&mut tlog, &f.frame);
-            let _ = out_tx.send(Arc::new(f));
-        }
-    }
+    send_frames(&mut protos, &outs, per, &mut tlog);
     if let Some(t) = tlog.as_mut() {
         if let Err(e) = t.finish() {
             tracing::error!("tlog: {e}");

@@ -87,6 +87,28 @@ fn run_reports_a_port_in_use_and_exits() {
 }
 
 #[test]
+fn a_second_vehicle_group_binds_every_port_plus_ten() {
+    // 251 vehicles need a second endpoint group on port + 10: with that port taken, the daemon
+    // names it and exits.
+    let busy = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let port = busy.local_addr().unwrap().port();
+    let err = failure(coaxsim().args([
+        "run",
+        "--vehicles",
+        "251",
+        "--no-default-endpoints",
+        "--endpoint",
+        &format!("udpin:127.0.0.1:{}", port - 10),
+    ]));
+    assert!(
+        err.contains(&format!("udpin:127.0.0.1:{port}")) && err.to_lowercase().contains("in use"),
+        "{err}"
+    );
+    let err = failure(coaxsim().args(["run", "--vehicles", "1001"]));
+    assert!(err.contains("1001") && err.contains("1..=1000"), "{err}");
+}
+
+#[test]
 fn run_preloads_the_shipped_missions_and_stops_cleanly_on_sigterm() {
     use mavlink::dialects::ardupilotmega::*;
     use mavlink::MavConnection;

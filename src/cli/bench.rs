@@ -110,13 +110,50 @@ fn pct(v: &mut [u32], q: f64) -> f64 {
     quantile(v, q) as f64 / 1000.0
 }
 
+/// The client's header.
+const CLIENT: MavHeader = MavHeader {
+    system_id: 255,
+    component_id: 190,
+    sequence: 0,
+};
+
+/// A COMMAND_LONG to system `sys`, component 1, with its first two parameters.
+fn command(sys: u8, command: MavCmd, p1: f32, p2: f32) -> MavMessage {
+    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        param1: p1,
+        param2: p2,
+        param3: 0.0,
+        param4: 0.0,
+        param5: 0.0,
+        param6: 0.0,
+        param7: 0.0,
+        command,
+        target_system: sys,
+        target_component: 1,
+        confirmation: 0,
+    })
+}
+
+/// Asks systems 1..=`members` on `conn` for ATTITUDE (id 30) at 50 Hz.
+fn attitude_at_50hz<C: MavConnection<MavMessage>>(conn: &C, members: usize) -> Result<()> {
+    for sys in 1..=members {
+        let sys = u8::try_from(sys)?;
+        conn.send(
+            &CLIENT,
+            &command(sys, MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, 30.0, 20_000.0),
+        )?;
+    }
+    Ok(())
+}
+
 /// Runs the daemon on loopback for `secs` and measures it from a client.
 fn live(secs: f64) -> Result<serde_json::Value> {
     live_fleet(secs, 1).map(|(v, _)| v)
 }
 
-/// Runs a daemon with `vehicles` vehicles on loopback for `secs`, a client connected and
-/// draining all telemetry; returns the figures and the daemon's report.
+/// Runs a daemon with `vehicles` vehicles on loopback for `secs`, a client connected to each
+/// endpoint group (250 vehicles each) and draining all telemetry; returns the figures (measured
+/// on group 0) and the daemon's report.
 fn live_fleet(secs: f64, vehicles: usize) -> Result<(serde_json::Value, daemon::Report)> {
     let (addr_tx, addr_rx) = std::sync::mpsc::channel();
     let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
@@ -126,8 +163,14 @@ fn live_fleet(secs: f64, vehicles: usize) -> Result<(serde_json::Value, daemon::
             .enable_all()
             .build()?;
         rt.block_on(async move {
-            let tcp = bind(Endpoint::TcpIn("127.0.0.1:0".parse()?)).await?;
-            addr_tx.send(tcp.local_addr()?)?;
+            let mut groups = Vec::new();
+            let mut addrs = Vec::new();
+            for _ in 0..daemon::groups_needed(vehicles, 1) {
+                let tcp = bind(Endpoint::TcpIn("127.0.0.1:0".parse()?)).await?;
+                addrs.push(tcp.local_addr()?);
+                groups.push(vec![tcp]);
+            }
+            addr_tx.send(addrs)?;
             let cfg = DaemonConfig {
                 params: Params::default(),
                 identity: Identity {
@@ -143,38 +186,36 @@ fn live_fleet(secs: f64, vehicles: usize) -> Result<(serde_json::Value, daemon::
                 failsafe_s: 0.0,
                 signing: None,
             };
-            Ok(daemon::run(cfg, vec![tcp], async move {
+            Ok(daemon::run_grouped(cfg, groups, async move {
                 let _ = stop_rx.await;
             })
             .await?)
         })
     });
-    let addr = addr_rx.recv_timeout(Duration::from_secs(10))?;
-    let conn = mavlink::connect::<MavMessage>(&format!("tcpout:{addr}"))?;
-    let h = MavHeader {
-        system_id: 255,
-        component_id: 190,
-        sequence: 0,
-    };
-    let cmd = |command: MavCmd, p1: f32, p2: f32| {
-        MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            param1: p1,
-            param2: p2,
-            param3: 0.0,
-            param4: 0.0,
-            param5: 0.0,
-            param6: 0.0,
-            param7: 0.0,
-            command,
-            target_system: 1,
-            target_component: 1,
-            confirmation: 0,
-        })
-    };
-    conn.send(
-        &h,
-        &cmd(MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, 30.0, 20_000.0),
-    )?;
+    let addrs = addr_rx.recv_timeout(Duration::from_secs(10))?;
+    let per = daemon::group_size(1);
+    let conn = mavlink::connect::<MavMessage>(&format!("tcpout:{}", addrs[0]))?;
+    attitude_at_50hz(&conn, vehicles.min(per))?;
+    // The other groups' telemetry is read too, as ground stations would.
+    let draining = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+    let mut drains = Vec::new();
+    for (g, addr) in addrs.iter().enumerate().skip(1) {
+        let c = mavlink::connect::<MavMessage>(&format!("tcpout:{addr}"))?;
+        attitude_at_50hz(&c, per.min(vehicles - g * per))?;
+        let on = draining.clone();
+        drains.push(std::thread::spawn(move || {
+            let (mut got, mut att) = (0u64, 0u64);
+            while on.load(std::sync::atomic::Ordering::Relaxed) {
+                match c.recv() {
+                    Ok((_, MavMessage::ATTITUDE(_))) => att += 1,
+                    Ok(_) => {}
+                    Err(_) => break,
+                }
+                got += 1;
+            }
+            (got, att)
+        }));
+    }
     let start = Instant::now();
     let warmup = Duration::from_secs(1);
     let mut last_att: Option<Instant> = None;
@@ -182,15 +223,25 @@ fn live_fleet(secs: f64, vehicles: usize) -> Result<(serde_json::Value, daemon::
     let mut ack_us = Vec::new();
     let mut sent_at: Option<Instant> = None;
     let mut next_cmd = start + warmup;
+    let (mut received, mut attitudes) = (0u64, 0u64);
     while start.elapsed().as_secs_f64() < secs + 1.0 {
         let now = Instant::now();
         if sent_at.is_none() && now >= next_cmd {
-            conn.send(&h, &cmd(MavCmd::MAV_CMD_REQUEST_MESSAGE, 2.0, 0.0))?;
+            conn.send(
+                &CLIENT,
+                &command(1, MavCmd::MAV_CMD_REQUEST_MESSAGE, 2.0, 0.0),
+            )?;
             sent_at = Some(Instant::now());
             next_cmd = now + Duration::from_millis(100);
         }
-        match conn.recv() {
-            Ok((_, MavMessage::ATTITUDE(_))) => {
+        let got = conn.recv();
+        received += u64::from(got.is_ok());
+        match got {
+            Ok((h, MavMessage::ATTITUDE(_))) => {
+                attitudes += 1;
+                if h.system_id != 1 {
+                    continue;
+                }
                 let t = Instant::now();
                 if let Some(prev) = last_att {
                     if t.duration_since(start) > warmup {
@@ -209,7 +260,14 @@ fn live_fleet(secs: f64, vehicles: usize) -> Result<(serde_json::Value, daemon::
             Err(_) => break,
         }
     }
+    draining.store(false, std::sync::atomic::Ordering::Relaxed);
     let _ = stop_tx.send(());
+    let wall = start.elapsed().as_secs_f64();
+    for d in drains {
+        let (got, att) = d.join().unwrap_or((0, 0));
+        received += got;
+        attitudes += att;
+    }
     let report = server
         .join()
         .map_err(|_| anyhow::anyhow!("daemon thread panicked"))??;
@@ -224,6 +282,9 @@ fn live_fleet(secs: f64, vehicles: usize) -> Result<(serde_json::Value, daemon::
         "command_ack_p50_ms": pct(&mut ack_us, 0.5),
         "command_ack_p99_ms": pct(&mut ack_us, 0.99),
         "command_samples": ack_us.len(),
+        "client_msgs_per_s": received as f64 / wall,
+        "client_attitude_per_s_per_vehicle": attitudes as f64 / wall / vehicles as f64,
+        "lagged_out": report.lagged_out,
     });
     Ok((fig, report))
 }
@@ -249,25 +310,35 @@ fn fleet_ns_per_vehicle_step() -> f64 {
     t.elapsed().as_nanos() as f64 / (steps * fleet.len()) as f64
 }
 
-/// Whether a fleet of `n` holds real time (1 kHz physics, default telemetry to a client).
-fn holds_real_time(n: usize) -> Result<bool> {
-    let (_, r) = live_fleet(3.0, n)?;
-    Ok(r.overruns == 0 && r.realtime_factor > 0.97)
+/// The figures of a fleet of `n` if it holds real time with its telemetry: 1 kHz physics with
+/// no overrun and a real-time factor above 0.97; every vehicle's telemetry (ATTITUDE at 50 Hz,
+/// the rest at default rates) delivered to a client on each endpoint group without a frame
+/// skipped, at least 95 % of 50 ATTITUDE/s per vehicle arriving, emission lateness p99 < 5 ms.
+fn holds_real_time(n: usize) -> Result<Option<serde_json::Value>> {
+    let (fig, r) = live_fleet(3.0, n)?;
+    let rate = fig["client_attitude_per_s_per_vehicle"]
+        .as_f64()
+        .unwrap_or(0.0);
+    let ok = r.overruns == 0
+        && r.realtime_factor > 0.97
+        && r.lagged_out == 0
+        && rate >= 0.95 * 50.0
+        && r.telemetry_lateness_p99_ms < 5.0;
+    Ok(ok.then_some(fig))
 }
 
-/// The largest fleet (≤ 250, the system ids one endpoint can carry) that holds real time.
-fn max_realtime_vehicles() -> Result<usize> {
-    let mut lo = 1;
-    let mut hi = 250;
-    if holds_real_time(hi)? {
-        return Ok(hi);
+/// The largest fleet (≤ 1000) that holds real time, and its figures.
+fn max_realtime_vehicles() -> Result<(usize, serde_json::Value)> {
+    let mut lo = (1, serde_json::Value::Null);
+    let mut hi = coaxsim::model::swarm::MAX_VEHICLES;
+    if let Some(fig) = holds_real_time(hi)? {
+        return Ok((hi, fig));
     }
-    while hi - lo > (lo / 10).max(1) {
-        let mid = (lo + hi) / 2;
-        if holds_real_time(mid)? {
-            lo = mid;
-        } else {
-            hi = mid;
+    while hi - lo.0 > (lo.0 / 10).max(1) {
+        let mid = (lo.0 + hi) / 2;
+        match holds_real_time(mid)? {
+            Some(fig) => lo = (mid, fig),
+            None => hi = mid,
         }
     }
     Ok(lo)
@@ -322,8 +393,10 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
     out["fleet_ns_per_vehicle_step"] = json!(per);
     out["physics_vehicles_at_1khz"] = json!((1e6 / per).floor());
     if !args.skip_fleet {
-        let n = max_realtime_vehicles()?;
+        let (n, fig) = max_realtime_vehicles()?;
         out["max_realtime_vehicles"] = json!(n);
+        out["max_fleet_client_msgs_per_s"] = fig["client_msgs_per_s"].clone();
+        out["max_fleet_telemetry_lateness_p99_ms"] = fig["telemetry_lateness_p99_ms"].clone();
         out["rss_mb_one_vehicle"] = json!(rss_mb(1)?);
         out["rss_mb_n_vehicles"] = json!(rss_mb(n)?);
         out["rss_n_vehicles"] = json!(n);

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use coaxsim::daemon::{self, DaemonConfig, SitlSetup};
-use coaxsim::link::endpoint::{bind, Endpoint};
+use coaxsim::link::endpoint::{bind, group_endpoints, Bound, Endpoint};
 use coaxsim::link::missionfile;
 use coaxsim::link::modes::{AutopilotKind, Identity};
 use coaxsim::link::signing::{SigningKey, SigningSetup};
@@ -58,10 +58,11 @@ pub struct RunArgs {
     /// Record every MAVLink frame sent and received to FILE (tlog: 8-byte big-endian µs + frame).
     #[arg(long, value_name = "FILE.tlog")]
     pub record: Option<PathBuf>,
-    /// Vehicles in this daemon (system ids from --sysid / instance+1 upward, homes as the
-    /// parameter file's `[swarm]` section lays them out: by default 3 m apart toward East), all
-    /// on the same endpoints. Default: `swarm.vehicles` (1).
-    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=250))]
+    /// Vehicles in this daemon, 1..=1000 (system ids from --sysid / instance+1 upward, homes as
+    /// the parameter file's `[swarm]` section lays them out: by default 3 m apart toward East).
+    /// Up to 250 share the endpoints; each further 250 get every endpoint again at port + 10·g
+    /// (group g, system ids restarting), as if they were --instance g. Default: `swarm.vehicles`.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1000))]
     pub vehicles: Option<u16>,
     /// Be the physics engine of ArduPilot SITL (`ardupilot`: the JSON backend, CoaxCopter frame).
     #[arg(long, value_name = "KIND")]
@@ -154,19 +155,19 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
             )?)
         }
     };
-    let mut bound = Vec::new();
-    for e in &specs {
-        let b = bind(*e).await.map_err(|err| {
-            anyhow::anyhow!(
-                "{err} (is another coaxsim or ArduPilot SITL using it? try --instance N)"
-            )
+    let vehicles = args
+        .vehicles
+        .map(usize::from)
+        .unwrap_or(params.swarm.vehicles);
+    if sitl_mode && vehicles != 1 {
+        bail!("--vehicles: SITL pairing flies one vehicle per coaxsim (use --instance for more)");
+    }
+    let mut groups = Vec::new();
+    for g in 0..daemon::groups_needed(vehicles, sysid) {
+        let shifted = group_endpoints(&specs, g).with_context(|| {
+            format!("endpoint group {g} of {vehicles} vehicles: port past 65535")
         })?;
-        let addr = b.local_addr().map(|a| a.to_string()).unwrap_or_default();
-        match e {
-            Endpoint::UdpOut(t) => tracing::info!("endpoint {e}: sending to {t} from {addr}"),
-            _ => tracing::info!("endpoint {e}: listening on {addr}"),
-        }
-        bound.push(b);
+        groups.push(bind_group(&shifted, g).await?);
     }
     let identity = Identity {
         sysid,
@@ -227,13 +228,6 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     if !(args.gcs_failsafe.is_finite() && (0.0..=3600.0).contains(&args.gcs_failsafe)) {
         bail!("--gcs-failsafe: 0 (off) to 3600 s");
     }
-    let vehicles = args
-        .vehicles
-        .map(usize::from)
-        .unwrap_or(params.swarm.vehicles);
-    if sitl.is_some() && vehicles != 1 {
-        bail!("--vehicles: SITL pairing flies one vehicle per coaxsim (use --instance for more)");
-    }
     let key = match (
         &args.signing_key,
         &args.signing_key_file,
@@ -267,7 +261,7 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         record: args.record.clone(),
         failsafe_s: args.gcs_failsafe,
     };
-    let report = daemon::run(cfg, bound, shutdown_signal()).await?;
+    let report = daemon::run_grouped(cfg, groups, shutdown_signal()).await?;
     tracing::info!(
         "stopped: simulated {:.3} s in {:.3} s, real-time factor {:.4}, {} steps, {} overruns, {} frames in ({} bad, {} refused by signing), {} commands acked",
         report.sim_time_s,
@@ -282,6 +276,32 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     );
     println!("{}", serde_json::to_string(&report)?);
     Ok(())
+}
+
+/// Binds one group's endpoints, saying where each listens or sends.
+async fn bind_group(specs: &[Endpoint], g: usize) -> Result<Vec<Bound>> {
+    let mut bound = Vec::new();
+    for e in specs {
+        let b = bind(*e).await.map_err(|err| {
+            anyhow::anyhow!(
+                "{err} (is another coaxsim or ArduPilot SITL using it? try --instance N)"
+            )
+        })?;
+        let addr = b.local_addr().map(|a| a.to_string()).unwrap_or_default();
+        let group = if g > 0 {
+            format!(" (vehicle group {g})")
+        } else {
+            String::new()
+        };
+        match e {
+            Endpoint::UdpOut(t) => {
+                tracing::info!("endpoint {e}: sending to {t} from {addr}{group}")
+            }
+            _ => tracing::info!("endpoint {e}: listening on {addr}{group}"),
+        }
+        bound.push(b);
+    }
+    Ok(bound)
 }
 
 async fn shutdown_signal() {

@@ -61,6 +61,13 @@ impl std::str::FromStr for Endpoint {
 }
 
 impl Endpoint {
+    /// The address it listens on (`tcpin`, `udpin`) or sends to (`udpout`).
+    pub fn addr(&self) -> SocketAddr {
+        match self {
+            Endpoint::TcpIn(a) | Endpoint::UdpIn(a) | Endpoint::UdpOut(a) => *a,
+        }
+    }
+
     /// The same endpoint with its port shifted by `by` (for `--instance`).
     pub fn shifted(self, by: u16) -> Endpoint {
         let sh = |mut a: SocketAddr| {
@@ -73,6 +80,26 @@ impl Endpoint {
             Endpoint::UdpOut(a) => Endpoint::UdpOut(sh(a)),
         }
     }
+}
+
+/// Port stride between endpoint groups (and between `--instance`s), as ArduPilot SITL's `-I`.
+pub const GROUP_PORT_STRIDE: u16 = 10;
+
+/// The endpoints of group `g` of a large fleet: every port shifted by `10·g` (an ephemeral port
+/// 0 stays 0). `None` if a port would pass 65535.
+pub fn group_endpoints(specs: &[Endpoint], g: usize) -> Option<Vec<Endpoint>> {
+    let by = u16::try_from(g).ok()?.checked_mul(GROUP_PORT_STRIDE)?;
+    specs
+        .iter()
+        .map(|e| {
+            let port = e.addr().port();
+            if port == 0 {
+                Some(*e)
+            } else {
+                port.checked_add(by).map(|_| e.shifted(by))
+            }
+        })
+        .collect()
 }
 
 /// A bound endpoint, ready to hand to the daemon.
@@ -112,5 +139,38 @@ pub async fn bind(e: Endpoint) -> Result<Bound, EndpointError> {
                 Some(a),
             ))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn groups_shift_ports_by_ten_and_keep_ephemeral_ports() {
+        let specs: Vec<Endpoint> = [
+            "tcpin:0.0.0.0:5760",
+            "udpout:127.0.0.1:14550",
+            "udpin:127.0.0.1:0",
+        ]
+        .iter()
+        .map(|s| s.parse().unwrap())
+        .collect();
+        assert_eq!(group_endpoints(&specs, 0).unwrap(), specs);
+        let g2: Vec<String> = group_endpoints(&specs, 2)
+            .unwrap()
+            .iter()
+            .map(|e| e.to_string())
+            .collect();
+        assert_eq!(
+            g2,
+            [
+                "tcpin:0.0.0.0:5780",
+                "udpout:127.0.0.1:14570",
+                "udpin:127.0.0.1:0"
+            ]
+        );
+        let high = ["tcpin:0.0.0.0:65530".parse().unwrap()];
+        assert!(group_endpoints(&high, 1).is_none());
     }
 }

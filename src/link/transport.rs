@@ -34,6 +34,8 @@ pub struct Incoming {
     pub raw: Arc<Vec<u8>>,
     /// Its signature, as checked on arrival ([`Auth::Unsigned`] when no key is set).
     pub auth: Auth,
+    /// The endpoint group it arrived through (0 unless the fleet is larger than 250).
+    pub group: usize,
 }
 
 /// An outbound frame and who it is for: every peer (`to: None`: telemetry, events) or only the
@@ -105,6 +107,8 @@ pub struct Wiring {
     pub stats: Arc<LinkStats>,
     /// Checks signatures on arrival, when a key is set.
     pub signer: Option<Arc<Signer>>,
+    /// The endpoint group this transport serves.
+    pub group: usize,
 }
 
 fn drain(dec: &mut Decoder, from: SocketAddr, w: &Wiring) {
@@ -119,6 +123,7 @@ fn drain(dec: &mut Decoder, from: SocketAddr, w: &Wiring) {
                 from,
                 raw,
                 auth,
+                group: w.group,
             })
             .is_err()
         {

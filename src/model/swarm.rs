@@ -4,9 +4,13 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Most vehicles one daemon or scenario flies (MAVLink system ids are 8 bits: 1..=254, and a
-/// ground station's usual 255 stays free).
-pub const MAX_VEHICLES: usize = 250;
+/// Most vehicles one daemon or scenario flies.
+pub const MAX_VEHICLES: usize = 1000;
+
+/// Most vehicles on one set of endpoints (MAVLink system ids are 8 bits: 1..=254, and a ground
+/// station's usual 255 stays free). A larger fleet is served in groups of this many, group `g`
+/// on every endpoint's port + 10·g.
+pub const GROUP_VEHICLES: usize = 250;
 
 /// How the homes are arranged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -23,7 +27,7 @@ pub enum Layout {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Swarm {
-    /// Number of vehicles, 1..=250.
+    /// Number of vehicles, 1..=1000 (groups of 250 per endpoint set in the daemon).
     #[serde(default = "one")]
     pub vehicles: usize,
     /// Distance between neighbouring homes, m.

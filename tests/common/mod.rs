@@ -20,6 +20,9 @@ pub struct Daemon {
     pub tcp: SocketAddr,
     /// UDP (udpin) server address.
     pub udp: SocketAddr,
+    /// TCP and UDP server addresses of every endpoint group (more than one past 250 vehicles);
+    /// group 0 is `tcp`, `udp`.
+    pub groups: Vec<(SocketAddr, SocketAddr)>,
     stop: Option<tokio::sync::oneshot::Sender<()>>,
     thread: Option<std::thread::JoinHandle<Report>>,
 }
@@ -93,15 +96,19 @@ impl Daemon {
                 .build()
                 .unwrap();
             rt.block_on(async move {
-                let tcp = bind(Endpoint::TcpIn("127.0.0.1:0".parse().unwrap()))
-                    .await
-                    .unwrap();
-                let udp = bind(Endpoint::UdpIn("127.0.0.1:0".parse().unwrap()))
-                    .await
-                    .unwrap();
-                addr_tx
-                    .send((tcp.local_addr().unwrap(), udp.local_addr().unwrap()))
-                    .unwrap();
+                let mut groups = Vec::new();
+                let mut addrs = Vec::new();
+                for _ in 0..daemon::groups_needed(vehicles, 1) {
+                    let tcp = bind(Endpoint::TcpIn("127.0.0.1:0".parse().unwrap()))
+                        .await
+                        .unwrap();
+                    let udp = bind(Endpoint::UdpIn("127.0.0.1:0".parse().unwrap()))
+                        .await
+                        .unwrap();
+                    addrs.push((tcp.local_addr().unwrap(), udp.local_addr().unwrap()));
+                    groups.push(vec![tcp, udp]);
+                }
+                addr_tx.send(addrs).unwrap();
                 let cfg = DaemonConfig {
                     params: Params::default(),
                     identity: Identity {
@@ -117,17 +124,19 @@ impl Daemon {
                     failsafe_s,
                     signing,
                 };
-                daemon::run(cfg, vec![tcp, udp], async move {
+                daemon::run_grouped(cfg, groups, async move {
                     let _ = stop_rx.await;
                 })
                 .await
                 .unwrap()
             })
         });
-        let (tcp, udp) = addr_rx.recv_timeout(Duration::from_secs(10)).unwrap();
+        let groups = addr_rx.recv_timeout(Duration::from_secs(10)).unwrap();
+        let (tcp, udp) = groups[0];
         Daemon {
             tcp,
             udp,
+            groups,
             stop: Some(stop_tx),
             thread: Some(thread),
         }
@@ -136,6 +145,11 @@ impl Daemon {
     /// A TCP client.
     pub fn tcp_client(&self) -> Client {
         Client::new(&format!("tcpout:{}", self.tcp), 255)
+    }
+
+    /// A TCP client of endpoint group `g`.
+    pub fn group_tcp_client(&self, g: usize) -> Client {
+        Client::new(&format!("tcpout:{}", self.groups[g].0), 255)
     }
 
     /// A UDP client with its own system id.
@@ -288,6 +302,32 @@ impl Client {
             }
             _ => None,
         })
+    }
+
+    /// Puts system `sys` in GUIDED, arms it and commands a take-off to `alt_m` m, asserting that
+    /// each is accepted.
+    pub fn take_off(&self, sys: u8, alt_m: f32) {
+        let steps = [
+            (
+                MavCmd::MAV_CMD_DO_SET_MODE,
+                [1.0, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            ),
+            (
+                MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+                [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            ),
+            (
+                MavCmd::MAV_CMD_NAV_TAKEOFF,
+                [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, alt_m],
+            ),
+        ];
+        for (cmd, p) in steps {
+            assert_eq!(
+                self.command_to(sys, cmd, p),
+                Some(MavResult::MAV_RESULT_ACCEPTED),
+                "system {sys}: {cmd:?}"
+            );
+        }
     }
 
     /// Reads parameter `name` of system 1 (None: no answer to three requests, 0.7 s each). Like
