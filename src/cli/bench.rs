@@ -32,6 +32,10 @@ pub struct BenchArgs {
     /// Skip the fleet search (max real-time vehicles) and the memory figures.
     #[arg(long)]
     pub skip_fleet: bool,
+    /// Only run a live daemon of N vehicles (ATTITUDE at 50 Hz each, a client per endpoint
+    /// group) for `--seconds` and print its figures and whether it holds real time.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1000))]
+    pub fleet: Option<u16>,
 }
 
 fn step_ns() -> (f64, f64) {
@@ -310,21 +314,25 @@ fn fleet_ns_per_vehicle_step() -> f64 {
     t.elapsed().as_nanos() as f64 / (steps * fleet.len()) as f64
 }
 
-/// The figures of a fleet of `n` if it holds real time with its telemetry: 1 kHz physics with
-/// no overrun and a real-time factor above 0.97; every vehicle's telemetry (ATTITUDE at 50 Hz,
-/// the rest at default rates) delivered to a client on each endpoint group without a frame
-/// skipped, at least 95 % of 50 ATTITUDE/s per vehicle arriving, emission lateness p99 < 5 ms.
-fn holds_real_time(n: usize) -> Result<Option<serde_json::Value>> {
-    let (fig, r) = live_fleet(3.0, n)?;
+/// Whether a live fleet's figures hold real time with its telemetry: 1 kHz physics with no
+/// overrun and a real-time factor above 0.97; every vehicle's telemetry (ATTITUDE at 50 Hz, the
+/// rest at default rates) delivered to a client on each endpoint group without a frame skipped,
+/// at least 95 % of 50 ATTITUDE/s per vehicle arriving, emission lateness p99 < 5 ms.
+fn holds(fig: &serde_json::Value, r: &daemon::Report) -> bool {
     let rate = fig["client_attitude_per_s_per_vehicle"]
         .as_f64()
         .unwrap_or(0.0);
-    let ok = r.overruns == 0
+    r.overruns == 0
         && r.realtime_factor > 0.97
         && r.lagged_out == 0
         && rate >= 0.95 * 50.0
-        && r.telemetry_lateness_p99_ms < 5.0;
-    Ok(ok.then_some(fig))
+        && r.telemetry_lateness_p99_ms < 5.0
+}
+
+/// The figures of a 3 s live fleet of `n` if it [`holds`] real time.
+fn holds_real_time(n: usize) -> Result<Option<serde_json::Value>> {
+    let (fig, r) = live_fleet(3.0, n)?;
+    Ok(holds(&fig, &r).then_some(fig))
 }
 
 /// The largest fleet (≤ 1000) that holds real time, and its figures.
@@ -376,6 +384,12 @@ fn rss_mb(n: usize) -> Result<Option<f64>> {
 
 /// Runs every measurement and prints the figures.
 pub fn run_bench(args: &BenchArgs) -> Result<()> {
+    if let Some(n) = args.fleet {
+        let (mut fig, r) = live_fleet(args.seconds, n.into())?;
+        fig["vehicles"] = json!(n);
+        fig["holds_real_time"] = json!(holds(&fig, &r));
+        return print(&fig, args.json);
+    }
     let (planar, six) = step_ns();
     let rtf = replay_rtf();
     let codec = codec_msgs_per_s();
@@ -401,10 +415,14 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
         out["rss_mb_n_vehicles"] = json!(rss_mb(n)?);
         out["rss_n_vehicles"] = json!(n);
     }
-    if args.json {
+    print(&out, args.json)
+}
+
+fn print(out: &serde_json::Value, one_line: bool) -> Result<()> {
+    if one_line {
         println!("{out}");
     } else {
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        println!("{}", serde_json::to_string_pretty(out)?);
     }
     Ok(())
 }

@@ -91,6 +91,9 @@ impl LinkStats {
     }
 }
 
+/// Most bytes a TCP client's writer gathers from the queue into one write.
+const TCP_BATCH_BYTES: usize = 16 * 1024;
+
 /// UDP peers that have not been heard from for this long stop receiving telemetry.
 pub const PEER_TIMEOUT: Duration = Duration::from_secs(30);
 
@@ -210,17 +213,39 @@ async fn tcp_client(stream: TcpStream, from: SocketAddr, w: Wiring) {
     let stats = w.stats.clone();
     let mut writer_shutdown = w.shutdown.clone();
     let writer = tokio::spawn(async move {
+        let mut batch = Vec::with_capacity(TCP_BATCH_BYTES);
         loop {
             tokio::select! {
                 m = rx.recv() => match m {
                     Ok(out) => {
-                        if out.to.is_some_and(|to| to != from) {
-                            continue; // a reply to another peer
+                        // Whatever else is already queued goes out in the same write: one
+                        // system call per burst instead of per frame (a fleet's telemetry).
+                        batch.clear();
+                        let mut frames = 0;
+                        let mut next = Some(out);
+                        while let Some(out) = next.take() {
+                            if out.to.is_none_or(|to| to == from) {
+                                batch.extend_from_slice(&out.frame);
+                                frames += 1;
+                            }
+                            if batch.len() < TCP_BATCH_BYTES {
+                                next = match rx.try_recv() {
+                                    Ok(o) => Some(o),
+                                    Err(broadcast::error::TryRecvError::Lagged(n)) => {
+                                        stats.lagged_out.fetch_add(n, Ordering::Relaxed);
+                                        rx.try_recv().ok()
+                                    }
+                                    Err(_) => None,
+                                };
+                            }
                         }
-                        if wr.write_all(&out.frame).await.is_err() {
+                        if batch.is_empty() {
+                            continue; // only replies to other peers
+                        }
+                        if wr.write_all(&batch).await.is_err() {
                             break;
                         }
-                        stats.tx_packets.fetch_add(1, Ordering::Relaxed);
+                        stats.tx_packets.fetch_add(frames, Ordering::Relaxed);
                     }
                     Err(broadcast::error::RecvError::Lagged(n)) => {
                         stats.lagged_out.fetch_add(n, Ordering::Relaxed);
