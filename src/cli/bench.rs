@@ -38,22 +38,38 @@ pub struct BenchArgs {
     pub fleet: Option<u16>,
 }
 
-fn step_ns() -> (f64, f64) {
+/// Median and best ns per call of `f` over 7 rounds of `n` calls (a round disturbed by the host
+/// does not set the median; the best is what the machine does undisturbed).
+fn median_ns(n: u32, mut f: impl FnMut()) -> (f64, f64) {
+    let mut rounds: Vec<f64> = (0..7)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..n {
+                f();
+            }
+            t.elapsed().as_nanos() as f64 / f64::from(n)
+        })
+        .collect();
+    rounds.sort_by(f64::total_cmp);
+    (rounds[3], rounds[0])
+}
+
+/// Median and best ns per RK4 step of the planar and the 6-DOF model (inputs opaque to the
+/// optimiser).
+fn step_ns() -> ((f64, f64), (f64, f64)) {
     let p = Params::default();
     let planar = PlanarModel::new(&p);
-    let n = 2_000_000;
+    let n = 400_000;
     let mut x = [0.1, 0.2, 5.0, 0.1, 0.02, 0.01];
-    let t = Instant::now();
-    for _ in 0..n {
+    let planar_ns = median_ns(n, || {
         x = planar.step(
             black_box(&x),
             black_box([8.829, 0.0]),
             &PlanarDisturbance::default(),
             1e-3,
         );
-    }
+    });
     black_box(x);
-    let planar_ns = t.elapsed().as_nanos() as f64 / n as f64;
     let rigid = RigidModel {
         ground: false,
         ..RigidModel::new(&p)
@@ -68,12 +84,11 @@ fn step_ns() -> (f64, f64) {
         gimbal_pitch: -1e-3,
         rotor_torque_nm: 1e-4,
     };
-    let t = Instant::now();
-    for _ in 0..n {
+    let six_ns = median_ns(n, || {
         s = rigid.step(black_box(&s), black_box(&u), &Disturbance::default(), 1e-3);
-    }
+    });
     black_box(s);
-    (planar_ns, t.elapsed().as_nanos() as f64 / n as f64)
+    (planar_ns, six_ns)
 }
 
 fn replay_rtf() -> f64 {
@@ -394,8 +409,10 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
     let rtf = replay_rtf();
     let codec = codec_msgs_per_s();
     let mut out = json!({
-        "step_ns_planar": planar,
-        "step_ns_6dof": six,
+        "step_ns_planar": planar.0,
+        "step_ns_6dof": six.0,
+        "step_ns_planar_best": planar.1,
+        "step_ns_6dof_best": six.1,
         "replay_realtime_factor": rtf,
         "mavlink_msgs_per_s": codec,
     });

@@ -77,7 +77,7 @@ impl PlanarModel {
     /// State derivative for inputs `u = [Ft, ψ]` (used as given: saturate first if wanted).
     #[inline]
     pub fn derivative(&self, x: &PlanarState, u: [f64; 2], w: &PlanarDisturbance) -> PlanarState {
-        let pitch_torque = -u[0] * self.d * u[1].sin() + w.tau;
+        let pitch_torque = -u[0] * self.d * super::trig::sin_cos(u[1]).0 + w.tau;
         self.derivative_with(x, u, pitch_torque, w)
     }
 
@@ -92,7 +92,7 @@ impl PlanarModel {
     ) -> PlanarState {
         let [_, vx, y, vy, th, om] = *x;
         let [ft, psi] = u;
-        let (sa, ca) = (th - psi).sin_cos();
+        let (sa, ca) = super::trig::sin_cos(th - psi);
         let fx = ft * sa - self.cd * vx * vx.abs() + w.fx;
         let mut fy = ft * ca - self.cd * vy * vy.abs() - self.m * self.g + w.fy;
         if self.ground && y <= 0.0 && vy <= 0.0 && fy < 0.0 {
@@ -109,8 +109,13 @@ impl PlanarModel {
         w: &PlanarDisturbance,
         dt: f64,
     ) -> PlanarState {
-        let torque = -u[0] * self.d * u[1].sin() + w.tau;
-        let mut n = rk4_step(x, dt, |s| self.derivative_with(s, u, torque, w));
+        let torque = -u[0] * self.d * super::trig::sin_cos(u[1]).0 + w.tau;
+        let mut n = rk4_step(
+            x,
+            dt,
+            #[inline(always)]
+            |s| self.derivative_with(s, u, torque, w),
+        );
         if self.ground && n[2] < 0.0 {
             n[2] = 0.0;
             n[3] = n[3].max(0.0);
