@@ -79,13 +79,7 @@ impl RigidState {
 #[inline]
 pub fn rotation(q: &Quaternion<f64>) -> Matrix3<f64> {
     let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-    rotation_scaled(q, 2.0 / (w * w + x * x + y * y + z * z))
-}
-
-/// The matrix of [`rotation`] with the scale `s` given (`2/|q|²` normalises).
-#[inline]
-fn rotation_scaled(q: &Quaternion<f64>, s: f64) -> Matrix3<f64> {
-    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    let s = 2.0 / (w * w + x * x + y * y + z * z);
     Matrix3::new(
         1.0 - s * (y * y + z * z),
         s * (x * y - w * z),
@@ -96,6 +90,25 @@ fn rotation_scaled(q: &Quaternion<f64>, s: f64) -> Matrix3<f64> {
         s * (x * z - w * y),
         s * (y * z + w * x),
         1.0 - s * (x * x + y * y),
+    )
+}
+
+/// `R(q)·v` for a unit quaternion `q` without forming `R`: `v + w·t + u × t` with `u = (x, y, z)`
+/// and `t = 2u × v`, in scalars (about 30 operations against 45 for the matrix, and no division).
+///
+/// Off the unit sphere this is a smooth extension, not a normalised rotation. That is what the
+/// RK4 stages want: their quaternions leave the sphere only by O(h²|ω|²) and the exact solution
+/// never does, so any smooth extension keeps the method fourth order.
+#[inline(always)]
+pub fn rotate_unit(q: &Quaternion<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    let tx = 2.0 * (y * v.z - z * v.y);
+    let ty = 2.0 * (z * v.x - x * v.z);
+    let tz = 2.0 * (x * v.y - y * v.x);
+    Vector3::new(
+        v.x + w * tx + (y * tz - z * ty),
+        v.y + w * ty + (z * tx - x * tz),
+        v.z + w * tz + (x * ty - y * tx),
     )
 }
 
@@ -253,10 +266,9 @@ impl RigidModel {
     /// State derivative and ground normal force for precomputed loads.
     #[inline(always)]
     pub fn evaluate_loads(&self, s: &RigidState, l: &BodyLoads) -> Evaluated {
-        let r = rotation_scaled(&s.q_nb, 2.0);
         let vr = s.v_n - l.wind_n;
         let drag = Vector3::new(vr.x * vr.x.abs(), vr.y * vr.y.abs(), vr.z * vr.z.abs()) * -self.cd;
-        let mut f_n = r * l.f_b + drag + l.force_n;
+        let mut f_n = rotate_unit(&s.q_nb, &l.f_b) + drag + l.force_n;
         f_n.z += self.m * self.g;
         let mut normal = 0.0;
         if self.ground && s.p_n.z >= 0.0 && s.v_n.z >= 0.0 && f_n.z > 0.0 {
@@ -363,6 +375,14 @@ mod tests {
         let s = spin_state();
         let omega = Quaternion::new(0.0, s.w_b.x, s.w_b.y, s.w_b.z);
         assert_eq!(quat_rate(&s.q_nb, &s.w_b), (s.q_nb * omega) * 0.5);
+    }
+
+    #[test]
+    fn rotate_unit_is_the_rotation_matrix_on_unit_quaternions() {
+        let s = spin_state();
+        let v = Vector3::new(0.3, -1.2, 8.8);
+        let e = rotate_unit(&s.q_nb, &v) - rotation(&s.q_nb) * v;
+        assert!(e.norm() < 1e-14, "{e}");
     }
 
     #[test]
