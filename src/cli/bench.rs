@@ -55,13 +55,20 @@ fn median_ns(n: u32, mut f: impl FnMut()) -> (f64, f64) {
 }
 
 /// Median and best ns per RK4 step of the planar and the 6-DOF model (inputs opaque to the
-/// optimiser).
+/// optimiser). Each restarts every simulated second, so that every step is an ordinary flight
+/// step (left alone, the vehicles tumble).
 fn step_ns() -> ((f64, f64), (f64, f64)) {
     let p = Params::default();
     let planar = PlanarModel::new(&p);
     let n = 400_000;
-    let mut x = [0.1, 0.2, 5.0, 0.1, 0.02, 0.01];
+    let x0 = [0.1, 0.2, 5.0, 0.1, 0.02, 0.01];
+    let mut x = x0;
+    let mut k = 0u32;
     let planar_ns = median_ns(n, || {
+        k += 1;
+        if k % 1000 == 0 {
+            x = x0;
+        }
         x = planar.step(
             black_box(&x),
             black_box([8.829, 0.0]),
@@ -74,10 +81,11 @@ fn step_ns() -> ((f64, f64), (f64, f64)) {
         ground: false,
         ..RigidModel::new(&p)
     };
-    let mut s = RigidState {
+    let s0 = RigidState {
         p_n: nalgebra::Vector3::new(0.0, 0.0, -5.0),
         ..Default::default()
     };
+    let mut s = s0;
     let u = AirframeInput {
         thrust_n: 8.829,
         gimbal_roll: 1e-3,
@@ -85,6 +93,10 @@ fn step_ns() -> ((f64, f64), (f64, f64)) {
         rotor_torque_nm: 1e-4,
     };
     let six_ns = median_ns(n, || {
+        k += 1;
+        if k % 1000 == 0 {
+            s = s0;
+        }
         s = rigid.step(black_box(&s), black_box(&u), &Disturbance::default(), 1e-3);
     });
     black_box(s);
