@@ -170,16 +170,7 @@ fn a_fault_set_over_mavlink_is_announced_flown_and_shown_in_health() {
     let d = Daemon::start(5.0);
     let c = d.tcp_client();
     c.vehicle_heartbeat().unwrap();
-    assert_eq!(c.set_mode(4), Some(MavResult::MAV_RESULT_ACCEPTED));
-    assert_eq!(c.arm(true), Some(MavResult::MAV_RESULT_ACCEPTED));
-    let nan = f32::NAN;
-    assert_eq!(
-        c.command(
-            MavCmd::MAV_CMD_NAV_TAKEOFF,
-            [nan, nan, nan, nan, nan, nan, 3.0]
-        ),
-        Some(MavResult::MAV_RESULT_ACCEPTED)
-    );
+    c.take_off(1, 3.0);
     assert!(c
         .wait_position(Duration::from_secs(10), |p| (p.relative_alt - 3000).abs()
             < 150)

@@ -643,15 +643,7 @@ fn link_loss_failsafe_holds_then_lands_and_reconnecting_restores_control() {
     let d = Daemon::start_failsafe(2.0, 1.0);
     let c = d.tcp_client();
     c.vehicle_heartbeat().unwrap();
-    assert_eq!(c.set_mode(4), Some(MavResult::MAV_RESULT_ACCEPTED));
-    assert_eq!(c.arm(true), Some(MavResult::MAV_RESULT_ACCEPTED));
-    assert_eq!(
-        c.command(
-            MavCmd::MAV_CMD_NAV_TAKEOFF,
-            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 4.0]
-        ),
-        Some(MavResult::MAV_RESULT_ACCEPTED)
-    );
+    c.take_off(1, 4.0);
     c.wait_position(Duration::from_secs(10), |p| p.relative_alt > 3500)
         .expect("airborne");
     // The ground station falls silent.
@@ -708,15 +700,7 @@ fn command_and_parameter_flood_from_several_clients_while_flying() {
     let d = Daemon::start(1.0);
     let pilot = d.tcp_client();
     pilot.vehicle_heartbeat().unwrap();
-    assert_eq!(pilot.set_mode(4), Some(MavResult::MAV_RESULT_ACCEPTED));
-    assert_eq!(pilot.arm(true), Some(MavResult::MAV_RESULT_ACCEPTED));
-    assert_eq!(
-        pilot.command(
-            MavCmd::MAV_CMD_NAV_TAKEOFF,
-            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 3.0]
-        ),
-        Some(MavResult::MAV_RESULT_ACCEPTED)
-    );
+    pilot.take_off(1, 3.0);
     pilot
         .wait_position(Duration::from_secs(10), |p| p.relative_alt > 2500)
         .expect("airborne");
