@@ -183,6 +183,14 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         home.lon_deg,
         home.alt_m
     );
+    if vehicles > 1 {
+        let per = daemon::group_size(sysid);
+        tracing::info!(
+            "fleet: {vehicles} vehicles, system ids {sysid}..={} per endpoint group, {} group(s)",
+            usize::from(sysid) + per.min(vehicles) - 1,
+            groups.len()
+        );
+    }
     let sitl = if sitl_mode {
         let port = match args.sitl_port {
             Some(p) => p,
