@@ -143,6 +143,40 @@ fn record(tlog: &mut Option<TlogWriter>, frame: &[u8]) {
     }
 }
 
+/// Starts the transports of every endpoint group, each group with its own outbound channel
+/// (sized for its `per` or fewer of the fleet's `n` vehicles) and group number in place of
+/// `template`'s; the rest of the wiring is shared. Returns the tasks and the groups' channels.
+fn spawn_transports(
+    groups: impl Iterator<Item = Vec<Bound>>,
+    n: usize,
+    per: usize,
+    template: Wiring,
+) -> (
+    Vec<tokio::task::JoinHandle<()>>,
+    Vec<broadcast::Sender<Arc<Outgoing>>>,
+) {
+    let mut tasks = Vec::new();
+    let mut outs = Vec::new();
+    for (group, endpoints) in groups.enumerate() {
+        let members = per.min(n - group * per);
+        let (out_tx, _) = broadcast::channel(4096 * members.min(16));
+        let wiring = Wiring {
+            outbound: out_tx.clone(),
+            group,
+            ..template.clone()
+        };
+        for b in endpoints {
+            let w = wiring.clone();
+            tasks.push(match b {
+                Bound::Tcp(l) => tokio::spawn(transport::tcp(l, w)),
+                Bound::Udp(s, target) => tokio::spawn(transport::udp(s, target, w)),
+            });
+        }
+        outs.push(out_tx);
+    }
+    (tasks, outs)
+}
+
 /// Sends (and records) what every vehicle has queued, each through its group's channel.
 fn send_frames(
     protos: &mut [Protocol],
@@ -292,29 +326,15 @@ pub async fn run_grouped(
     let (in_tx, mut in_rx) = mpsc::channel(4096);
     let (sd_tx, sd_rx) = watch::channel(false);
     let stats = Arc::new(LinkStats::default());
-    let mut tasks = Vec::new();
-    let mut outs = Vec::new();
-    for (group, endpoints) in groups.into_iter().take(need).enumerate() {
-        let members = per.min(n - group * per);
-        let (out_tx, _) = broadcast::channel(4096 * members.min(16));
-        let wiring = Wiring {
-            inbound: in_tx.clone(),
-            outbound: out_tx.clone(),
-            shutdown: sd_rx.clone(),
-            stats: stats.clone(),
-            signer: signer.clone(),
-            group,
-        };
-        for b in endpoints {
-            let w = wiring.clone();
-            tasks.push(match b {
-                Bound::Tcp(l) => tokio::spawn(transport::tcp(l, w)),
-                Bound::Udp(s, target) => tokio::spawn(transport::udp(s, target, w)),
-            });
-        }
-        outs.push(out_tx);
-    }
-    drop(in_tx);
+    let template = Wiring {
+        inbound: in_tx,
+        outbound: broadcast::channel(1).0, // replaced per group
+        shutdown: sd_rx,
+        stats: stats.clone(),
+        signer: signer.clone(),
+        group: 0,
+    };
+    let (tasks, outs) = spawn_transports(groups.into_iter().take(need), n, per, template);
 
     let base_sysid = cfg.identity.sysid;
     let start = Instant::now();
