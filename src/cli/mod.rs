@@ -1,6 +1,7 @@
 //! Subcommands of the `coaxsim` binary.
 
 pub mod bench;
+pub mod bench_live;
 pub mod gains;
 pub mod replay;
 pub mod replay_swarm;
