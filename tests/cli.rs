@@ -362,3 +362,26 @@ fn replay_csv_survives_sigkill_with_whole_rows() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn bench_fleet_measures_every_group_from_live_clients() {
+    // 260 vehicles: two endpoint groups, each read by its own client; the figures come from
+    // what those clients received (a debug build need not hold real time, so only the
+    // measurement is checked).
+    let out = coaxsim()
+        .args(["bench", "--fleet", "260", "--seconds", "2", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["vehicles"], 260);
+    assert!(v["holds_real_time"].is_boolean());
+    let rate = v["client_attitude_per_s_per_vehicle"].as_f64().unwrap();
+    assert!(rate > 10.0 && rate < 55.0, "ATTITUDE per vehicle {rate}/s");
+    assert!(v["client_msgs_per_s"].as_f64().unwrap() > 260.0 * rate);
+    assert!(v["command_samples"].as_u64().unwrap() > 5);
+}
