@@ -8,6 +8,25 @@ fn coaxsim() -> Command {
     Command::new(env!("CARGO_BIN_EXE_coaxsim"))
 }
 
+/// Runs `cmd`, asserts that it succeeds (showing its stderr if not), and returns its stdout.
+fn success(cmd: &mut Command) -> Vec<u8> {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
+
+/// Asserts that an error names the UDP endpoint on loopback `port` and says it is in use.
+fn assert_names_busy_port(err: &str, port: u16) {
+    assert!(
+        err.contains(&format!("udpin:127.0.0.1:{port}")) && err.to_lowercase().contains("in use"),
+        "{err}"
+    );
+}
+
 /// Runs `cmd`, asserts that it fails, and returns its stderr.
 fn failure(cmd: &mut Command) -> String {
     let out = cmd.output().unwrap();
@@ -17,10 +36,9 @@ fn failure(cmd: &mut Command) -> String {
 
 #[test]
 fn params_prints_the_embedded_file() {
-    let out = coaxsim().arg("params").output().unwrap();
-    assert!(out.status.success());
+    let out = success(coaxsim().arg("params"));
     assert_eq!(
-        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out).unwrap(),
         coaxsim::model::params::DEFAULT_TOML
     );
 }
@@ -80,10 +98,7 @@ fn run_reports_a_port_in_use_and_exits() {
         "--endpoint",
         &format!("udpin:127.0.0.1:{port}"),
     ]));
-    assert!(
-        err.contains(&format!("udpin:127.0.0.1:{port}")) && err.to_lowercase().contains("in use"),
-        "{err}"
-    );
+    assert_names_busy_port(&err, port);
 }
 
 #[test]
@@ -100,10 +115,7 @@ fn a_second_vehicle_group_binds_every_port_plus_ten() {
         "--endpoint",
         &format!("udpin:127.0.0.1:{}", port - 10),
     ]));
-    assert!(
-        err.contains(&format!("udpin:127.0.0.1:{port}")) && err.to_lowercase().contains("in use"),
-        "{err}"
-    );
+    assert_names_busy_port(&err, port);
     let err = failure(coaxsim().args(["run", "--vehicles", "1001"]));
     assert!(err.contains("1001") && err.contains("1..=1000"), "{err}");
 }
@@ -368,16 +380,8 @@ fn bench_fleet_measures_every_group_from_live_clients() {
     // 260 vehicles: two endpoint groups, each read by its own client; the figures come from
     // what those clients received (a debug build need not hold real time, so only the
     // measurement is checked).
-    let out = coaxsim()
-        .args(["bench", "--fleet", "260", "--seconds", "2", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let out = success(coaxsim().args(["bench", "--fleet", "260", "--seconds", "2", "--json"]));
+    let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
     assert_eq!(v["vehicles"], 260);
     assert!(v["holds_real_time"].is_boolean());
     let rate = v["client_attitude_per_s_per_vehicle"].as_f64().unwrap();

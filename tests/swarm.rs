@@ -106,30 +106,17 @@ fn the_cli_writes_one_csv_per_vehicle_and_a_summary() {
 
 #[test]
 fn bad_swarm_sections_are_refused_with_their_key() {
-    let head = "name = \"s\"\nend_time = 5.0\n";
-    let e = Scenario::parse(
-        &format!("{head}model = \"6dof\"\n[swarm]\nvehicles = 0\n"),
-        "s.toml",
-        None,
-    )
-    .unwrap_err()
-    .to_string();
+    let refused = |body: &str| {
+        let text = format!("name = \"s\"\nend_time = 5.0\n{body}");
+        Scenario::parse(&text, "s.toml", None)
+            .unwrap_err()
+            .to_string()
+    };
+    let e = refused("model = \"6dof\"\n[swarm]\nvehicles = 0\n");
     assert!(e.contains("swarm.vehicles"), "{e}");
-    let e = Scenario::parse(
-        &format!("{head}model = \"planar\"\n[swarm]\nvehicles = 3\n"),
-        "s.toml",
-        None,
-    )
-    .unwrap_err()
-    .to_string();
+    let e = refused("model = \"planar\"\n[swarm]\nvehicles = 3\n");
     assert!(e.contains("6dof"), "{e}");
-    let e = Scenario::parse(
-        &format!("{head}model = \"6dof\"\n[swarm]\nvehicles = 3\nshape = \"v\"\n"),
-        "s.toml",
-        None,
-    )
-    .unwrap_err()
-    .to_string();
+    let e = refused("model = \"6dof\"\n[swarm]\nvehicles = 3\nshape = \"v\"\n");
     assert!(e.contains("shape"), "{e}");
     let mut p = Params::default();
     p.swarm.spacing_m = 0.0;
