@@ -268,6 +268,12 @@ pub async fn run_grouped(
     let stop = Arc::new(AtomicBool::new(false));
     let stop2 = stop.clone();
     let builder = std::thread::Builder::new().name("physics".into());
+    // Lock-step SITL follows the autopilot's clock: no real-time pace to warn about.
+    let report_pacing = if cfg.sitl.is_some() {
+        Pacing::Fast
+    } else {
+        cfg.pacing
+    };
     let (physics, status_rx) = match cfg.sitl {
         None => {
             let (stepper, status_rx) = Stepper::new(params.clone(), cfg.pacing, req_rx, ev_tx);
@@ -339,6 +345,7 @@ pub async fn run_grouped(
     let base_sysid = cfg.identity.sysid;
     let start = Instant::now();
     let mut last_report = Instant::now();
+    let mut report_sim_t = protos.first().map_or(0.0, |p| p.status().snap.t);
     let mut last_refusal_notice = Instant::now()
         .checked_sub(Duration::from_secs(5))
         .unwrap_or_else(Instant::now);
@@ -409,8 +416,13 @@ pub async fn run_grouped(
                 }
             }
             if last_report.elapsed() >= Duration::from_secs(10) {
+                let wall = last_report.elapsed().as_secs_f64();
                 last_report = Instant::now();
                 let s = protos[0].status();
+                if let Some(w) = behind_real_time(&report_pacing, s.snap.t - report_sim_t, wall) {
+                    tracing::warn!("fell behind real time: {w:.3} of the requested pace over the last {wall:.1} s ({} overrun(s) so far)", s.overruns);
+                }
+                report_sim_t = s.snap.t;
                 tracing::info!("t = {:.1} s, real-time factor {:.3}, {} vehicle(s); system {}: mode {}, armed {}", s.snap.t, s.realtime_factor, n, base_sysid, s.mode.name(), s.armed);
             }
         }
@@ -459,4 +471,16 @@ pub async fn run_grouped(
         telemetry_lateness_p99_ms: quantile(&mut proto.lateness_us, 0.99) as f64 / 1000.0,
         sitl: sitl_stats,
     })
+}
+
+/// The fraction of the requested pace achieved over a report window, when it is below 0.95
+/// (a warning is due); `None` when on pace or when the pace is not real time (`fast`, SITL).
+fn behind_real_time(pacing: &Pacing, sim_s: f64, wall_s: f64) -> Option<f64> {
+    match pacing {
+        Pacing::Speedup(speed) if wall_s > 0.0 && sim_s > 0.0 => {
+            let achieved = sim_s / wall_s / speed;
+            (achieved < 0.95).then_some(achieved)
+        }
+        _ => None,
+    }
 }

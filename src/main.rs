@@ -1,6 +1,12 @@
 //! The `coaxsim` command line.
+//!
+//! Exit codes: 0 success (also when stdout is a closed pipe), 2 a user error (printed as one
+//! line on stderr, never with a backtrace), 3 a replay whose state became non-finite, 101 a
+//! bug (a panic, with its backtrace when `RUST_BACKTRACE` asks for one).
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -15,7 +21,8 @@ mod cli;
     about = "Thrust-vector coaxial UAV simulator and MAVLink vehicle"
 )]
 struct Cli {
-    /// Vehicle parameter file (TOML); the embedded CoaxUAV v2 parameters when absent.
+    /// Vehicle parameter file (TOML); the embedded CoaxUAV v2 parameters when absent. For
+    /// `replay` it replaces the scenario's base parameters (its `set` overrides still apply).
     #[arg(long, global = true, value_name = "FILE")]
     params: Option<PathBuf>,
     #[command(subcommand)]
@@ -36,29 +43,49 @@ enum Command {
     Gains(cli::gains::GainsArgs),
     /// Run a scenario file as fast as possible; write telemetry CSV, a summary and plots.
     Replay(cli::replay::ReplayArgs),
+    /// Thrust against rotor speed (thesis Figs 4.12-4.15) and the step response of eq 4.4.
+    Thrust(cli::thrust::ThrustArgs),
 }
 
+/// Reads and validates a parameter file: the embedded default when `path` is `None`.
 fn load_params(path: &Option<PathBuf>) -> Result<(Params, String)> {
     match path {
         None => Ok((Params::default(), DEFAULT_TOML.to_string())),
         Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            let params = Params::from_toml(&text).with_context(|| format!("in {}", p.display()))?;
+            let text = std::fs::read_to_string(p).with_context(|| format!("{}", p.display()))?;
+            let params = Params::from_toml(&text).with_context(|| format!("{}", p.display()))?;
             Ok((params, text))
         }
     }
 }
 
-fn main() -> Result<()> {
+/// Colour in the log only on a terminal, and never when `NO_COLOR` is set (no-color.org).
+fn log_in_colour() -> bool {
+    std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty())
+}
+
+fn main() -> ExitCode {
     let cli = Cli::parse();
     tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env()
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
         )
+        .with_ansi(log_in_colour())
         .with_writer(std::io::stderr)
         .init();
+    match dispatch(cli) {
+        Ok(code) => ExitCode::from(code),
+        Err(e) if cli::out::is_broken_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", cli::out::one_line(&e));
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Runs the subcommand; returns the exit code.
+fn dispatch(cli: Cli) -> Result<u8> {
     match cli.command {
         Command::Run(args) => {
             let (p, _) = load_params(&cli.params)?;
@@ -70,21 +97,35 @@ fn main() -> Result<()> {
         }
         Command::Params => {
             let (_, text) = load_params(&cli.params)?;
-            print!("{text}");
+            cli::out::print(&text)?;
         }
         Command::Gains(args) => {
             let (p, _) = load_params(&cli.params)?;
             cli::gains::run(&args, &p)?;
         }
-        Command::Bench(args) => cli::bench::run_bench(&args)?,
+        Command::Bench(args) => {
+            if cli.params.is_some() {
+                anyhow::bail!(
+                    "bench measures the embedded default vehicle: --params is not used by it"
+                );
+            }
+            cli::bench::run_bench(&args)?
+        }
         Command::Sweep(args) => {
             let (p, _) = load_params(&cli.params)?;
             cli::sweep::run_sweep(&args, p, cli.params.is_some())?;
         }
         Command::Replay(args) => {
-            let code = cli::replay::run_replay(&args)?;
-            std::process::exit(code);
+            let base = match &cli.params {
+                None => None,
+                Some(_) => Some(load_params(&cli.params)?.0),
+            };
+            return cli::replay::run_replay(&args, base);
+        }
+        Command::Thrust(args) => {
+            let (p, _) = load_params(&cli.params)?;
+            cli::thrust::run(&args, &p)?;
         }
     }
-    Ok(())
+    Ok(0)
 }

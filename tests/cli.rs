@@ -389,3 +389,144 @@ fn bench_fleet_measures_every_group_from_live_clients() {
     assert!(v["client_msgs_per_s"].as_f64().unwrap() > 260.0 * rate);
     assert!(v["command_samples"].as_u64().unwrap() > 5);
 }
+
+/// Runs `coaxsim ARGS` with `RUST_BACKTRACE=1` (as on many Rust developers' machines) and
+/// asserts a user error: exit code 2, exactly one line on stderr starting `error: `, and no
+/// backtrace. Returns that line.
+fn one_line_error(args: &[&str]) -> String {
+    let out = coaxsim()
+        .args(args)
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "{args:?}: one line, got:\n{err}");
+    assert!(err.starts_with("error: "), "{args:?}: {err}");
+    assert!(!err.to_lowercase().contains("backtrace"), "{args:?}: {err}");
+    err
+}
+
+#[test]
+fn user_errors_are_one_line_without_a_backtrace() {
+    let e = one_line_error(&["run", "--speedup", "0"]);
+    assert!(e.contains("--speedup"), "{e}");
+    let e = one_line_error(&["run", "--sysid", "0"]);
+    assert!(e.contains("--sysid"), "{e}");
+    let e = one_line_error(&["run", "--endpoint", "tcp:nowhere"]);
+    assert!(e.contains("tcp:nowhere"), "{e}");
+    let dir = std::env::temp_dir().join(format!("coaxsim-cli-neg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let neg = dir.join("neg.toml");
+    std::fs::write(
+        &neg,
+        coaxsim::model::params::DEFAULT_TOML.replace("mass = 0.9", "mass = -1"),
+    )
+    .unwrap();
+    let e = one_line_error(&["--params", neg.to_str().unwrap(), "params"]);
+    for part in ["neg.toml", "vehicle.mass", "-1", "[0.1, 20]", "kg"] {
+        assert!(e.contains(part), "{part} in {e}");
+    }
+    let syntax = dir.join("syntax.toml");
+    std::fs::write(&syntax, "[vehicle]\nmass = \"heavy\"\n").unwrap();
+    let e = one_line_error(&["--params", syntax.to_str().unwrap(), "params"]);
+    assert!(e.contains("syntax.toml") && e.contains("line 2"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bad_signing_key_is_refused_before_any_endpoint_opens() {
+    let probe = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let port = probe.local_addr().unwrap().port();
+    drop(probe);
+    let endpoint = format!("udpin:127.0.0.1:{port}");
+    let e = one_line_error(&[
+        "run",
+        "--no-default-endpoints",
+        "--endpoint",
+        &endpoint,
+        "--signing-key",
+        "abc",
+    ]);
+    assert!(e.contains("--signing-key"), "{e}");
+    // Nothing was bound or logged as listening: the error is the only line (checked above).
+}
+
+#[test]
+fn a_closed_stdout_pipe_ends_quietly() {
+    for args in [vec!["params"], vec!["gains"]] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = coaxsim()
+            .args(&args)
+            .stdout(writer)
+            .stderr(std::process::Stdio::piped())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+    }
+    // replay into `head -2`: its first lines are read, then the pipe closes.
+    let dir = std::env::temp_dir().join(format!("coaxsim-pipe-{}", std::process::id()));
+    let scen = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scripts/scenarios/thesis_fig4_1.toml"
+    );
+    let mut child = coaxsim()
+        .args(["replay", scen, "--out", dir.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 16];
+    use std::io::Read;
+    child.stdout.take().unwrap().read_exact(&mut first).unwrap(); // then dropped: closed
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn replay_reads_its_params_flag() {
+    let scen = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scripts/scenarios/thesis_fig4_1.toml"
+    );
+    let dir = std::env::temp_dir().join(format!("coaxsim-replay-params-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let e = one_line_error(&["--params", "/nonexistent/missing.toml", "replay", scen]);
+    assert!(e.contains("missing.toml"), "{e}");
+    // A heavier inertia (not overridden by the scenario) changes the flight.
+    let heavy = dir.join("heavy.toml");
+    std::fs::write(
+        &heavy,
+        coaxsim::model::params::DEFAULT_TOML.replace("inertia_yy = 0.00856", "inertia_yy = 0.02"),
+    )
+    .unwrap();
+    assert_ne!(
+        std::fs::read_to_string(&heavy).unwrap(),
+        coaxsim::model::params::DEFAULT_TOML,
+        "the test must change the inertia"
+    );
+    let tilt = |params: Option<&std::path::Path>| {
+        let mut c = coaxsim();
+        if let Some(p) = params {
+            c.arg("--params").arg(p);
+        }
+        let out = success(c.args(["replay", scen, "--json", "--out", dir.to_str().unwrap()]));
+        let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
+        v["metrics"]["max_tilt_deg"].as_f64().unwrap()
+    };
+    let (plain, with_params) = (tilt(None), tilt(Some(&heavy)));
+    assert!(
+        (plain - with_params).abs() > 0.1,
+        "{plain} vs {with_params}"
+    );
+    // bench does not use a parameter file, and says so rather than ignoring it.
+    let e = one_line_error(&["--params", heavy.to_str().unwrap(), "bench"]);
+    assert!(e.contains("--params"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

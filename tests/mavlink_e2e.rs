@@ -713,7 +713,7 @@ fn command_and_parameter_flood_from_several_clients_while_flying() {
                 let mut n = 0u64;
                 let t0 = Instant::now();
                 while t0.elapsed() < flood_for {
-                    let m = if n % 10 == 0 {
+                    let m = if n.is_multiple_of(10) {
                         MavMessage::PARAM_REQUEST_LIST(PARAM_REQUEST_LIST_DATA {
                             target_system: 1,
                             target_component: 1,
@@ -730,7 +730,7 @@ fn command_and_parameter_flood_from_several_clients_while_flying() {
                         udp,
                     );
                     n += 1;
-                    if n % 20 == 0 {
+                    if n.is_multiple_of(20) {
                         std::thread::sleep(Duration::from_millis(1)); // about 10-20k messages/s per client
                     }
                 }

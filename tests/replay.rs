@@ -271,3 +271,94 @@ fn a_scenario_flies_a_mission_file_in_auto_and_lands_home() {
         .to_string();
     assert!(e.contains("nope.plan"), "{e}");
 }
+
+#[test]
+fn rows_log_the_input_applied_from_their_time_and_metrics_use_every_step() {
+    let sc = scenario("thesis_fig4_1.toml");
+    let r = rows(&sc);
+    // The controller's output at the initial state, saturated as the plant applies it.
+    let mut plant = coaxsim::sim::Plant::new(sc.model, sc.params.clone());
+    plant.set_state(sc.initial.position, [0.0; 3], [0.0; 3], [0.0; 3]);
+    let fb = plant.feedback(sc.gain, &sc.params);
+    let sp = coaxsim::control::Setpoint::hold(nalgebra::Vector3::new(8.0, 0.0, -7.0), 0.0);
+    let cmd = plant.feedback_command(&fb, &sp);
+    plant.step(&cmd, &Default::default());
+    let first = r[0].snap;
+    assert_eq!(first.t, 0.0);
+    assert!(first.thrust > 5.0, "thrust at t = 0: {}", first.thrust);
+    assert_eq!(first.thrust, plant.inputs().thrust);
+    assert_eq!(first.gimbal, plant.inputs().gimbal);
+    // The gimbal command peaks at t = 0 (3.13°); the metrics see it.
+    let peak = r
+        .iter()
+        .map(|x| x.snap.gimbal[1].abs().to_degrees())
+        .fold(0.0, f64::max);
+    assert!((peak - 3.134).abs() < 0.01, "peak gimbal {peak}");
+    let mut every = Vec::new();
+    let mut rec = coaxsim::scenario::metrics::MetricsRecorder::new(0.0, [8.0, 0.0, -7.0]);
+    coaxsim::scenario::run_observed(
+        &sc,
+        |_| {},
+        Some(&mut |s: &coaxsim::sim::Snapshot| {
+            every.push(s.t);
+            rec.push(s)
+        }),
+    );
+    assert_eq!(
+        every.len(),
+        20_001,
+        "one sample per 1-ms step, t = 0 to 20 s"
+    );
+    let m = rec.finish();
+    assert!((m.max_gimbal_deg - peak).abs() < 1e-9);
+    // Settling resolved to the step, not the 10-ms row: 4.805 s (rows say 4.81).
+    let settle = m.north.unwrap().settling_time_s.unwrap();
+    assert!((settle - 4.805).abs() < 1e-9, "north settles at {settle}");
+}
+
+#[test]
+fn fig4_1_plot_is_small_and_planar_runs_draw_only_their_plane() {
+    use coaxsim::record::plot::state_panels;
+    let r: Vec<_> = rows(&scenario("thesis_fig4_1.toml"))
+        .iter()
+        .map(|x| x.snap)
+        .collect();
+    let names = |planar| -> Vec<&'static str> {
+        state_panels(&r, planar)
+            .iter()
+            .flat_map(|p| p.series.iter().map(|s| s.name))
+            .collect()
+    };
+    let planar = names(true);
+    for out_of_plane in ["east", "v east", "roll", "p", "gimbal roll"] {
+        assert!(!planar.contains(&out_of_plane), "{planar:?}");
+        assert!(names(false).contains(&out_of_plane));
+    }
+    assert!(planar.contains(&"psi = gimbal pitch") && planar.contains(&"north (x)"));
+    for panel in state_panels(&r, true) {
+        let mut colours: Vec<_> = panel.series.iter().map(|s| s.colour).collect();
+        colours.dedup();
+        assert_eq!(colours.len(), panel.series.len(), "{}", panel.title);
+    }
+    let out = tmp("fig41-plot");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/scenarios/thesis_fig4_1.toml");
+    let st = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
+        .args(["replay", file.to_str().unwrap(), "--plot", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    let png = out.join("state_response.png");
+    let stdout = String::from_utf8_lossy(&st.stdout);
+    assert!(
+        stdout.contains(&format!("wrote {}", png.display())),
+        "{stdout}"
+    );
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    assert!(bytes.len() < 300_000, "{} bytes", bytes.len());
+}

@@ -118,6 +118,7 @@ fn cli_writes_csv_plot_and_summary_and_shards_merge_back() {
     assert!(full.contains("computed,torque,-1,0.5,"));
     let png = std::fs::read(dir.join("full/envelope.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
+    assert!(png.len() < 300_000, "{} bytes", png.len());
     let s0 = dir.join("s0");
     let s1 = dir.join("s1");
     run(&["--shard", "0/2"], &s0);
@@ -201,4 +202,73 @@ fn controllers_can_come_from_a_file() {
         .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("gains.txt:2"));
+}
+
+#[test]
+fn recovery_that_is_not_one_interval_reports_the_first_failure_and_the_windows() {
+    // Positive torque for 0.4665 s at 7 m: crashes at 0.40 and 0.50 N·m, recovers at 0.60.
+    let s = thesis_series();
+    let (kind, dur) = (Kind::Torque, 0.4665);
+    for (m, want) in [(0.3, true), (0.4, false), (0.5, false), (0.6, true)] {
+        let o = classify(&s.setup, kind, m, dur);
+        assert_eq!(o == Outcome::Recovered, want, "{m} N·m: {o:?}");
+    }
+    let cell = grid(1, &[kind], &[1.0], &[dur])[0];
+    let r = solve(&s, &cell, &Search::default());
+    assert!(
+        (r.critical_magnitude - 0.337).abs() < 0.05 * 0.337,
+        "critical {}",
+        r.critical_magnitude
+    );
+    assert!(
+        r.recovery_windows.iter().any(|(a, b)| *a < 0.6 && 0.6 < *b),
+        "{:?}",
+        r.recovery_windows
+    );
+    for (a, b) in &r.recovery_windows {
+        assert!(*a > r.upper_magnitude && a < b);
+        let mid = 0.5 * (a + b);
+        assert_eq!(
+            classify(&s.setup, kind, mid, dur),
+            Outcome::Recovered,
+            "{mid}"
+        );
+    }
+    // The CSV keeps the windows and reads them back.
+    let csv = coaxsim::sweep::output::to_csv(std::slice::from_ref(&r));
+    let back = coaxsim::sweep::output::from_csv(&csv, "t.csv").unwrap();
+    assert_eq!(back[0].recovery_windows, r.recovery_windows);
+}
+
+#[test]
+fn every_controller_of_the_envelope_plot_has_its_own_colour() {
+    use coaxsim::sweep::output::curve_styles;
+    let mut rows = Vec::new();
+    for c in 0..7 {
+        for sign in [1i8, -1] {
+            rows.push(coaxsim::sweep::CellResult {
+                controller: format!("c{c}"),
+                kind: Kind::ForceX,
+                sign,
+                duration_s: 0.5,
+                critical_magnitude: 10.0,
+                upper_magnitude: 11.0,
+                criterion: "crashed".into(),
+                runs: 1,
+                recovery_windows: Vec::new(),
+            });
+        }
+    }
+    let styles = curve_styles(&rows);
+    assert_eq!(styles.len(), 14);
+    for a in &styles {
+        for b in &styles {
+            if a.controller != b.controller {
+                assert_ne!(a.colour, b.colour, "{} and {}", a.controller, b.controller);
+            } else {
+                assert_eq!(a.colour, b.colour);
+                assert_eq!(a.dashed, a.sign < 0);
+            }
+        }
+    }
 }

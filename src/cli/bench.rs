@@ -2,6 +2,7 @@
 //! real-time factor, MAVLink encode/decode throughput, physics-only fleet throughput, and the live
 //! daemon figures of [`super::bench_live`].
 
+use super::out::outln;
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -63,7 +64,7 @@ fn step_ns() -> ((f64, f64), (f64, f64)) {
     let mut k = 0u32;
     let planar_ns = median_ns(n, || {
         k += 1;
-        if k % 1000 == 0 {
+        if k.is_multiple_of(1000) {
             x = x0;
         }
         x = planar.step(
@@ -91,7 +92,7 @@ fn step_ns() -> ((f64, f64), (f64, f64)) {
     };
     let six_ns = median_ns(n, || {
         k += 1;
-        if k % 1000 == 0 {
+        if k.is_multiple_of(1000) {
             s = s0;
         }
         s = rigid.step(black_box(&s), black_box(&u), &Disturbance::default(), 1e-3);
@@ -195,9 +196,9 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
 
 fn print(out: &serde_json::Value, one_line: bool) -> Result<()> {
     if one_line {
-        println!("{out}");
+        outln!("{out}");
     } else {
-        println!("{}", serde_json::to_string_pretty(out)?);
+        outln!("{}", serde_json::to_string_pretty(out)?);
     }
     Ok(())
 }

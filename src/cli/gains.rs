@@ -1,5 +1,6 @@
 //! `coaxsim gains`: the linear model, ranks, the gain and the eigenvalues it really gives.
 
+use super::out::outln;
 use anyhow::{bail, Result};
 use coaxsim::control::analysis::{pole_error, rank};
 use coaxsim::control::gains::{
@@ -101,31 +102,32 @@ pub fn run(args: &GainsArgs, p: &Params) -> Result<()> {
             "thesis_K": gain_rows(&tk), "thesis_K_eigenvalues": pairs(&teig),
         });
         obj.as_object_mut().unwrap().extend(extra);
-        println!("{obj}");
+        outln!("{obj}");
         return Ok(());
     }
-    println!("Planar model linearised at hover (states x, xdot, y, ydot, theta, thetadot; inputs Ft, psi)");
-    println!("A =\n{:.6}", lin.a);
-    println!("B =\n{:.6}", lin.b);
-    println!(
+    outln!("Planar model linearised at hover (states x, xdot, y, ydot, theta, thetadot; inputs Ft, psi)");
+    outln!("A =\n{:.6}", lin.a);
+    outln!("B =\n{:.6}", lin.b);
+    outln!(
         "rank ctrb(A, B) = {}   rank obsv(A, I) = {}",
-        lin.ctrb_rank, lin.obsv_rank
+        lin.ctrb_rank,
+        lin.obsv_rank
     );
-    println!("K ({label}) =\n{:.10}", k);
-    println!("closed-loop eigenvalues eig(A - B K): {}", fmt_eigs(&eig));
+    outln!("K ({label}) =\n{:.10}", k);
+    outln!("closed-loop eigenvalues eig(A - B K): {}", fmt_eigs(&eig));
     if let Some(v) = extra.get("requested_poles") {
         let poles: Vec<f64> = serde_json::from_value(v.clone())?;
-        println!(
+        outln!(
             "largest distance to the requested poles: {:.3e}",
             pole_error(&eig, &poles)
         );
     }
     for (key, v) in &extra {
         if key != "P" && key != "requested_poles" {
-            println!("{key}: {v}");
+            outln!("{key}: {v}");
         }
     }
-    println!("thesis's printed (rounded) K gives: {}", fmt_eigs(&teig));
+    outln!("thesis's printed (rounded) K gives: {}", fmt_eigs(&teig));
     let _ = rank(&lin.a);
     Ok(())
 }

@@ -3,7 +3,9 @@
 pub mod bench;
 pub mod bench_live;
 pub mod gains;
+pub mod out;
 pub mod replay;
 pub mod replay_swarm;
 pub mod run;
 pub mod sweep;
+pub mod thrust;

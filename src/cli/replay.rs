@@ -1,14 +1,17 @@
 //! `coaxsim replay FILE --out DIR`: runs a scenario as fast as possible and writes
 //! `DIR/telemetry.csv`, `DIR/summary.json` and, with `--plot`, `DIR/state_response.png`.
 
+use super::out::outln;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
+use coaxsim::model::Params;
 use coaxsim::record::csv::CsvWriter;
 use coaxsim::record::plot::state_response;
-use coaxsim::scenario::metrics::metrics;
-use coaxsim::scenario::{run, Scenario};
+use coaxsim::scenario::metrics::MetricsRecorder;
+use coaxsim::scenario::{run_observed, Scenario};
+use coaxsim::sim::ModelKind;
 use serde_json::json;
 
 /// Options of `coaxsim replay`.
@@ -28,8 +31,8 @@ pub struct ReplayArgs {
 }
 
 /// Runs the command; returns the process exit code.
-pub fn run_replay(args: &ReplayArgs) -> Result<i32> {
-    let sc = Scenario::load(&args.file)?;
+pub fn run_replay(args: &ReplayArgs, base: Option<Params>) -> Result<u8> {
+    let sc = Scenario::load_with(&args.file, base.as_ref())?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     if sc.swarm.vehicles > 1 {
@@ -39,39 +42,54 @@ pub fn run_replay(args: &ReplayArgs) -> Result<i32> {
     let file = std::fs::File::create(&csv_path)
         .with_context(|| format!("creating {}", csv_path.display()))?;
     let mut csv = CsvWriter::new(file)?;
-    let mut rows = Vec::new();
-    let mut io_err = None;
-    let start = Instant::now();
-    let plant = run(&sc, |r| {
-        if io_err.is_none() {
-            if let Err(e) = csv.row(&r.snap, r.mode) {
-                io_err = Some(e);
-            }
-        }
-        rows.push(*r);
-    });
-    let wall = start.elapsed().as_secs_f64();
-    csv.finish()?;
-    if let Some(e) = io_err {
-        bail!("writing {}: {e}", csv_path.display());
-    }
     let (t0, target) = sc
         .events
         .iter()
         .filter_map(|e| e.setpoint.map(|s| (e.at, s)))
         .next_back()
         .unwrap_or((0.0, sc.initial.position));
-    let m = metrics(&rows, t0, target);
+    let mut recorder = MetricsRecorder::new(t0, target);
+    let mut rows = Vec::new();
+    let mut csv_rows = 0usize;
+    let mut io_err = None;
+    let start = Instant::now();
+    let plant = run_observed(
+        &sc,
+        |r| {
+            if io_err.is_none() {
+                if let Err(e) = csv.row(&r.snap, r.mode) {
+                    io_err = Some(e);
+                }
+            }
+            csv_rows += 1;
+            if args.plot {
+                rows.push(r.snap);
+            }
+        },
+        Some(&mut |s| recorder.push(s)),
+    );
+    let wall = start.elapsed().as_secs_f64();
+    csv.finish()?;
+    if let Some(e) = io_err {
+        bail!("writing {}: {e}", csv_path.display());
+    }
+    let m = recorder.finish();
     let finite = plant.is_finite();
     let sim_time = plant.time();
     let mut plots = Vec::new();
     if args.plot {
         let path = args.out.join("state_response.png");
-        let snaps: Vec<_> = rows.iter().map(|r| r.snap).collect();
+        let planar = sc.model == ModelKind::Planar;
+        let model = if planar {
+            "planar model"
+        } else {
+            "6-DOF model"
+        };
         state_response(
             &path,
-            &format!("{} ({:?}, gains {})", sc.name, sc.model, sc.gain_label),
-            &snaps,
+            &format!("{}: {model}, gains {}", sc.name, sc.gain_label),
+            &rows,
+            planar,
         )?;
         plots.push(path.display().to_string());
     }
@@ -83,7 +101,7 @@ pub fn run_replay(args: &ReplayArgs) -> Result<i32> {
         "sim_time_s": sim_time,
         "wall_time_s": wall,
         "realtime_factor": if wall > 0.0 { sim_time / wall } else { f64::INFINITY },
-        "rows": rows.len(),
+        "rows": csv_rows,
         "finite": finite,
         "csv": csv_path.display().to_string(),
         "plots": plots,
@@ -91,18 +109,22 @@ pub fn run_replay(args: &ReplayArgs) -> Result<i32> {
     });
     std::fs::write(args.out.join("summary.json"), format!("{summary}\n"))?;
     if args.json {
-        println!("{summary}");
+        outln!("{summary}");
     } else {
-        println!(
+        outln!(
             "{}: {:.1} s simulated in {:.3} s ({:.0}x real time), {} rows -> {}",
             sc.name,
             sim_time,
             wall,
             sim_time / wall.max(1e-9),
-            rows.len(),
+            csv_rows,
             csv_path.display()
         );
-        println!("{}", serde_json::to_string_pretty(&summary["metrics"])?);
+        outln!("{}", serde_json::to_string_pretty(&summary["metrics"])?);
+        for p in &plots {
+            outln!("wrote {p}");
+        }
+        outln!("wrote {}", args.out.join("summary.json").display());
     }
     if !finite {
         eprintln!(

@@ -2,6 +2,7 @@
 //! columns, positions NED from vehicle 0's home) and `DIR/summary.json` with each vehicle's
 //! final error, the closest approach between any two vehicles and the real-time factors.
 
+use super::out::outln;
 use std::fs::File;
 use std::time::Instant;
 
@@ -34,7 +35,7 @@ impl Member {
 }
 
 /// Runs the swarm; returns the process exit code (3 if any vehicle's state became non-finite).
-pub fn run_swarm_replay(sc: &Scenario, args: &ReplayArgs) -> Result<i32> {
+pub fn run_swarm_replay(sc: &Scenario, args: &ReplayArgs) -> Result<u8> {
     if args.plot {
         bail!("--plot draws one vehicle; for a swarm, plot the vehicle_NNN.csv files");
     }
@@ -123,9 +124,9 @@ pub fn run_swarm_replay(sc: &Scenario, args: &ReplayArgs) -> Result<i32> {
     });
     std::fs::write(args.out.join("summary.json"), format!("{summary}\n"))?;
     if args.json {
-        println!("{summary}");
+        outln!("{summary}");
     } else {
-        println!(
+        outln!(
             "{}: {n} vehicles, {:.1} s simulated in {:.3} s ({:.0}x real time, {:.0} vehicle-seconds per second); worst final error {:.3} m; closest approach {} -> {}",
             sc.name,
             sim_time,

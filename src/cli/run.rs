@@ -1,5 +1,6 @@
 //! `coaxsim run`: the daemon, flying the vehicle in real time as a MAVLink vehicle.
 
+use super::out::outln;
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
@@ -116,6 +117,31 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
             .context("--instance too large")?,
     };
     let pacing = pacing(&args.speedup)?;
+    if !(args.gcs_failsafe.is_finite() && (0.0..=3600.0).contains(&args.gcs_failsafe)) {
+        bail!("--gcs-failsafe: 0 (off) to 3600 s");
+    }
+    let key = match (
+        &args.signing_key,
+        &args.signing_key_file,
+        &args.signing_passphrase,
+    ) {
+        (Some(hex), _, _) => Some(SigningKey::from_hex(hex).context("--signing-key")?),
+        (_, Some(path), _) => Some(SigningKey::from_file(path).context("--signing-key-file")?),
+        (_, _, Some(p)) => Some(SigningKey::from_passphrase(p)),
+        _ => None,
+    };
+    if key.is_none() && args.signing_allow_unsigned_read {
+        bail!("--signing-allow-unsigned-read needs a key (--signing-key, --signing-key-file or --signing-passphrase)");
+    }
+    if key.is_some() {
+        tracing::info!(
+            "MAVLink 2 signing on: unsigned, wrongly signed and replayed frames are refused"
+        );
+    }
+    let signing = key.map(|key| SigningSetup {
+        key,
+        allow_unsigned_read: args.signing_allow_unsigned_read,
+    });
     let shift = args
         .instance
         .checked_mul(10)
@@ -162,6 +188,10 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     if sitl_mode && vehicles != 1 {
         bail!("--vehicles: SITL pairing flies one vehicle per coaxsim (use --instance for more)");
     }
+    if sitl_mode {
+        // Checked before anything binds, so that a bad option opens no port.
+        sitl_options(args, &params, shift)?;
+    }
     let mut groups = Vec::new();
     for g in 0..daemon::groups_needed(vehicles, sysid) {
         let shifted = group_endpoints(&specs, g).with_context(|| {
@@ -169,6 +199,25 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         })?;
         groups.push(bind_group(&shifted, g).await?);
     }
+    let sitl = if sitl_mode {
+        let (port, step, map) = sitl_options(args, &params, shift)?;
+        let socket = std::net::UdpSocket::bind(("0.0.0.0", port)).map_err(|e| {
+            anyhow::anyhow!(
+                "cannot bind the SITL physics port udp:0.0.0.0:{port}: {e} (is another physics backend running?)"
+            )
+        })?;
+        tracing::info!(
+            "SITL physics on udp:0.0.0.0:{port}: start ArduCopter with --model JSON:127.0.0.1 and FRAME_CLASS 9"
+        );
+        Some(SitlSetup {
+            socket,
+            map,
+            step,
+            no_time_sync: pacing == Pacing::Fast,
+        })
+    } else {
+        None
+    };
     let identity = Identity {
         sysid,
         compid: 1,
@@ -191,73 +240,6 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
             groups.len()
         );
     }
-    let sitl = if sitl_mode {
-        let port = match args.sitl_port {
-            Some(p) => p,
-            None => 9002u16.checked_add(shift).context("--instance too large")?,
-        };
-        let socket = std::net::UdpSocket::bind(("0.0.0.0", port)).map_err(|e| {
-            anyhow::anyhow!(
-                "cannot bind the SITL physics port udp:0.0.0.0:{port}: {e} (is another physics backend running?)"
-            )
-        })?;
-        let step = match args.dt {
-            None => StepSize::FrameRate,
-            Some(dt) if dt.is_finite() && (1e-5..=0.02).contains(&dt) => StepSize::Fixed(dt),
-            Some(dt) => bail!("--dt {dt}: expected 1e-5 to 0.02 s"),
-        };
-        let mut map = ChannelMap::coax(&params);
-        match args.sitl_channels.as_slice() {
-            [r, p, u, l] if [r, p, u, l].iter().all(|c| (1..=32).contains(*c)) => {
-                (map.roll_ch, map.pitch_ch, map.upper_ch, map.lower_ch) = (*r, *p, *u, *l);
-            }
-            other => {
-                bail!("--sitl-channels {other:?}: four channels 1..32 (roll, pitch, upper, lower)")
-            }
-        }
-        if args.sitl_reverse_roll {
-            map.servo_sign[0] = -1.0;
-        }
-        if args.sitl_reverse_pitch {
-            map.servo_sign[1] = -1.0;
-        }
-        tracing::info!(
-            "SITL physics on udp:0.0.0.0:{port}: start ArduCopter with --model JSON:127.0.0.1 and FRAME_CLASS 9"
-        );
-        Some(SitlSetup {
-            socket,
-            map,
-            step,
-            no_time_sync: pacing == Pacing::Fast,
-        })
-    } else {
-        None
-    };
-    if !(args.gcs_failsafe.is_finite() && (0.0..=3600.0).contains(&args.gcs_failsafe)) {
-        bail!("--gcs-failsafe: 0 (off) to 3600 s");
-    }
-    let key = match (
-        &args.signing_key,
-        &args.signing_key_file,
-        &args.signing_passphrase,
-    ) {
-        (Some(hex), _, _) => Some(SigningKey::from_hex(hex).context("--signing-key")?),
-        (_, Some(path), _) => Some(SigningKey::from_file(path).context("--signing-key-file")?),
-        (_, _, Some(p)) => Some(SigningKey::from_passphrase(p)),
-        _ => None,
-    };
-    if key.is_none() && args.signing_allow_unsigned_read {
-        bail!("--signing-allow-unsigned-read needs a key (--signing-key, --signing-key-file or --signing-passphrase)");
-    }
-    if key.is_some() {
-        tracing::info!(
-            "MAVLink 2 signing on: unsigned, wrongly signed and replayed frames are refused"
-        );
-    }
-    let signing = key.map(|key| SigningSetup {
-        key,
-        allow_unsigned_read: args.signing_allow_unsigned_read,
-    });
     let cfg = DaemonConfig {
         signing,
         params,
@@ -282,8 +264,41 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         report.refused_unsigned + report.refused_bad_signature + report.refused_replayed,
         report.commands_acked
     );
-    println!("{}", serde_json::to_string(&report)?);
+    outln!("{}", serde_json::to_string(&report)?);
     Ok(())
+}
+
+/// The SITL port, step size and channel map from the options, checked.
+fn sitl_options(
+    args: &RunArgs,
+    params: &Params,
+    shift: u16,
+) -> Result<(u16, StepSize, ChannelMap)> {
+    let port = match args.sitl_port {
+        Some(p) => p,
+        None => 9002u16.checked_add(shift).context("--instance too large")?,
+    };
+    let step = match args.dt {
+        None => StepSize::FrameRate,
+        Some(dt) if dt.is_finite() && (1e-5..=0.02).contains(&dt) => StepSize::Fixed(dt),
+        Some(dt) => bail!("--dt {dt}: expected 1e-5 to 0.02 s"),
+    };
+    let mut map = ChannelMap::coax(params);
+    match args.sitl_channels.as_slice() {
+        [r, p, u, l] if [r, p, u, l].iter().all(|c| (1..=32).contains(*c)) => {
+            (map.roll_ch, map.pitch_ch, map.upper_ch, map.lower_ch) = (*r, *p, *u, *l);
+        }
+        other => {
+            bail!("--sitl-channels {other:?}: four channels 1..32 (roll, pitch, upper, lower)")
+        }
+    }
+    if args.sitl_reverse_roll {
+        map.servo_sign[0] = -1.0;
+    }
+    if args.sitl_reverse_pitch {
+        map.servo_sign[1] = -1.0;
+    }
+    Ok((port, step, map))
 }
 
 /// Binds one group's endpoints, saying where each listens or sends.

@@ -1,6 +1,7 @@
 //! `coaxsim sweep`: disturbance-recovery envelopes (thesis Figs 4.5–4.10 and its future work),
 //! and `coaxsim sweep merge` for sharded runs.
 
+use super::out::outln;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
@@ -263,7 +264,16 @@ pub fn run_sweep(args: &SweepArgs, params: Params, params_given: bool) -> Result
     let png = args.out.join("envelope.png");
     plot(
         &png,
-        &format!("Recovery envelope at {} m", args.altitude),
+        &format!(
+            "Recovery envelope: {} model hovering at {} m, {} s horizon",
+            if args.model == "6dof" {
+                "6-DOF"
+            } else {
+                "planar"
+            },
+            args.altitude,
+            args.horizon
+        ),
         &rows,
     )?;
     let runs: u32 = rows.iter().map(|r| r.runs).sum();
@@ -281,16 +291,11 @@ pub fn run_sweep(args: &SweepArgs, params: Params, params_given: bool) -> Result
     });
     std::fs::write(args.out.join("summary.json"), format!("{summary}\n"))?;
     if args.json {
-        println!("{summary}");
+        outln!("{summary}");
     } else {
-        println!(
-            "{} cells, {runs} runs in {wall:.1} s -> {}, {}",
-            rows.len(),
-            csv.display(),
-            png.display()
-        );
+        outln!("{} cells, {runs} runs in {wall:.1} s", rows.len());
         for r in &rows {
-            println!(
+            outln!(
                 "{:24} {:8} {:+} T={:<7} critical {:.4} {} (then {})",
                 r.controller,
                 r.kind.name(),
@@ -300,7 +305,19 @@ pub fn run_sweep(args: &SweepArgs, params: Params, params_given: bool) -> Result
                 r.kind.unit(),
                 r.criterion
             );
+            for (a, b) in &r.recovery_windows {
+                outln!(
+                    "{:24} {:8} {:+} T={:<7}   recovers again from {a:.4} to {b:.4}",
+                    "",
+                    "",
+                    r.sign,
+                    r.duration_s
+                );
+            }
         }
+    }
+    for f in [&csv, &png, &args.out.join("summary.json")] {
+        outln!("wrote {}", f.display());
     }
     Ok(())
 }
@@ -338,11 +355,9 @@ fn merge(files: &[PathBuf], out: &PathBuf) -> Result<()> {
         "Recovery envelope (merged)",
         &rows,
     )?;
-    println!(
-        "{} rows from {} files -> {}",
-        rows.len(),
-        files.len(),
-        csv.display()
-    );
+    outln!("{} rows from {} files", rows.len(), files.len());
+    for f in [csv, out.join("envelope.png")] {
+        outln!("wrote {}", f.display());
+    }
     Ok(())
 }

@@ -11,7 +11,9 @@ pub mod params;
 pub mod planar;
 pub mod rigid;
 pub mod swarm;
+pub mod sysid;
 pub mod thrust;
+pub mod toml_error;
 pub mod trig;
 pub mod vehicle;
 

@@ -309,7 +309,8 @@ impl Params {
     /// assert_eq!(p.vehicle.mass, 0.9);
     /// ```
     pub fn from_toml(text: &str) -> Result<Self, ParamError> {
-        let p: Params = toml::from_str(text).map_err(|e| ParamError::Syntax(e.to_string()))?;
+        let p: Params = toml::from_str(text)
+            .map_err(|e| ParamError::Syntax(super::toml_error::describe(text, &e)))?;
         p.validate()?;
         Ok(p)
     }

@@ -75,6 +75,67 @@ impl ThrustModel {
     }
 }
 
+/// The thrust curves the thesis compares (its Figs 4.12 and 4.13), total N with both rotors
+/// at ω rpm: `ideal_single` (eq 3.19, one ideal disc), `ideal_coax` (eq 3.21, two), the test
+/// stand's `regression` (eq 3.22), and the corrected model of eq 3.25 in two readings:
+/// `corrected_pair` (ours: C on the ideal pair, D once; what the simulator flies) and
+/// `corrected_single` (eq 3.25's F₁ taken as the whole vehicle's thrust: C on one ideal disc).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThrustCurves {
+    /// One ideal disc's coefficient (2/3600)·ρ·A·s², N/rpm².
+    pub single: f64,
+    /// The correction C of eq 3.24.
+    pub c: f64,
+    /// The linear term D of eq 3.25, N/rpm.
+    pub d: f64,
+}
+
+/// Eq 3.22's regression of the test-stand thrust data, N/rpm².
+pub const REGRESSION: f64 = 1e-6;
+
+impl ThrustCurves {
+    /// The curves for `params.rotor`.
+    pub fn new(p: &Params) -> Self {
+        let r = &p.rotor;
+        ThrustCurves {
+            single: 2.0 / 3600.0 * r.air_density * r.disc_area * r.blade_pitch * r.blade_pitch,
+            c: r.thrust_correction,
+            d: r.thrust_linear,
+        }
+    }
+
+    /// Eq 3.19: one ideal disc, N.
+    pub fn ideal_single(&self, w: f64) -> f64 {
+        self.single * w * w
+    }
+
+    /// Eq 3.21: the ideal coaxial pair, N.
+    pub fn ideal_coax(&self, w: f64) -> f64 {
+        2.0 * self.single * w * w
+    }
+
+    /// Eq 3.22: the regression of the measured thrust, N.
+    pub fn regression(&self, w: f64) -> f64 {
+        REGRESSION * w * w
+    }
+
+    /// Eq 3.25, our reading (the simulator's model), N.
+    pub fn corrected_pair(&self, w: f64) -> f64 {
+        (2.0 * self.c * self.single * w * w + self.d * w).max(0.0)
+    }
+
+    /// Eq 3.25, the other reading (F₁ as the total), N.
+    pub fn corrected_single(&self, w: f64) -> f64 {
+        (self.c * self.single * w * w + self.d * w).max(0.0)
+    }
+
+    /// Speed, rpm, at which `corrected_pair` (`pair`) or `corrected_single` gives `f` N.
+    pub fn rpm_for(&self, f: f64, pair: bool) -> f64 {
+        let a = if pair { 2.0 } else { 1.0 } * self.c * self.single;
+        (-self.d + (self.d * self.d + 4.0 * a * f.max(0.0)).sqrt()) / (2.0 * a)
+    }
+}
+
 /// Momentum-theory electrical power, W, for total thrust `f` N: the ideal induced power
 /// `f^1.5 / sqrt(2ρA)` scaled so that `peak_thrust_n` draws `peak_power_w` (thesis: 471 W at
 /// 18 N), plus the idle draw.
@@ -99,6 +160,21 @@ mod tests {
         let full = t.rpm_for_thrust(18.0);
         assert!((full - 4380.0).abs() < 30.0, "18 N at {full} rpm");
         assert!((t.thrust(full, full) - 18.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn curves_agree_with_the_flown_model() {
+        let p = Params::default();
+        let (t, c) = (ThrustModel::new(&p), ThrustCurves::new(&p));
+        for w in [1000.0, 3097.0, 4400.0] {
+            assert!((c.corrected_pair(w) - t.thrust(w, w)).abs() < 1e-12);
+            assert!((c.ideal_coax(w) - 2.0 * c.ideal_single(w)).abs() < 1e-12);
+        }
+        let hover = c.rpm_for(p.hover_thrust(), true);
+        assert!((hover - t.rpm_for_thrust(p.hover_thrust())).abs() < 1e-9);
+        assert!((c.corrected_single(c.rpm_for(18.0, false)) - 18.0).abs() < 1e-9);
+        // Eq 3.19's printed coefficient, 1.407e-6 N/rpm².
+        assert!((c.single - 1.407e-6).abs() < 1e-9, "{}", c.single);
     }
 
     #[test]

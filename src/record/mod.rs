@@ -1,5 +1,7 @@
 //! Records: telemetry CSV, MAVLink tlogs and PNG plots.
 
 pub mod csv;
+pub mod figure;
 pub mod plot;
+pub mod plot_thrust;
 pub mod tlog;

@@ -44,20 +44,38 @@ pub struct Scenario {
 impl Scenario {
     /// Reads and checks a scenario file.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        Scenario::load_with(path, None)
+    }
+
+    /// Reads and checks a scenario file; `base`, when given, replaces the scenario's base
+    /// parameters (its `params` file or the embedded default) before its `actuators` and `set`
+    /// overrides apply (`coaxsim --params FILE replay …`).
+    pub fn load_with(path: &Path, base: Option<&Params>) -> Result<Scenario, ScenarioError> {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
             file: file.clone(),
             path: file.clone(),
             reason: e.to_string(),
         })?;
-        Scenario::parse(&text, &file, path.parent())
+        Scenario::parse_with(&text, &file, path.parent(), base)
     }
 
     /// Parses and checks scenario text; `base` resolves a relative `params` path.
     pub fn parse(text: &str, file: &str, base: Option<&Path>) -> Result<Scenario, ScenarioError> {
+        Scenario::parse_with(text, file, base, None)
+    }
+
+    /// [`Scenario::parse`] with base parameters that replace the scenario's own (see
+    /// [`Scenario::load_with`]).
+    pub fn parse_with(
+        text: &str,
+        file: &str,
+        base: Option<&Path>,
+        base_params: Option<&Params>,
+    ) -> Result<Scenario, ScenarioError> {
         let f: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Parse {
             file: file.into(),
-            msg: e.to_string(),
+            msg: crate::model::toml_error::describe(text, &e),
         })?;
         let bad = |line: usize, key: &str, reason: String| ScenarioError::Invalid {
             file: file.into(),
@@ -66,9 +84,10 @@ impl Scenario {
             reason,
         };
         let top = |key: &str, reason: String| bad(line_of_key(text, key), key, reason);
-        let mut params = match &f.params {
-            None => Params::default(),
-            Some(rel) => {
+        let mut params = match (&f.params, base_params) {
+            (_, Some(p)) => p.clone(),
+            (None, None) => Params::default(),
+            (Some(rel), None) => {
                 let path = base.map(|b| b.join(rel)).unwrap_or_else(|| rel.into());
                 let ptext = std::fs::read_to_string(&path).map_err(|e| ScenarioError::Io {
                     file: file.into(),

@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use super::run::Row;
+use crate::sim::Snapshot;
 
 /// Step response of one axis.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
@@ -27,7 +28,7 @@ pub struct StepResponse {
 pub struct Metrics {
     /// Largest tilt from vertical, degrees.
     pub max_tilt_deg: f64,
-    /// Smallest and largest thrust after t = 0, N.
+    /// Smallest and largest thrust applied, N.
     pub thrust_range_n: [f64; 2],
     /// Largest gimbal deflection, degrees.
     pub max_gimbal_deg: f64,
@@ -43,84 +44,147 @@ pub struct Metrics {
     pub up: Option<StepResponse>,
 }
 
-/// Step response of `series` (time, value) toward `to` from `from`, with the step at `t0`.
-pub fn step_response(series: &[(f64, f64)], t0: f64, from: f64, to: f64) -> Option<StepResponse> {
-    let step = to - from;
-    if step.abs() < 1e-6 {
-        return None;
+/// One axis's step response, accumulated sample by sample.
+#[derive(Debug, Clone, Copy)]
+struct AxisRecorder {
+    from: f64,
+    to: f64,
+    last: f64,
+    t10: Option<f64>,
+    t90: Option<f64>,
+    /// Time after the step from which the value has stayed in the band (None: out now).
+    settle: Option<f64>,
+    overshoot: f64,
+}
+
+impl AxisRecorder {
+    fn new(from: f64, to: f64) -> Self {
+        AxisRecorder {
+            from,
+            to,
+            last: from,
+            t10: None,
+            t90: None,
+            settle: Some(0.0),
+            overshoot: 0.0,
+        }
     }
-    let frac = |v: f64| (v - from) / step;
-    let after: Vec<&(f64, f64)> = series.iter().filter(|(t, _)| *t >= t0).collect();
-    let t10 = after.iter().find(|(_, v)| frac(*v) >= 0.1).map(|(t, _)| *t);
-    let t90 = after.iter().find(|(_, v)| frac(*v) >= 0.9).map(|(t, _)| *t);
-    let band = 0.02 * step.abs();
-    let last_out = after.iter().rposition(|(_, v)| (v - to).abs() > band);
-    let settling = match last_out {
-        None => Some(0.0),
-        Some(i) if i + 1 < after.len() => Some(after[i + 1].0 - t0),
-        Some(_) => None,
-    };
-    let overshoot = after
-        .iter()
-        .map(|(_, v)| (frac(*v) - 1.0) * 100.0)
-        .fold(0.0, f64::max);
-    Some(StepResponse {
-        from,
-        to,
-        final_value: after.last().map(|x| x.1).unwrap_or(from),
-        rise_time_s: t10.zip(t90).map(|(a, b)| b - a),
-        settling_time_s: settling,
-        overshoot_pct: overshoot,
-    })
+
+    fn push(&mut self, t: f64, t0: f64, v: f64) {
+        let step = self.to - self.from;
+        let frac = (v - self.from) / step;
+        if self.t10.is_none() && frac >= 0.1 {
+            self.t10 = Some(t);
+        }
+        if self.t90.is_none() && frac >= 0.9 {
+            self.t90 = Some(t);
+        }
+        if (v - self.to).abs() > 0.02 * step.abs() {
+            self.settle = None;
+        } else if self.settle.is_none() {
+            self.settle = Some(t - t0);
+        }
+        self.overshoot = self.overshoot.max((frac - 1.0) * 100.0);
+        self.last = v;
+    }
+
+    fn finish(&self) -> Option<StepResponse> {
+        ((self.to - self.from).abs() >= 1e-6).then_some(StepResponse {
+            from: self.from,
+            to: self.to,
+            final_value: self.last,
+            rise_time_s: self.t10.zip(self.t90).map(|(a, b)| b - a),
+            settling_time_s: self.settle,
+            overshoot_pct: self.overshoot,
+        })
+    }
+}
+
+/// Metrics accumulated sample by sample (every step of a run, or its output rows), toward
+/// `target` (NED) set at `t0`.
+#[derive(Debug, Clone)]
+pub struct MetricsRecorder {
+    t0: f64,
+    target: [f64; 3],
+    max_tilt: f64,
+    thr: [f64; 2],
+    gim: f64,
+    lifted: bool,
+    touched: bool,
+    min_alt: Option<f64>,
+    last: Option<[f64; 3]>,
+    axes: Option<[AxisRecorder; 2]>,
+}
+
+impl MetricsRecorder {
+    /// A recorder for a step to `target` at `t0`.
+    pub fn new(t0: f64, target: [f64; 3]) -> Self {
+        MetricsRecorder {
+            t0,
+            target,
+            max_tilt: 0.0,
+            thr: [f64::INFINITY, f64::NEG_INFINITY],
+            gim: 0.0,
+            lifted: false,
+            touched: false,
+            min_alt: None,
+            last: None,
+            axes: None,
+        }
+    }
+
+    /// Takes one sample.
+    pub fn push(&mut self, s: &Snapshot) {
+        let tilt = (s.euler[0].cos() * s.euler[1].cos())
+            .clamp(-1.0, 1.0)
+            .acos();
+        self.max_tilt = self.max_tilt.max(tilt.to_degrees());
+        self.thr = [self.thr[0].min(s.thrust), self.thr[1].max(s.thrust)];
+        let gim = s.gimbal[0].abs().max(s.gimbal[1].abs()).to_degrees();
+        self.gim = self.gim.max(gim);
+        let alt = -s.pos_n[2];
+        if alt >= 0.05 {
+            self.lifted = true;
+        }
+        if self.lifted {
+            self.min_alt = Some(self.min_alt.map_or(alt, |m: f64| m.min(alt)));
+            if alt <= 1e-9 {
+                self.touched = true;
+            }
+        }
+        if self.axes.is_none() && s.t >= self.t0 {
+            self.axes = Some([
+                AxisRecorder::new(s.pos_n[0], self.target[0]),
+                AxisRecorder::new(-s.pos_n[2], -self.target[2]),
+            ]);
+        }
+        if let Some([north, up]) = self.axes.as_mut() {
+            north.push(s.t, self.t0, s.pos_n[0]);
+            up.push(s.t, self.t0, -s.pos_n[2]);
+        }
+        self.last = Some(s.pos_n);
+    }
+
+    /// The metrics of the samples taken.
+    pub fn finish(&self) -> Metrics {
+        Metrics {
+            max_tilt_deg: self.max_tilt,
+            thrust_range_n: self.thr,
+            max_gimbal_deg: self.gim,
+            touched_ground_after_liftoff: self.touched,
+            min_altitude_after_liftoff_m: self.min_alt,
+            final_position_ned: self.last.unwrap_or_default(),
+            north: self.axes.and_then(|a| a[0].finish()),
+            up: self.axes.and_then(|a| a[1].finish()),
+        }
+    }
 }
 
 /// Computes the metrics of `rows`; `target` is the last setpoint (NED) set at `t0`.
 pub fn metrics(rows: &[Row], t0: f64, target: [f64; 3]) -> Metrics {
-    let mut max_tilt: f64 = 0.0;
-    let mut thr = [f64::INFINITY, f64::NEG_INFINITY];
-    let mut gim: f64 = 0.0;
-    let mut lifted = false;
-    let mut touched = false;
-    let mut min_alt: Option<f64> = None;
+    let mut m = MetricsRecorder::new(t0, target);
     for r in rows {
-        let s = &r.snap;
-        let tilt = (s.euler[0].cos() * s.euler[1].cos())
-            .clamp(-1.0, 1.0)
-            .acos();
-        max_tilt = max_tilt.max(tilt.to_degrees());
-        if s.t > 0.0 {
-            // The row at t = 0 precedes the first command, so it says nothing about the inputs.
-            thr = [thr[0].min(s.thrust), thr[1].max(s.thrust)];
-            gim = gim.max(s.gimbal[0].abs().max(s.gimbal[1].abs()).to_degrees());
-        }
-        let alt = -s.pos_n[2];
-        if alt >= 0.05 {
-            lifted = true;
-        }
-        if lifted {
-            min_alt = Some(min_alt.map_or(alt, |m: f64| m.min(alt)));
-            if alt <= 1e-9 {
-                touched = true;
-            }
-        }
+        m.push(&r.snap);
     }
-    let first = rows.first().map(|r| r.snap).unwrap_or_default();
-    let last = rows.last().map(|r| r.snap).unwrap_or_default();
-    let at_t0 = rows
-        .iter()
-        .find(|r| r.snap.t >= t0)
-        .map(|r| r.snap)
-        .unwrap_or(first);
-    let north: Vec<(f64, f64)> = rows.iter().map(|r| (r.snap.t, r.snap.pos_n[0])).collect();
-    let up: Vec<(f64, f64)> = rows.iter().map(|r| (r.snap.t, -r.snap.pos_n[2])).collect();
-    Metrics {
-        max_tilt_deg: max_tilt,
-        thrust_range_n: thr,
-        max_gimbal_deg: gim,
-        touched_ground_after_liftoff: touched,
-        min_altitude_after_liftoff_m: min_alt,
-        final_position_ned: last.pos_n,
-        north: step_response(&north, t0, at_t0.pos_n[0], target[0]),
-        up: step_response(&up, t0, -at_t0.pos_n[2], -target[2]),
-    }
+    m.finish()
 }

@@ -11,4 +11,4 @@ pub mod swarm;
 
 pub use format::ScenarioError;
 pub use load::Scenario;
-pub use run::{run, Row};
+pub use run::{run, run_observed, Row};

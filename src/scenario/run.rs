@@ -189,9 +189,23 @@ fn schedule(sc: &Scenario) -> (u64, u64) {
 }
 
 /// Runs `sc`, calling `sink` with each output row; returns the final plant.
-pub fn run(sc: &Scenario, mut sink: impl FnMut(&Row)) -> Plant {
+///
+/// Each row holds the state at its time and the input applied from that time on (the
+/// controller's output for that state, after the actuators), so the row at t = 0 shows the
+/// first command rather than the rest state's zero.
+pub fn run(sc: &Scenario, sink: impl FnMut(&Row)) -> Plant {
+    run_observed(sc, sink, None)
+}
+
+/// [`run`], also calling `each` with the snapshot of every step (not only the output rows),
+/// for figures of merit that should not depend on the output rate.
+pub fn run_observed(
+    sc: &Scenario,
+    mut sink: impl FnMut(&Row),
+    mut each: Option<&mut dyn FnMut(&Snapshot)>,
+) -> Plant {
     if let Some(mission) = &sc.mission {
-        return run_mission(sc, mission, sink);
+        return run_mission(sc, mission, sink, each);
     }
     let p = &sc.params;
     let dt = p.simulation.dt;
@@ -208,24 +222,52 @@ pub fn run(sc: &Scenario, mut sink: impl FnMut(&Row)) -> Plant {
         if let Some(p) = tl.changed_params() {
             plant.set_params(p);
         }
-        if k % every == 0 {
+        let row = k % every == 0;
+        if !row && each.is_none() {
+            if k == steps || !plant.is_finite() {
+                break;
+            }
+            let dist = tl.disturbance(t);
+            let cmd = command(&plant, &fb, &tl);
+            plant.step(&cmd, &dist);
+            continue;
+        }
+        let mut snap = plant.snapshot();
+        let last = k == steps || !plant.is_finite();
+        let dist = tl.disturbance(t);
+        let cmd = command(&plant, &fb, &tl);
+        if last {
+            // The input that would act from here: the same step taken on a copy.
+            let mut next = plant.clone();
+            next.step(&cmd, &dist);
+            next.inputs().apply_to(&mut snap);
+        } else {
+            plant.step(&cmd, &dist);
+            plant.inputs().apply_to(&mut snap);
+        }
+        if let Some(f) = each.as_mut() {
+            f(&snap);
+        }
+        if row {
             sink(&Row {
-                snap: plant.snapshot(),
+                snap,
                 mode: if tl.feedback_on { "feedback" } else { "manual" },
             });
         }
-        if k == steps || !plant.is_finite() {
+        if last {
             break;
         }
-        let dist = tl.disturbance(t);
-        let cmd = if tl.feedback_on {
-            plant.feedback_command(&fb, &tl.sp)
-        } else {
-            tl.manual
-        };
-        plant.step(&cmd, &dist);
     }
     plant
+}
+
+/// The command of the step: state feedback toward the setpoint, or the manual input.
+fn command(plant: &Plant, fb: &crate::sim::Feedback, tl: &Timeline) -> Command {
+    if tl.feedback_on {
+        plant.feedback_command(fb, &tl.sp)
+    } else {
+        tl.manual
+    }
 }
 
 /// Flies a mission in AUTO with the daemon's flight logic (arming on the ground at t = 0);
@@ -234,6 +276,7 @@ fn run_mission(
     sc: &Scenario,
     mission: &[crate::sim::MissionEntry],
     mut sink: impl FnMut(&Row),
+    mut each: Option<&mut dyn FnMut(&Snapshot)>,
 ) -> Plant {
     let p = &sc.params;
     let dt = p.simulation.dt;
@@ -252,23 +295,32 @@ fn run_mission(
         if let Some(p) = tl.changed_params() {
             craft.vehicle.set_params(p);
         }
-        if k % every == 0 {
-            let mode = if craft.flight.armed {
-                craft.flight.mode.name()
-            } else {
-                "DISARMED"
-            };
-            sink(&Row {
-                snap: Plant::snapshot_of(&craft.vehicle),
-                mode,
-            });
+        let mode = if craft.flight.armed {
+            craft.flight.mode.name()
+        } else {
+            "DISARMED"
+        };
+        let mut snap = Plant::snapshot_of(&craft.vehicle);
+        let last = k == steps || !craft.vehicle.is_finite();
+        let dist = tl.disturbance(t);
+        if last {
+            let mut next = craft.clone();
+            next.step_with(&dist);
+            Plant::inputs_of(&next.vehicle).apply_to(&mut snap);
+        } else {
+            craft.step_with(&dist);
+            craft.flight.events.clear();
+            Plant::inputs_of(&craft.vehicle).apply_to(&mut snap);
         }
-        if k == steps || !craft.vehicle.is_finite() {
+        if let Some(f) = each.as_mut() {
+            f(&snap);
+        }
+        if k % every == 0 {
+            sink(&Row { snap, mode });
+        }
+        if last {
             break;
         }
-        let dist = tl.disturbance(t);
-        craft.step_with(&dist);
-        craft.flight.events.clear();
     }
     Plant::SixDof(Box::new(craft.vehicle))
 }

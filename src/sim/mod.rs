@@ -10,4 +10,4 @@ pub mod stepper;
 
 pub use flight::{Flight, FlightEvent, ManualInput, MissionEntry, MissionState, NavItem, Refusal};
 pub use mode::Mode;
-pub use plant::{Feedback, ModelKind, Plant, Snapshot};
+pub use plant::{Feedback, Inputs, ModelKind, Plant, Snapshot};

@@ -58,6 +58,26 @@ pub struct Snapshot {
     pub batt_consumed_mah: f64,
 }
 
+/// The inputs a plant applies over its current step: thrust, gimbal angles, rotor speeds.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Inputs {
+    /// Total thrust, N.
+    pub thrust: f64,
+    /// Gimbal (roll, pitch), rad.
+    pub gimbal: [f64; 2],
+    /// Rotor speeds (upper, lower), rpm.
+    pub rpm: [f64; 2],
+}
+
+impl Inputs {
+    /// Writes these inputs into a snapshot (whose state stays as it is).
+    pub fn apply_to(&self, s: &mut Snapshot) {
+        s.thrust = self.thrust;
+        s.gimbal = self.gimbal;
+        s.rpm = self.rpm;
+    }
+}
+
 /// The planar plant's state and constants.
 #[derive(Debug, Clone)]
 pub struct PlanarPlant {
@@ -225,6 +245,27 @@ impl Plant {
             batt_current: v.battery.current,
             batt_remaining: v.battery.remaining_pct(),
             batt_consumed_mah: v.battery.consumed_mah,
+        }
+    }
+
+    /// The inputs of a 6-DOF vehicle's last step (its actuators' outputs, held over the step).
+    pub fn inputs_of(v: &Vehicle) -> Inputs {
+        Inputs {
+            thrust: v.act.out.thrust_n,
+            gimbal: v.act.gimbal,
+            rpm: v.act.rpm,
+        }
+    }
+
+    /// The inputs applied over the last step.
+    pub fn inputs(&self) -> Inputs {
+        match self {
+            Plant::Planar(pp) => Inputs {
+                thrust: pp.u[0],
+                gimbal: [0.0, pp.u[1]],
+                rpm: [pp.thrust.rpm_for_thrust(pp.u[0]); 2],
+            },
+            Plant::SixDof(v) => Plant::inputs_of(v),
         }
     }
 

@@ -273,7 +273,7 @@ impl Stepper {
                     while self.steps < due && n < 500 {
                         self.step_once();
                         n += 1;
-                        if self.steps % self.publish_every == 0 {
+                        if self.steps.is_multiple_of(self.publish_every) {
                             self.publish();
                             published = true;
                         }

@@ -1,6 +1,14 @@
-//! Critical magnitudes by bisection, over a grid of controllers × kinds × signs × durations, in
-//! parallel (rayon) and deterministic regardless of thread count: each cell is independent and
-//! results are kept in grid order.
+//! Critical magnitudes over a grid of controllers × kinds × signs × durations, in parallel
+//! (rayon) and deterministic regardless of thread count: each cell is independent and results
+//! are kept in grid order.
+//!
+//! Recovery need not be one interval of magnitudes (a vehicle can crash at 0.4 N·m and recover
+//! at 0.6 N·m), so each cell is first scanned on a log-spaced grid of magnitudes
+//! ([`Search::per_decade`] points per decade, from [`Search::start`] up to a full decade past
+//! the last recovery), then every change between recovering and not recovering is bisected to
+//! [`Search::rel_tol`]. The critical magnitude is the *first* failure's lower bracket; later
+//! magnitudes that recover again are reported as recovery windows. A window narrower than one
+//! grid step (a ratio of 10^(1/per_decade)) can be missed.
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -48,67 +56,150 @@ pub struct CellResult {
     pub criterion: String,
     /// Simulation runs used.
     pub runs: u32,
+    /// Magnitude intervals above the first failure that recover again, (from, to), bisected
+    /// like the critical magnitude; `to` is infinite if still recovering at the search limit.
+    pub recovery_windows: Vec<(f64, f64)>,
 }
 
-/// Bisection settings.
+/// Search settings.
 #[derive(Debug, Clone, Copy)]
 pub struct Search {
-    /// Stop when (upper − lower) ≤ `rel_tol` · upper.
+    /// Bisect each transition until (upper − lower) ≤ `rel_tol` · upper.
     pub rel_tol: f64,
     /// Give up above this magnitude (then `criterion` is `none`).
     pub max_magnitude: f64,
+    /// Scan points per decade of magnitude.
+    pub per_decade: u32,
 }
 
 impl Default for Search {
-    /// 1 % relative bracket, magnitudes up to 1e5.
+    /// 1 % relative bracket, magnitudes up to 1e5, 24 scan points per decade (steps of 10 %).
     fn default() -> Self {
         Search {
             rel_tol: 0.01,
             max_magnitude: 1e5,
+            per_decade: 24,
         }
     }
 }
 
-/// Initial guess for the upper bracket.
-fn first_guess(kind: Kind) -> f64 {
-    if kind == Kind::Torque {
-        0.01
-    } else {
-        5.0
+impl Search {
+    /// The smallest magnitude scanned: 1 N for forces, 0.002 N·m for torque.
+    pub fn start(kind: Kind) -> f64 {
+        if kind == Kind::Torque {
+            0.002
+        } else {
+            1.0
+        }
     }
 }
 
 /// Solves one cell.
 pub fn solve(series: &Series, c: &Cell, search: &Search) -> CellResult {
-    let run = |m: f64| classify(&series.setup, c.kind, c.sign * m, c.duration);
-    let mut runs = 1;
-    let mut lo = 0.0;
-    let mut hi = first_guess(c.kind);
-    let mut at_hi = run(hi);
-    while at_hi == Outcome::Recovered {
-        lo = hi;
-        hi *= 2.0;
+    let mut runs = 0u32;
+    let mut run = |m: f64| {
         runs += 1;
-        if hi > search.max_magnitude {
-            return result(series, c, lo, f64::INFINITY, "none".into(), runs);
-        }
-        at_hi = run(hi);
-    }
-    while hi - lo > search.rel_tol * hi {
-        let mid = 0.5 * (lo + hi);
-        runs += 1;
-        match run(mid) {
-            Outcome::Recovered => lo = mid,
-            o => {
+        classify(&series.setup, c.kind, c.sign * m, c.duration)
+    };
+    let ratio = 10f64.powf(1.0 / f64::from(search.per_decade.max(1)));
+    let bisect = |run: &mut dyn FnMut(f64) -> Outcome, mut lo: f64, mut hi: f64, lo_ok: bool| {
+        // `lo` recovers iff `lo_ok`; `hi` is the other way. Returns (lo, hi, outcome at the
+        // failing end).
+        let mut failing = Outcome::Crashed;
+        while hi - lo > search.rel_tol * hi {
+            let mid = 0.5 * (lo + hi);
+            let o = run(mid);
+            if (o == Outcome::Recovered) == lo_ok {
+                lo = mid;
+            } else {
                 hi = mid;
-                at_hi = o;
+                if o != Outcome::Recovered {
+                    failing = o;
+                }
             }
         }
+        (lo, hi, failing)
+    };
+    // Scan: (magnitude, outcome), up to a decade of failures past the last recovery.
+    let mut scan: Vec<(f64, Outcome)> = Vec::new();
+    let mut m = Search::start(c.kind);
+    let mut last_ok = 0.0;
+    let mut failures_in_a_row = 0;
+    loop {
+        let o = run(m);
+        if o == Outcome::Recovered {
+            last_ok = m;
+            failures_in_a_row = 0;
+        } else {
+            failures_in_a_row += 1;
+        }
+        scan.push((m, o));
+        if m >= search.max_magnitude || failures_in_a_row > search.per_decade {
+            break;
+        }
+        m *= ratio;
     }
-    result(series, c, lo, hi, at_hi.name().into(), runs)
+    let Some(first_fail) = scan.iter().position(|s| s.1 != Outcome::Recovered) else {
+        return result(
+            series,
+            c,
+            last_ok,
+            f64::INFINITY,
+            "none".into(),
+            runs,
+            Vec::new(),
+        );
+    };
+    let (lo0, hi0) = if first_fail == 0 {
+        (0.0, scan[0].0)
+    } else {
+        (scan[first_fail - 1].0, scan[first_fail].0)
+    };
+    let (critical, upper, mut at_upper) = if lo0 == 0.0 {
+        (0.0, hi0, scan[0].1)
+    } else {
+        bisect(&mut run, lo0, hi0, true)
+    };
+    if at_upper == Outcome::Recovered {
+        at_upper = scan[first_fail].1;
+    }
+    // Later windows: each fail → recover change opens one, the next recover → fail closes it.
+    let mut windows = Vec::new();
+    let mut k = first_fail;
+    while k + 1 < scan.len() {
+        if scan[k].1 != Outcome::Recovered && scan[k + 1].1 == Outcome::Recovered {
+            let (_, from, _) = bisect(&mut run, scan[k].0, scan[k + 1].0, false);
+            let close = (k + 1..scan.len()).find(|&j| scan[j].1 != Outcome::Recovered);
+            let to = match close {
+                Some(j) => bisect(&mut run, scan[j - 1].0, scan[j].0, true).0,
+                None => f64::INFINITY,
+            };
+            windows.push((from, to));
+            k = close.unwrap_or(scan.len());
+        } else {
+            k += 1;
+        }
+    }
+    result(
+        series,
+        c,
+        critical,
+        upper,
+        at_upper.name().into(),
+        runs,
+        windows,
+    )
 }
 
-fn result(series: &Series, c: &Cell, lo: f64, hi: f64, criterion: String, runs: u32) -> CellResult {
+fn result(
+    series: &Series,
+    c: &Cell,
+    lo: f64,
+    hi: f64,
+    criterion: String,
+    runs: u32,
+    recovery_windows: Vec<(f64, f64)>,
+) -> CellResult {
     CellResult {
         controller: series.label.clone(),
         kind: c.kind,
@@ -118,6 +209,7 @@ fn result(series: &Series, c: &Cell, lo: f64, hi: f64, criterion: String, runs: 
         upper_magnitude: hi,
         criterion,
         runs,
+        recovery_windows,
     }
 }
 

@@ -1,18 +1,41 @@
 //! Sweep output: `envelope.csv` (`controller,kind,sign,duration_s,critical_magnitude,criterion,
-//! upper_magnitude,runs`), reading it back (for `sweep merge`), and `envelope.png` (log–log,
+//! upper_magnitude,runs,recovery_windows`), reading it back (for `sweep merge`), and `envelope.png` (log–log,
 //! one curve per controller and sign, one panel per kind, the thesis's points marked).
 
 use std::path::Path;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::classify::Kind;
 use super::envelope::CellResult;
-use crate::record::plot::PlotError;
+use crate::record::figure::{log_label, render, PALETTE};
+use crate::record::plot::{legend, PlotError};
 
 /// The CSV header.
 pub const HEADER: &str =
-    "controller,kind,sign,duration_s,critical_magnitude,criterion,upper_magnitude,runs";
+    "controller,kind,sign,duration_s,critical_magnitude,criterion,upper_magnitude,runs,recovery_windows";
+
+/// Recovery windows as one CSV field: `from-to` pairs joined by `;` (empty when none).
+fn windows_field(w: &[(f64, f64)]) -> String {
+    w.iter()
+        .map(|(a, b)| format!("{a}-{b}"))
+        .collect::<Vec<_>>()
+        .join(";")
+}
+
+/// Parses [`windows_field`]'s text.
+fn parse_windows(f: &str) -> Option<Vec<(f64, f64)>> {
+    if f.trim().is_empty() {
+        return Some(Vec::new());
+    }
+    f.split(';')
+        .map(|w| {
+            let (a, b) = w.split_once('-')?;
+            Some((a.parse().ok()?, b.parse().ok()?))
+        })
+        .collect()
+}
 
 /// The CSV text of `rows`.
 pub fn to_csv(rows: &[CellResult]) -> String {
@@ -20,7 +43,7 @@ pub fn to_csv(rows: &[CellResult]) -> String {
     s.push('\n');
     for r in rows {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{}\n",
             r.controller.replace(',', ";"),
             r.kind.name(),
             r.sign,
@@ -28,7 +51,8 @@ pub fn to_csv(rows: &[CellResult]) -> String {
             r.critical_magnitude,
             r.criterion,
             r.upper_magnitude,
-            r.runs
+            r.runs,
+            windows_field(&r.recovery_windows)
         ));
     }
     s
@@ -48,8 +72,8 @@ pub fn from_csv(text: &str, file: &str) -> Result<Vec<CellResult>, String> {
         }
         let f: Vec<&str> = line.split(',').collect();
         let bad = |what: &str| format!("{file}:{}: {what}", i + 1);
-        if f.len() != 8 {
-            return Err(bad(&format!("expected 8 fields, found {}", f.len())));
+        if f.len() != 9 {
+            return Err(bad(&format!("expected 9 fields, found {}", f.len())));
         }
         let num = |k: usize| {
             f[k].parse::<f64>()
@@ -64,6 +88,8 @@ pub fn from_csv(text: &str, file: &str) -> Result<Vec<CellResult>, String> {
             criterion: f[5].to_string(),
             upper_magnitude: num(6)?,
             runs: num(7)? as u32,
+            recovery_windows: parse_windows(f[8])
+                .ok_or_else(|| bad(&format!("recovery windows `{}` are not FROM-TO;…", f[8])))?,
         });
     }
     Ok(out)
@@ -75,122 +101,190 @@ pub const THESIS_POINTS: &[(Kind, f64, f64, f64)] = &[
     (Kind::Torque, 0.3, 0.015, 0.016),
 ];
 
-/// Draws the envelope plot.
+/// How one curve of the envelope plot is drawn: one colour per controller, solid for the
+/// positive sign and dashed for the negative.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurveStyle {
+    /// Controller (series) label.
+    pub controller: String,
+    /// +1 or −1.
+    pub sign: i8,
+    /// Colour of the controller.
+    pub colour: RGBColor,
+    /// Dashed (the negative sign).
+    pub dashed: bool,
+}
+
+/// The curves the envelope plot draws for `rows`, in order of first appearance.
+pub fn curve_styles(rows: &[CellResult]) -> Vec<CurveStyle> {
+    let mut controllers: Vec<&str> = Vec::new();
+    let mut out: Vec<CurveStyle> = Vec::new();
+    for r in rows {
+        if !controllers.contains(&r.controller.as_str()) {
+            controllers.push(&r.controller);
+        }
+        if out
+            .iter()
+            .any(|c| c.controller == r.controller && c.sign == r.sign)
+        {
+            continue;
+        }
+        let k = controllers
+            .iter()
+            .position(|c| *c == r.controller)
+            .unwrap_or(0);
+        out.push(CurveStyle {
+            controller: r.controller.clone(),
+            sign: r.sign,
+            colour: PALETTE[k % PALETTE.len()],
+            dashed: r.sign < 0,
+        });
+    }
+    out
+}
+
+/// Draws the envelope plot: one panel per kind, log–log, legend to the right of the data,
+/// the thesis's points as black crosses (recovers) and circles (fails), recovery windows above
+/// the critical magnitude as vertical bars in the controller's colour.
 pub fn plot(path: &Path, title: &str, rows: &[CellResult]) -> Result<(), PlotError> {
-    crate::record::plot::register_font();
-    let err = |e: String| PlotError {
-        path: path.display().to_string(),
-        msg: e,
-    };
     let mut kinds: Vec<Kind> = rows.iter().map(|r| r.kind).collect();
     kinds.sort();
     kinds.dedup();
-    let root = BitMapBackend::new(path, (700 * kinds.len().max(1) as u32, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-    let root = root
-        .titled(title, ("sans-serif", 24))
-        .map_err(|e| err(e.to_string()))?;
-    let panels = root.split_evenly((1, kinds.len().max(1)));
-    let palette = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
-    for (area, kind) in panels.iter().zip(&kinds) {
-        let mine: Vec<&CellResult> = rows
+    let styles = curve_styles(rows);
+    let width = 640 * kinds.len().max(1) as u32 + 280;
+    render(path, (width, 600), |root| {
+        let root = root
+            .titled(title, ("sans-serif", 22))
+            .map_err(|e| e.to_string())?;
+        let (data, legend_area) = root.split_horizontally(width - 280);
+        let panels = data.split_evenly((1, kinds.len().max(1)));
+        for (area, kind) in panels.iter().zip(&kinds) {
+            draw_kind(area, *kind, rows, &styles)?;
+        }
+        let mut entries: Vec<(String, RGBColor, bool)> = styles
             .iter()
-            .filter(|r| r.kind == *kind && r.critical_magnitude > 0.0)
+            .map(|c| {
+                let sign = if c.sign > 0 { "+" } else { "-" };
+                (format!("{} ({sign})", c.controller), c.colour, c.dashed)
+            })
             .collect();
-        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-        for r in &mine {
-            lo = lo.min(r.critical_magnitude);
-            hi = hi.max(r.critical_magnitude);
-        }
-        for (k, _, a, b) in THESIS_POINTS {
-            if k == kind {
-                lo = lo.min(*a);
-                hi = hi.max(*b);
-            }
-        }
-        if !lo.is_finite() || hi <= 0.0 {
-            lo = 0.01;
-            hi = 1.0;
-        }
-        let dmin = mine.iter().map(|r| r.duration_s).fold(0.05, f64::min) * 0.8;
-        let dmax = mine.iter().map(|r| r.duration_s).fold(3.0, f64::max) * 1.25;
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                format!("{} ({})", kind.name(), kind.unit()),
-                ("sans-serif", 20),
-            )
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(
-                (dmin..dmax).log_scale(),
-                ((lo * 0.7)..(hi * 1.4)).log_scale(),
-            )
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc("duration (s)")
-            .y_desc(format!("critical magnitude ({})", kind.unit()))
-            .x_labels(6)
-            .y_labels(8)
-            .x_label_formatter(&|x| format!("{x:.2}"))
-            .y_label_formatter(&|y| format!("{y:.3}"))
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
-        let mut labels: Vec<(String, i8)> = mine
+        entries.push(("| recovers again".into(), BLACK, false));
+        legend(&legend_area, entries.into_iter())?;
+        let y = 40 + 22 * (styles.len() as i32 + 1);
+        for (k, text) in ["x  thesis: recovers", "o  thesis: fails"]
             .iter()
-            .map(|r| (r.controller.clone(), r.sign))
-            .collect();
-        labels.dedup();
-        let mut seen = Vec::new();
-        for l in labels {
-            if !seen.contains(&l) {
-                seen.push(l);
+            .enumerate()
+        {
+            legend_area
+                .draw(&Text::new(
+                    text.to_string(),
+                    (8, y + 22 * k as i32),
+                    ("sans-serif", 14).into_font(),
+                ))
+                .map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    })
+}
+
+/// One panel: the curves of one disturbance kind.
+fn draw_kind(
+    area: &DrawingArea<BitMapBackend, Shift>,
+    kind: Kind,
+    rows: &[CellResult],
+    styles: &[CurveStyle],
+) -> Result<(), String> {
+    let mine: Vec<&CellResult> = rows
+        .iter()
+        .filter(|r| r.kind == kind && r.critical_magnitude > 0.0)
+        .collect();
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for r in &mine {
+        lo = lo.min(r.critical_magnitude);
+        hi = hi.max(r.critical_magnitude);
+        for w in &r.recovery_windows {
+            if w.1.is_finite() {
+                hi = hi.max(w.1);
             }
         }
-        for (i, (label, sign)) in seen.iter().enumerate() {
-            let c = palette[i % palette.len()];
-            let pts: Vec<(f64, f64)> = mine
-                .iter()
-                .filter(|r| &r.controller == label && r.sign == *sign)
-                .map(|r| (r.duration_s, r.critical_magnitude))
-                .collect();
-            let style = if *sign > 0 {
-                c.stroke_width(2)
-            } else {
-                c.mix(0.6).stroke_width(1)
-            };
-            chart
-                .draw_series(LineSeries::new(pts.clone(), style))
-                .map_err(|e| err(e.to_string()))?
-                .label(format!("{label} ({})", if *sign > 0 { "+" } else { "-" }))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
-            chart
-                .draw_series(pts.iter().map(|p| Circle::new(*p, 3, c.filled())))
-                .map_err(|e| err(e.to_string()))?;
-        }
-        for (k, d, a, _) in THESIS_POINTS {
-            if k == kind {
-                chart
-                    .draw_series(std::iter::once(Cross::new(
-                        (*d, *a),
-                        8,
-                        BLACK.stroke_width(3),
-                    )))
-                    .map_err(|e| err(e.to_string()))?
-                    .label("thesis (recovers)")
-                    .legend(|(x, y)| Cross::new((x + 10, y), 5, BLACK.stroke_width(2)));
-            }
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
     }
-    root.present().map_err(|e| err(e.to_string()))?;
+    for (k, _, a, b) in THESIS_POINTS {
+        if *k == kind {
+            lo = lo.min(*a);
+            hi = hi.max(*b);
+        }
+    }
+    if !lo.is_finite() || hi <= 0.0 {
+        lo = 0.01;
+        hi = 1.0;
+    }
+    let dmin = mine.iter().map(|r| r.duration_s).fold(0.05, f64::min) * 0.8;
+    let dmax = mine.iter().map(|r| r.duration_s).fold(3.0, f64::max) * 1.25;
+    let unit = kind.unit();
+    let mut chart = ChartBuilder::on(area)
+        .caption(format!("{} ({unit})", kind.name()), ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(
+            (dmin..dmax).log_scale(),
+            ((lo * 0.7)..(hi * 1.4)).log_scale(),
+        )
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("disturbance duration (s)")
+        .y_desc(format!("critical magnitude ({unit})"))
+        .x_labels(8)
+        .y_labels(10)
+        .x_label_formatter(&log_label)
+        .y_label_formatter(&log_label)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for st in styles {
+        let cells: Vec<&&CellResult> = mine
+            .iter()
+            .filter(|r| r.controller == st.controller && r.sign == st.sign)
+            .collect();
+        let pts: Vec<(f64, f64)> = cells
+            .iter()
+            .map(|r| (r.duration_s, r.critical_magnitude))
+            .collect();
+        let line = st.colour.stroke_width(2);
+        if st.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(pts.clone(), 10, 6, line))
+                .map_err(|e| e.to_string())?;
+        } else {
+            chart
+                .draw_series(LineSeries::new(pts.clone(), line))
+                .map_err(|e| e.to_string())?;
+        }
+        chart
+            .draw_series(pts.iter().map(|p| Circle::new(*p, 3, st.colour.filled())))
+            .map_err(|e| e.to_string())?;
+        for r in &cells {
+            for (a, b) in &r.recovery_windows {
+                let top = if b.is_finite() { *b } else { hi * 1.3 };
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(r.duration_s, *a), (r.duration_s, top)],
+                        st.colour.stroke_width(4),
+                    )))
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+    }
+    for (k, d, a, b) in THESIS_POINTS {
+        if *k == kind {
+            chart
+                .draw_series([
+                    Cross::new((*d, *a), 7, BLACK.stroke_width(2)).into_dyn(),
+                    Circle::new((*d, *b), 6, BLACK.stroke_width(2)).into_dyn(),
+                ])
+                .map_err(|e| e.to_string())?;
+        }
+    }
     Ok(())
 }
