@@ -17,6 +17,17 @@ fn ranks_are_six_and_jacobian_matches_closed_form() {
     let p = Params::default();
     let lin = linear_model(&p);
     assert_eq!((lin.ctrb_rank, lin.obsv_rank), (6, 6));
+    // With the thesis's C of eq 3.14 (y1 = x + theta, y2 = y) it is observable too, as the
+    // thesis says (rank(Q) = 6); measuring y alone would not be.
+    assert_eq!(lin.obsv_rank_thesis_c, 6);
+    let c = coaxsim::control::gains::thesis_output_matrix();
+    assert_eq!(
+        c.row(0).iter().copied().collect::<Vec<_>>(),
+        [1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+    );
+    let y_only = c.rows(1, 1).into_owned();
+    let q = coaxsim::control::analysis::obsv(&lin.a, &y_only);
+    assert_eq!(coaxsim::control::analysis::rank(&q), 2);
     let (a, b) = hover_linearisation(&p);
     let (an, bn) = hover_jacobian(&p);
     assert!((a - an).amax() < 1e-6 && (b - bn).amax() < 1e-6);

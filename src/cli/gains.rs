@@ -4,7 +4,8 @@ use super::out::outln;
 use anyhow::{bail, Result};
 use coaxsim::control::analysis::{pole_error, rank};
 use coaxsim::control::gains::{
-    closed_loop_eigenvalues, knv_design, linear_model, lqr_design, resolve, thesis_printed,
+    closed_loop_eigenvalues, knv_design, linear_model, lqr_design, resolve, thesis_output_matrix,
+    thesis_printed,
 };
 use coaxsim::control::{Gain, GainSpec};
 use coaxsim::model::Params;
@@ -99,6 +100,8 @@ pub fn run(args: &GainsArgs, p: &Params) -> Result<()> {
             "A": rows(&lin.a), "B": rows(&lin.b), "K": gain_rows(&k),
             "eigenvalues": pairs(&eig),
             "ctrb_rank": lin.ctrb_rank, "obsv_rank": lin.obsv_rank,
+            "obsv_rank_thesis_c": lin.obsv_rank_thesis_c,
+            "C_thesis": rows(&thesis_output_matrix()),
             "thesis_K": gain_rows(&tk), "thesis_K_eigenvalues": pairs(&teig),
         });
         obj.as_object_mut().unwrap().extend(extra);
@@ -109,9 +112,10 @@ pub fn run(args: &GainsArgs, p: &Params) -> Result<()> {
     outln!("A =\n{:.6}", lin.a);
     outln!("B =\n{:.6}", lin.b);
     outln!(
-        "rank ctrb(A, B) = {}   rank obsv(A, I) = {}",
+        "rank ctrb(A, B) = {}   rank obsv(A, I) = {}   rank obsv(A, C of eq 3.14: y1 = x + theta, y2 = y) = {}",
         lin.ctrb_rank,
-        lin.obsv_rank
+        lin.obsv_rank,
+        lin.obsv_rank_thesis_c
     );
     outln!("K ({label}) =\n{:.10}", k);
     outln!("closed-loop eigenvalues eig(A - B K): {}", fmt_eigs(&eig));

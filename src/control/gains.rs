@@ -25,7 +25,7 @@ pub fn thesis_printed() -> Gain {
     ])
 }
 
-/// MATLAB `place`'s gain for the thesis's A, B and poles at full precision (DESIGN.md 2.1).
+/// MATLAB `place`'s gain for the thesis's A, B and poles at full precision (see the README, "Control design and gains").
 pub fn thesis_matlab() -> Gain {
     Gain::from_row_slice(&[
         -2.1076910102895,
@@ -94,14 +94,26 @@ pub struct LinearModel {
     pub b: DMatrix<f64>,
     /// Rank of the controllability matrix.
     pub ctrb_rank: usize,
-    /// Rank of the observability matrix with C = I.
+    /// Rank of the observability matrix with C = I (every state measured).
     pub obsv_rank: usize,
+    /// Rank of the observability matrix with the thesis's output matrix C of eq 3.14
+    /// ([`thesis_output_matrix`]: y₁ = x + θ, y₂ = y).
+    pub obsv_rank_thesis_c: usize,
+}
+
+/// The thesis's output matrix C of eq 3.14 (2 × 6): y₁ = x₁ + x₅ (x + θ), y₂ = x₃ (y).
+pub fn thesis_output_matrix() -> DMatrix<f64> {
+    let mut c = DMatrix::zeros(2, 6);
+    c[(0, 0)] = 1.0;
+    c[(0, 4)] = 1.0;
+    c[(1, 2)] = 1.0;
+    c
 }
 
 /// The planar model linearised at hover (Ft = m g, all else 0) in closed form (Appendix C):
 /// `A[1][4] = g`, `B[1][1] = −g`, `B[3][0] = 1/m`, `B[5][1] = −m g d / I`, the rest the
 /// integrator chain. The design uses this exact form: the closed-loop eigenvalues are so
-/// sensitive to A, B and K (DESIGN.md 2.1) that finite-difference noise of 1e-10 would show.
+/// sensitive to A, B and K (see the README, "Control design and gains") that finite-difference noise of 1e-10 would show.
 pub fn hover_linearisation(p: &Params) -> (DMatrix<f64>, DMatrix<f64>) {
     let v = &p.vehicle;
     let (m, g) = (v.mass, v.gravity);
@@ -140,11 +152,13 @@ pub fn linear_model(p: &Params) -> LinearModel {
     let (a, b) = hover_linearisation(p);
     let ctrb_rank = rank(&ctrb(&a, &b));
     let obsv_rank = rank(&obsv(&a, &DMatrix::identity(6, 6)));
+    let obsv_rank_thesis_c = rank(&obsv(&a, &thesis_output_matrix()));
     LinearModel {
         a,
         b,
         ctrb_rank,
         obsv_rank,
+        obsv_rank_thesis_c,
     }
 }
 

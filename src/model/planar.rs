@@ -124,6 +124,30 @@ impl PlanarModel {
     }
 }
 
+impl PlanarModel {
+    /// One RK4 step of `dt` s with the input re-evaluated at every stage, `u = law(stage
+    /// state)` saturated (a continuous-time controller), then the ground projection. Returns
+    /// the new state and the input at the start of the step.
+    pub fn step_continuous(
+        &self,
+        x: &PlanarState,
+        law: impl Fn(&PlanarState) -> [f64; 2],
+        w: &PlanarDisturbance,
+        dt: f64,
+    ) -> (PlanarState, [f64; 2]) {
+        let u0 = self.saturate(law(x));
+        let mut n = rk4_step(x, dt, |s| {
+            let u = self.saturate(law(s));
+            self.derivative(s, u, w)
+        });
+        if self.ground && n[2] < 0.0 {
+            n[2] = 0.0;
+            n[3] = n[3].max(0.0);
+        }
+        (n, u0)
+    }
+}
+
 /// Clamps to `[lo, hi]`, mapping NaN to `lo` so that no non-finite input reaches the model.
 #[inline]
 pub fn clamp_finite(v: f64, lo: f64, hi: f64) -> f64 {

@@ -169,6 +169,15 @@ pub struct ScenarioFile {
     /// CSV output rate, Hz.
     #[serde(default = "default_rate")]
     pub rate_hz: f64,
+    /// When the state feedback is evaluated: `hold` (default; once per step, held over it, as a
+    /// digital controller does and as the daemon flies) or `continuous` (inside every RK4
+    /// stage, as the thesis's Simulink model did; planar model only).
+    #[serde(default)]
+    pub control: ControlTiming,
+    /// End the run when the vehicle touches the ground after lifting off (≥ 0.05 m): the
+    /// thesis's criterion for a failed recovery. Default false.
+    #[serde(default)]
+    pub stop_at_ground_contact: bool,
     /// A parameter file to start from, relative to the scenario file.
     pub params: Option<String>,
     /// A mission to fly in AUTO (QGC `.plan` or `QGC WPL 110`), relative to the scenario file;
@@ -186,6 +195,17 @@ pub struct ScenarioFile {
     /// Timeline.
     #[serde(default)]
     pub event: Vec<Spanned<Event>>,
+}
+
+/// When the state feedback is evaluated within a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ControlTiming {
+    /// Once per step, from the state at its start, held over the step (zero-order hold).
+    #[default]
+    Hold,
+    /// At every RK4 stage, from that stage's state (a continuous-time controller).
+    Continuous,
 }
 
 fn default_gains() -> String {

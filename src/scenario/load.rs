@@ -31,6 +31,10 @@ pub struct Scenario {
     pub turbulence: f64,
     /// Output rate, Hz.
     pub rate_hz: f64,
+    /// When the state feedback is evaluated within a step.
+    pub control: super::format::ControlTiming,
+    /// End the run at the first ground contact after lift-off.
+    pub stop_at_ground_contact: bool,
     /// Initial state.
     pub initial: Initial,
     /// Events sorted by time (stable: file order among equal times).
@@ -112,6 +116,13 @@ impl Scenario {
             return Err(top(
                 "actuators",
                 "the planar model has ideal actuators only".into(),
+            ));
+        }
+        if f.control == super::format::ControlTiming::Continuous && f.model != ModelKind::Planar {
+            return Err(top(
+                "control",
+                "continuous control is offered for the planar model (the thesis's Simulink set-up)"
+                    .into(),
             ));
         }
         if !(f.end_time.is_finite() && f.end_time > 0.0 && f.end_time <= 1e6) {
@@ -251,6 +262,8 @@ impl Scenario {
             seed: f.seed,
             turbulence: f.turbulence,
             rate_hz: f.rate_hz,
+            control: f.control,
+            stop_at_ground_contact: f.stop_at_ground_contact,
             initial: f.initial,
             events,
             mission,

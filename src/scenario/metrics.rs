@@ -36,6 +36,12 @@ pub struct Metrics {
     pub touched_ground_after_liftoff: bool,
     /// Lowest altitude after lift-off, m.
     pub min_altitude_after_liftoff_m: Option<f64>,
+    /// When it first touched the ground again after lift-off, s.
+    pub ground_contact_s: Option<f64>,
+    /// Largest distance from the target from `t0` on, m.
+    pub max_distance_from_target_m: f64,
+    /// Distance from the target at the end, m.
+    pub final_error_m: f64,
     /// Final position, NED, m.
     pub final_position_ned: [f64; 3],
     /// North step response (when the setpoint moved North).
@@ -112,6 +118,8 @@ pub struct MetricsRecorder {
     lifted: bool,
     touched: bool,
     min_alt: Option<f64>,
+    contact: Option<f64>,
+    max_dist: f64,
     last: Option<[f64; 3]>,
     axes: Option<[AxisRecorder; 2]>,
 }
@@ -128,6 +136,8 @@ impl MetricsRecorder {
             lifted: false,
             touched: false,
             min_alt: None,
+            contact: None,
+            max_dist: 0.0,
             last: None,
             axes: None,
         }
@@ -150,6 +160,7 @@ impl MetricsRecorder {
             self.min_alt = Some(self.min_alt.map_or(alt, |m: f64| m.min(alt)));
             if alt <= 1e-9 {
                 self.touched = true;
+                self.contact = self.contact.or(Some(s.t));
             }
         }
         if self.axes.is_none() && s.t >= self.t0 {
@@ -158,11 +169,21 @@ impl MetricsRecorder {
                 AxisRecorder::new(-s.pos_n[2], -self.target[2]),
             ]);
         }
+        if s.t >= self.t0 {
+            self.max_dist = self.max_dist.max(self.distance(&s.pos_n));
+        }
         if let Some([north, up]) = self.axes.as_mut() {
             north.push(s.t, self.t0, s.pos_n[0]);
             up.push(s.t, self.t0, -s.pos_n[2]);
         }
         self.last = Some(s.pos_n);
+    }
+
+    fn distance(&self, p: &[f64; 3]) -> f64 {
+        (0..3)
+            .map(|i| (p[i] - self.target[i]).powi(2))
+            .sum::<f64>()
+            .sqrt()
     }
 
     /// The metrics of the samples taken.
@@ -173,6 +194,9 @@ impl MetricsRecorder {
             max_gimbal_deg: self.gim,
             touched_ground_after_liftoff: self.touched,
             min_altitude_after_liftoff_m: self.min_alt,
+            ground_contact_s: self.contact,
+            max_distance_from_target_m: self.max_dist,
+            final_error_m: self.last.map_or(0.0, |p| self.distance(&p)),
             final_position_ned: self.last.unwrap_or_default(),
             north: self.axes.and_then(|a| a[0].finish()),
             up: self.axes.and_then(|a| a[1].finish()),

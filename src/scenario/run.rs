@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 
-use super::format::Event;
+use super::format::{ControlTiming, Event};
 use super::load::Scenario;
 use crate::control::Setpoint;
 use crate::model::{Command, Disturbance, Params, Throttle};
@@ -216,33 +216,33 @@ pub fn run_observed(
     let fb = plant.feedback(sc.gain, p);
     let mut tl = Timeline::new(sc);
     let (steps, every) = schedule(sc);
+    let mut contact = GroundContact::default();
     for k in 0..=steps {
         let t = k as f64 * dt;
         tl.apply_due(t);
         if let Some(p) = tl.changed_params() {
             plant.set_params(p);
         }
-        let row = k % every == 0;
+        let crashed = sc.stop_at_ground_contact && contact.touched(plant.altitude());
+        let row = k % every == 0 || crashed;
         if !row && each.is_none() {
             if k == steps || !plant.is_finite() {
                 break;
             }
             let dist = tl.disturbance(t);
-            let cmd = command(&plant, &fb, &tl);
-            plant.step(&cmd, &dist);
+            advance(&mut plant, &fb, &tl, sc.control, &dist);
             continue;
         }
         let mut snap = plant.snapshot();
-        let last = k == steps || !plant.is_finite();
+        let last = k == steps || !plant.is_finite() || crashed;
         let dist = tl.disturbance(t);
-        let cmd = command(&plant, &fb, &tl);
         if last {
             // The input that would act from here: the same step taken on a copy.
             let mut next = plant.clone();
-            next.step(&cmd, &dist);
+            advance(&mut next, &fb, &tl, sc.control, &dist);
             next.inputs().apply_to(&mut snap);
         } else {
-            plant.step(&cmd, &dist);
+            advance(&mut plant, &fb, &tl, sc.control, &dist);
             plant.inputs().apply_to(&mut snap);
         }
         if let Some(f) = each.as_mut() {
@@ -261,12 +261,38 @@ pub fn run_observed(
     plant
 }
 
-/// The command of the step: state feedback toward the setpoint, or the manual input.
-fn command(plant: &Plant, fb: &crate::sim::Feedback, tl: &Timeline) -> Command {
-    if tl.feedback_on {
-        plant.feedback_command(fb, &tl.sp)
+/// Ground contact after lift-off: [`GroundContact::touched`] is true from the first sample at
+/// or below the ground after one at 0.05 m or more.
+#[derive(Debug, Default)]
+struct GroundContact {
+    lifted: bool,
+}
+
+impl GroundContact {
+    fn touched(&mut self, altitude: f64) -> bool {
+        if altitude >= 0.05 {
+            self.lifted = true;
+        }
+        self.lifted && altitude <= 1e-9
+    }
+}
+
+/// One step: state feedback toward the setpoint (held over the step, or re-evaluated in every
+/// stage), or the manual input.
+fn advance(
+    plant: &mut Plant,
+    fb: &crate::sim::Feedback,
+    tl: &Timeline,
+    timing: ControlTiming,
+    dist: &Disturbance,
+) {
+    if !tl.feedback_on {
+        plant.step(&tl.manual, dist);
+    } else if timing == ControlTiming::Continuous {
+        plant.step_continuous(fb, &tl.sp, dist);
     } else {
-        tl.manual
+        let cmd = plant.feedback_command(fb, &tl.sp);
+        plant.step(&cmd, dist);
     }
 }
 
@@ -289,6 +315,7 @@ fn run_mission(
     let _ = craft.flight.mission_start(None, &craft.vehicle);
     let mut tl = Timeline::new(sc);
     let (steps, every) = schedule(sc);
+    let mut contact = GroundContact::default();
     for k in 0..=steps {
         let t = k as f64 * dt;
         tl.apply_due(t);
@@ -301,7 +328,8 @@ fn run_mission(
             "DISARMED"
         };
         let mut snap = Plant::snapshot_of(&craft.vehicle);
-        let last = k == steps || !craft.vehicle.is_finite();
+        let crashed = sc.stop_at_ground_contact && contact.touched(snap.pos_n[2] * -1.0);
+        let last = k == steps || !craft.vehicle.is_finite() || crashed;
         let dist = tl.disturbance(t);
         if last {
             let mut next = craft.clone();
@@ -315,7 +343,7 @@ fn run_mission(
         if let Some(f) = each.as_mut() {
             f(&snap);
         }
-        if k % every == 0 {
+        if k % every == 0 || crashed {
             sink(&Row { snap, mode });
         }
         if last {

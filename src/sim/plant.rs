@@ -201,6 +201,33 @@ impl Plant {
         }
     }
 
+    /// Advances one step with state feedback `fb` toward `sp` re-evaluated at every RK4 stage
+    /// (a continuous-time controller; planar plants only: a 6-DOF plant takes the held
+    /// command, as [`Plant::step`]).
+    pub fn step_continuous(&mut self, fb: &Feedback, sp: &Setpoint, dist: &Disturbance) {
+        match (&mut *self, fb) {
+            (Plant::Planar(pp), Feedback::Planar(c)) => {
+                let xr = [sp.pos_n.x, sp.vel_n.x, -sp.pos_n.z, -sp.vel_n.z, 0.0, 0.0];
+                let w = PlanarDisturbance {
+                    fx: dist.force_n.x,
+                    fy: -dist.force_n.z,
+                    tau: -dist.torque_b.y,
+                };
+                let (x, u) = pp
+                    .model
+                    .step_continuous(&pp.x, |s| c.control(s, &xr), &w, pp.dt);
+                pp.x = x;
+                pp.u = u;
+                pp.steps += 1;
+                pp.t = pp.steps as f64 * pp.dt;
+            }
+            _ => {
+                let cmd = self.feedback_command(fb, sp);
+                self.step(&cmd, dist);
+            }
+        }
+    }
+
     /// Simulated time, s.
     pub fn time(&self) -> f64 {
         match self {
