@@ -328,7 +328,7 @@ fn run_mission(
             "DISARMED"
         };
         let mut snap = Plant::snapshot_of(&craft.vehicle);
-        let crashed = sc.stop_at_ground_contact && contact.touched(snap.pos_n[2] * -1.0);
+        let crashed = sc.stop_at_ground_contact && contact.touched(-snap.pos_n[2]);
         let last = k == steps || !craft.vehicle.is_finite() || crashed;
         let dist = tl.disturbance(t);
         if last {
