@@ -1,12 +1,22 @@
 //! # coaxsim
 //!
-//! A real-time simulator of the thrust-vector coaxial UAV ("CoaxUAV") of the MSc thesis in
-//! `shared/seed`, presented to the world as a MAVLink vehicle.
+//! A real-time simulator of the thrust-vector coaxial UAV ("CoaxUAV") of Andrew W. North's MSc
+//! thesis *Modeling, Control, and Hardware Development of a Thrust-Vector Coaxial UAV*
+//! (Embry-Riddle Aeronautical University), presented to the world as a MAVLink vehicle.
 //!
-//! Layers (bottom up; see DESIGN.md section 1):
+//! Layers (bottom up; `docs/ARCHITECTURE.md` describes each and how data flows through them):
 //! - [`model`]: parameters, planar and 6-DOF equations of motion, thrust, actuators, battery,
 //!   RK4, linearisation. Pure: no I/O, no async, no clock.
 //! - [`control`]: controllability, pole placement (KNV, block design), LQR, state feedback. Pure.
+//! - [`sim`]: plants behind one NED/FRD interface, flight logic and modes, guidance, the
+//!   geodetic frame, and the real-time physics thread.
+//! - [`link`]: MAVLink: framing, endpoints and transports, the protocol (parameters, telemetry,
+//!   missions, commands, modes), signing, the telemetry clock.
+//! - [`sitl`]: ArduPilot SITL's JSON physics backend (lock-step, channel mapping, replies).
+//! - [`record`]: telemetry CSV, tlogs, figures.
+//! - [`scenario`]: scenario files, deterministic replay, metrics, swarms.
+//! - [`sweep`]: disturbance-recovery envelopes.
+//! - [`daemon`]: assembles the physics thread, protocols and transports of `coaxsim run`.
 
 pub mod control;
 pub mod daemon;

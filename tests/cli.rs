@@ -530,3 +530,26 @@ fn replay_reads_its_params_flag() {
     assert!(e.contains("--params"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn udpout_to_a_host_name_sends_telemetry_there() {
+    let gcs = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    gcs.set_read_timeout(Some(std::time::Duration::from_secs(5)))
+        .unwrap();
+    let port = gcs.local_addr().unwrap().port();
+    let mut child = coaxsim()
+        .args(["run", "--no-default-endpoints", "--endpoint"])
+        .arg(format!("udpout:localhost:{port}"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut buf = [0u8; 512];
+    let got = gcs.recv(&mut buf);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let n = got.expect("telemetry from udpout:localhost");
+    assert!(n > 8 && (buf[0] == 0xFD || buf[0] == 0xFE), "a MAVLink frame");
+    let e = one_line_error(&["run", "--endpoint", "udpout:no-such-host.invalid:1"]);
+    assert!(e.contains("udpout:no-such-host.invalid:1"), "{e}");
+}

@@ -1,4 +1,4 @@
-//! A fake ArduPilot SITL (written from the protocol in DESIGN.md / ardupilot-json.md) against
+//! A fake ArduPilot SITL (written from the JSON backend's protocol, ArduPilot's SIM_JSON) against
 //! the daemon in `--sitl ardupilot` mode over real UDP: reply format, lockstep, frames, channel
 //! signs and a closed loop flown with ArduCopter's coax channel conventions.
 

@@ -2,7 +2,7 @@
 //!
 //! The planar model linearised at hover splits into a vertical block (Ft → ÿ; states y, ẏ) and a
 //! horizontal/tilt block (ψ → ẍ, θ̈; states x, ẋ, θ, θ̇). The thesis's K uses poles {−1.6, −1.8}
-//! for the first and {−1.5, −1.7, −1.9, −2.0} for the second (DESIGN.md section 2.1). Placing
+//! for the first and {−1.5, −1.7, −1.9, −2.0} for the second (its eq 3.18). Placing
 //! each block separately makes the ψ row and the Ft row's y entries unique; the Ft row's x/θ
 //! entries (zero in the block design) move no eigenvalue, only eigenvectors.
 

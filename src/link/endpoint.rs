@@ -1,7 +1,9 @@
 //! Endpoint specifications (`tcpin:ADDR:PORT`, `udpin:ADDR:PORT`, `udpout:ADDR:PORT`) and binding
-//! them, with a clear error when a port is in use.
+//! them, with a clear error when a port is in use. ADDR is an IPv4 address, an IPv6 address in
+//! brackets (`[::1]`), or a host name (`localhost`, `host.docker.internal`), resolved once when
+//! the endpoint is parsed (at start-up), preferring an IPv4 address when the name has both.
 
-use std::net::SocketAddr;
+use std::net::{SocketAddr, ToSocketAddrs};
 
 use tokio::net::{TcpListener, UdpSocket};
 
@@ -11,6 +13,16 @@ pub enum EndpointError {
     /// The text is not `kind:addr:port`.
     #[error("endpoint `{0}`: expected tcpin:ADDR:PORT, udpin:ADDR:PORT or udpout:ADDR:PORT")]
     Syntax(String),
+    /// The host name does not resolve.
+    #[error("endpoint `{spec}`: cannot resolve `{host}`: {reason}")]
+    Resolve {
+        /// The endpoint as given.
+        spec: String,
+        /// The host name.
+        host: String,
+        /// Why.
+        reason: String,
+    },
     /// Binding failed (for example the port is in use).
     #[error("cannot bind {spec}: {source}")]
     Bind {
@@ -50,7 +62,13 @@ impl std::str::FromStr for Endpoint {
         let (kind, addr) = s
             .split_once(':')
             .ok_or_else(|| EndpointError::Syntax(s.into()))?;
-        let addr: SocketAddr = addr.parse().map_err(|_| EndpointError::Syntax(s.into()))?;
+        if !matches!(kind, "tcpin" | "tcp" | "udpin" | "udpout" | "udp") {
+            return Err(EndpointError::Syntax(s.into()));
+        }
+        let addr = match addr.parse::<SocketAddr>() {
+            Ok(a) => a,
+            Err(_) => resolve(s, addr)?,
+        };
         match kind {
             "tcpin" | "tcp" => Ok(Endpoint::TcpIn(addr)),
             "udpin" => Ok(Endpoint::UdpIn(addr)),
@@ -58,6 +76,28 @@ impl std::str::FromStr for Endpoint {
             _ => Err(EndpointError::Syntax(s.into())),
         }
     }
+}
+
+/// Resolves `host:port` (the `addr` part of endpoint `spec`), preferring IPv4.
+fn resolve(spec: &str, addr: &str) -> Result<SocketAddr, EndpointError> {
+    let (host, port) = addr
+        .rsplit_once(':')
+        .filter(|(h, p)| !h.is_empty() && p.parse::<u16>().is_ok())
+        .ok_or_else(|| EndpointError::Syntax(spec.into()))?;
+    let fail = |reason: String| EndpointError::Resolve {
+        spec: spec.into(),
+        host: host.into(),
+        reason,
+    };
+    let all: Vec<SocketAddr> = addr
+        .to_socket_addrs()
+        .map_err(|e| fail(e.to_string()))?
+        .collect();
+    all.iter()
+        .find(|a| a.is_ipv4())
+        .or_else(|| all.first())
+        .copied()
+        .ok_or_else(|| fail(format!("no address for port {port}")))
 }
 
 impl Endpoint {
@@ -145,6 +185,31 @@ pub async fn bind(e: Endpoint) -> Result<Bound, EndpointError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn host_names_resolve_and_bad_ones_name_the_endpoint() {
+        let e: Endpoint = "udpout:localhost:14550".parse().unwrap();
+        assert_eq!(e.addr().port(), 14550);
+        assert!(e.addr().ip().is_loopback());
+        let v6: Endpoint = "udpin:[::1]:0".parse().unwrap();
+        assert!(v6.addr().is_ipv6());
+        let err = "udpout:no-such-host.invalid:1"
+            .parse::<Endpoint>()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("udpout:no-such-host.invalid:1") && err.contains("cannot resolve"),
+            "{err}"
+        );
+        assert!(matches!(
+            "udpout:localhost".parse::<Endpoint>(),
+            Err(EndpointError::Syntax(_))
+        ));
+        assert!(matches!(
+            "ftp:localhost:1".parse::<Endpoint>(),
+            Err(EndpointError::Syntax(_))
+        ));
+    }
 
     #[test]
     fn groups_shift_ports_by_ten_and_keep_ephemeral_ports() {

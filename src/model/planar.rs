@@ -1,4 +1,4 @@
-//! The thesis's planar model (DESIGN.md section 2.1), in the sign convention whose Jacobian at
+//! The thesis's planar model (its eqs 3.9–3.11 and Appendix C), in the sign convention whose Jacobian at
 //! hover equals Appendix C's A and B.
 //!
 //! State `x = [x, ẋ, y, ẏ, θ, θ̇]`: x horizontal (m), y up (m), θ body tilt (rad, positive tilts the

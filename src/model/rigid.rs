@@ -1,4 +1,4 @@
-//! The 6-DOF rigid body (DESIGN.md section 2.2): NED world frame, FRD body frame, quaternion
+//! The 6-DOF rigid body (docs/ARCHITECTURE.md, "Frames and signs"): NED world frame, FRD body frame, quaternion
 //! attitude body→NED, thrust through a two-axis gimbal acting `d` above the centre of mass.
 //!
 //! Its restriction to the North–Down plane with only the pitch gimbal active is the planar model

@@ -1,4 +1,4 @@
-//! The lockstep rules of ArduPilot's JSON backend (`ardupilot-json.md` section 4):
+//! The lockstep rules of ArduPilot's JSON backend (`libraries/SITL/SIM_JSON.cpp` in ArduPilot):
 //! a new frame_count → one physics step and one reply; the same frame_count again → the cached
 //! reply, no step (skipping it can deadlock both sides); a smaller frame_count → SITL restarted,
 //! reset the vehicle; a malformed datagram → counted and ignored. Pure: no sockets, no clock.
