@@ -549,7 +549,10 @@ fn udpout_to_a_host_name_sends_telemetry_there() {
     child.kill().unwrap();
     child.wait().unwrap();
     let n = got.expect("telemetry from udpout:localhost");
-    assert!(n > 8 && (buf[0] == 0xFD || buf[0] == 0xFE), "a MAVLink frame");
+    assert!(
+        n > 8 && (buf[0] == 0xFD || buf[0] == 0xFE),
+        "a MAVLink frame"
+    );
     let e = one_line_error(&["run", "--endpoint", "udpout:no-such-host.invalid:1"]);
     assert!(e.contains("udpout:no-such-host.invalid:1"), "{e}");
 }

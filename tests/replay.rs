@@ -1,31 +1,13 @@
 //! Scenario replay: the thesis's flights reproduced, determinism, and bad files.
 
-use std::path::{Path, PathBuf};
+use coaxsim::scenario::metrics::metrics;
+use coaxsim::scenario::{Row, Scenario};
+
+use std::path::Path;
 use std::process::Command;
 
-use coaxsim::scenario::metrics::metrics;
-use coaxsim::scenario::{run, Row, Scenario};
-
-fn scenario(name: &str) -> Scenario {
-    Scenario::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("scripts/scenarios")
-            .join(name),
-    )
-    .unwrap()
-}
-
-fn rows(sc: &Scenario) -> Vec<Row> {
-    let mut out = Vec::new();
-    run(sc, |r| out.push(*r));
-    out
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("coaxsim-replay-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+mod support;
+use support::{coaxsim_ok, rows, scenario, shipped, tmp};
 
 fn check_fig4_1(sc: &Scenario) -> Vec<Row> {
     let r = rows(sc);
@@ -109,25 +91,17 @@ fn fig4_3_rejects_the_gusts_and_returns() {
 
 #[test]
 fn replay_is_bit_for_bit_deterministic() {
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/scenarios/thesis_fig4_3.toml");
+    let file = shipped("thesis_fig4_3.toml");
     let mut csvs = Vec::new();
     for k in 0..2 {
         let out = tmp(&format!("det{k}"));
-        let st = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
-            .args([
-                "replay",
-                file.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-                "--json",
-            ])
-            .output()
-            .unwrap();
-        assert!(
-            st.status.success(),
-            "{}",
-            String::from_utf8_lossy(&st.stderr)
-        );
+        let st = coaxsim_ok([
+            "replay".as_ref(),
+            file.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--json".as_ref(),
+        ]);
         let summary: serde_json::Value = serde_json::from_slice(&st.stdout).unwrap();
         assert!(summary["realtime_factor"].as_f64().unwrap() > 1.0);
         csvs.push(std::fs::read(out.join("telemetry.csv")).unwrap());
@@ -214,27 +188,6 @@ fn bad_scenarios_name_line_and_key() {
         err.contains("bad.toml:4:") && err.contains("`at`") && !err.contains("panicked"),
         "{err}"
     );
-}
-
-#[test]
-fn plot_writes_a_png() {
-    let file =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/scenarios/thesis_appendix_c.toml");
-    let out = tmp("plot");
-    let st = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
-        .args([
-            "replay",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--plot",
-        ])
-        .status()
-        .unwrap();
-    assert!(st.success());
-    let png = std::fs::read(out.join("state_response.png")).unwrap();
-    assert_eq!(&png[1..4], b"PNG");
-    assert!(png.len() > 20_000);
 }
 
 #[test]
@@ -340,20 +293,28 @@ fn fig4_1_plot_is_small_and_planar_runs_draw_only_their_plane() {
         colours.dedup();
         assert_eq!(colours.len(), panel.series.len(), "{}", panel.title);
     }
-    let out = tmp("fig41-plot");
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/scenarios/thesis_fig4_1.toml");
-    let st = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
-        .args(["replay", file.to_str().unwrap(), "--plot", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
-    let png = out.join("state_response.png");
-    let stdout = String::from_utf8_lossy(&st.stdout);
+    // Through the binary, for both models; every file written is printed.
+    for name in [
+        "thesis_fig4_1.toml",
+        "thesis_appendix_c.toml",
+        "thesis_fig4_1_6dof.toml",
+    ] {
+        let out = tmp(&format!("plot-{name}"));
+        let st = coaxsim_ok([
+            "replay".as_ref(),
+            shipped(name).as_os_str(),
+            "--plot".as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ]);
+        assert_small_png_reported(&st.stdout, &out.join("state_response.png"));
+    }
+}
+
+/// Asserts that `png` is a PNG under 300 KB whose path `stdout` reports as written.
+fn assert_small_png_reported(stdout: &[u8], png: &std::path::Path) {
+    let png = png.to_path_buf();
+    let stdout = String::from_utf8_lossy(stdout);
     assert!(
         stdout.contains(&format!("wrote {}", png.display())),
         "{stdout}"

@@ -1,31 +1,10 @@
 //! The thesis's remaining figures: the force and torque pulses of Figs 4.5–4.11 as scenarios,
 //! the continuously evaluated controller of its Simulink model, and the thrust figures.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use coaxsim::scenario::Scenario;
 
-use coaxsim::scenario::{run, Row, Scenario};
-
-fn scenario(name: &str) -> Scenario {
-    Scenario::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("scripts/scenarios")
-            .join(name),
-    )
-    .unwrap()
-}
-
-fn rows(sc: &Scenario) -> Vec<Row> {
-    let mut out = Vec::new();
-    run(sc, |r| out.push(*r));
-    out
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("coaxsim-figs-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+mod support;
+use support::{coaxsim_ok, rows, scenario, tmp};
 
 /// The metrics of a shipped scenario, computed from every step as `coaxsim replay` does.
 fn step_metrics(name: &str) -> coaxsim::scenario::metrics::Metrics {
@@ -106,16 +85,12 @@ fn continuous_control_differs_from_the_held_input_by_millimetres() {
 #[test]
 fn thrust_command_gives_the_thesis_operating_points() {
     let out = tmp("thrust");
-    let st = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
-        .args(["thrust", "--plot", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        st.status.success(),
-        "{}",
-        String::from_utf8_lossy(&st.stderr)
-    );
+    let st = coaxsim_ok([
+        "thrust".as_ref(),
+        "--plot".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
     let points = std::fs::read_to_string(out.join("thrust_points.csv")).unwrap();
     assert!(points.contains("\nhover,8.829,3097,4442\n"), "{points}");
     assert!(points.contains("\n18 N,18,4377,6252\n"), "{points}");

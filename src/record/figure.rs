@@ -5,6 +5,7 @@
 use std::io::BufWriter;
 use std::path::Path;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -60,4 +61,37 @@ pub fn log_label(v: &f64) -> String {
     let s = format!("{v:.6}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     s.to_string()
+}
+
+/// A linear chart of f64 on both axes, as the figures draw them.
+pub type LinearChart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Builds a captioned linear chart on `area` over `x` × `y` and draws its grid with axis
+/// descriptions (each with its unit); `whole` writes the tick labels as whole numbers.
+pub fn linear_chart<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    caption: &str,
+    (x, y): (std::ops::Range<f64>, std::ops::Range<f64>),
+    (x_desc, y_desc): (&str, &str),
+    whole: bool,
+) -> Result<LinearChart<'a, 'b>, String> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(65)
+        .build_cartesian_2d(x, y)
+        .map_err(|e| e.to_string())?;
+    let whole_label = |v: &f64| format!("{v:.0}");
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style(("sans-serif", 14));
+    if whole {
+        mesh.x_label_formatter(&whole_label)
+            .y_label_formatter(&whole_label);
+    }
+    mesh.draw().map_err(|e| e.to_string())?;
+    Ok(chart)
 }

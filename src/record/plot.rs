@@ -8,7 +8,7 @@ use std::sync::Once;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::figure::{render, PALETTE};
+use super::figure::{linear_chart, render, PALETTE};
 use crate::sim::Snapshot;
 
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -161,23 +161,13 @@ fn draw_panel(
     };
     let pad = ((hi - lo) * 0.08).max(1e-3);
     let (plot_area, legend_area) = area.split_horizontally(area.dim_in_pixel().0 - 150);
-    let mut chart = ChartBuilder::on(&plot_area)
-        .caption(
-            format!("{} ({})", panel.title, panel.unit),
-            ("sans-serif", 18),
-        )
-        .margin(8)
-        .x_label_area_size(35)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
-        .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc(panel.unit)
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(|e| e.to_string())?;
+    let mut chart = linear_chart(
+        &plot_area,
+        &format!("{} ({})", panel.title, panel.unit),
+        (0.0..t_end, (lo - pad)..(hi + pad)),
+        ("t (s)", panel.unit),
+        false,
+    )?;
     for s in &panel.series {
         chart
             .draw_series(LineSeries::new(

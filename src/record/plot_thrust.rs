@@ -6,7 +6,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::figure::{render, PALETTE};
+use super::figure::{linear_chart, render, PALETTE};
 use super::plot::{legend, PlotError};
 use crate::model::sysid;
 use crate::model::thrust::ThrustCurves;
@@ -60,22 +60,13 @@ pub fn draw(
             .iter()
             .map(|(_, f, _)| f(&c, max_rpm))
             .fold(20.0, f64::max);
-        let mut chart = ChartBuilder::on(&plot_area)
-            .caption("Thrust, both rotors at the same speed", ("sans-serif", 18))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(55)
-            .build_cartesian_2d(0.0..max_rpm, 0.0..f_max.min(40.0))
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc("rotor speed (rpm)")
-            .y_desc("thrust (N)")
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(|e| e.to_string())?;
+        let mut chart = linear_chart(
+            &plot_area,
+            "Thrust, both rotors at the same speed",
+            (0.0..max_rpm, 0.0..f_max.min(40.0)),
+            ("rotor speed (rpm)", "thrust (N)"),
+            true,
+        )?;
         let mut entries = Vec::new();
         for (i, (name, f, dashed)) in curves.iter().enumerate() {
             let colour = PALETTE[i];
@@ -120,25 +111,13 @@ pub fn draw(
             .iter()
             .fold((0.0f64, steady), |(a, b), s| (a.min(s.1), b.max(s.1)));
         let pad = (hi - lo) * 0.05 + 1e-9;
-        let mut chart = ChartBuilder::on(&right)
-            .caption(
-                format!("eq 4.4 as printed: step of {step_rpm:.0} rpm"),
-                ("sans-serif", 18),
-            )
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(80)
-            .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc("t (hours)")
-            .y_desc("thrust (N)")
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(|e| e.to_string())?;
+        let mut chart = linear_chart(
+            &right,
+            &format!("eq 4.4 as printed: step of {step_rpm:.0} rpm"),
+            (0.0..t_end, (lo - pad)..(hi + pad)),
+            ("t (hours)", "thrust (N)"),
+            true,
+        )?;
         chart
             .draw_series(LineSeries::new(
                 step.iter().copied(),
