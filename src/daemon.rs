@@ -19,15 +19,15 @@ use crate::link::clock::TickClock;
 use crate::link::endpoint::Bound;
 use crate::link::modes::Identity;
 use crate::link::protocol::Protocol;
+use crate::link::signing::Auth;
 use crate::link::signing::{Signer, SigningSetup};
-use crate::link::transport::{self, LinkStats, Outgoing, Wiring};
+use crate::link::transport::{self, Body, LinkStats, Outgoing, Wiring};
 use crate::model::swarm::GROUP_VEHICLES;
 use crate::model::{Params, Vehicle};
 use crate::record::tlog::{now_us, TlogWriter};
 use crate::sim::geo::Home;
 use crate::sim::stepper::{Pacing, Stepper};
 use crate::sitl::{server, ChannelMap, Lockstep, LockstepStats, StepSize};
-use mavlink::Message;
 
 /// Why the daemon could not run.
 #[derive(Debug, thiserror::Error)]
@@ -104,6 +104,9 @@ pub struct Report {
     pub rx_frames: u64,
     /// Bad frames skipped.
     pub bad_frames: u64,
+    /// Frames with a valid CRC that the dialect could not represent (unknown enum values);
+    /// those the protocol owes an answer were answered.
+    pub unparsed_frames: u64,
     /// Inbound frames dropped (protocol busy).
     pub dropped_in: u64,
     /// Outbound frames a slow peer skipped.
@@ -366,7 +369,11 @@ pub async fn run_grouped(
             Some(inc) = in_rx.recv() => {
                 record(&mut tlog, &inc.raw);
                 if let Some(s) = &signer {
-                    if !s.admits(inc.auth, &inc.msg) {
+                    let ok = match &inc.body {
+                        Body::Msg(m) => s.admits(inc.auth, m),
+                        Body::Owed(_) => inc.auth == Auth::Signed,
+                    };
+                    if !ok {
                         stats.refuse(inc.auth);
                         continue;
                     }
@@ -375,7 +382,7 @@ pub async fn run_grouped(
                 // of the group's for broadcasts and heartbeats.
                 let first = inc.group * per;
                 let members = &mut protos[first..(first + per).min(n)];
-                let target = inc.msg.target_system_id().unwrap_or(0);
+                let target = inc.target_system();
                 if target == 0 {
                     for p in members.iter_mut() {
                         p.handle(inc.clone()).await;
@@ -461,6 +468,7 @@ pub async fn run_grouped(
         overruns: s.overruns,
         rx_frames: ld(&stats.rx_frames),
         bad_frames: ld(&stats.bad_frames),
+        unparsed_frames: ld(&stats.unparsed_frames),
         dropped_in: ld(&stats.dropped_in),
         lagged_out: ld(&stats.lagged_out),
         commands_acked: proto.commands_acked,

@@ -22,3 +22,4 @@ pub mod signing;
 #[allow(deprecated)]
 pub mod telemetry;
 pub mod transport;
+pub mod unparsed;

@@ -15,7 +15,8 @@ use super::mission::{self, MissionStore};
 use super::modes::{self, AutopilotKind, Identity};
 use super::signing::Signer;
 use super::telemetry::{self, interval_of, Context, STREAMS};
-use super::transport::{Incoming, Outgoing};
+use super::transport::{Body, Incoming, Outgoing};
+use super::unparsed::{self, Owed, OwedReply};
 use crate::model::params::{find_spec, SPECS};
 use crate::model::Params;
 use crate::sim::flight::{FlightEvent, ManualInput, Refusal};
@@ -37,6 +38,20 @@ struct Stream {
     emitted: bool,
 }
 
+/// A frame waiting to be encoded: a message of the dialect, or raw parts (for answers that the
+/// dialect cannot represent, such as a COMMAND_ACK for an unknown command number).
+// A MavMessage is moved by value everywhere in this layer; boxing it would allocate per frame.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+enum Pending {
+    Msg(MavMessage),
+    Raw {
+        msg_id: u32,
+        extra_crc: u8,
+        payload: Vec<u8>,
+    },
+}
+
 /// Protocol state.
 pub struct Protocol {
     /// Who we are.
@@ -53,7 +68,7 @@ pub struct Protocol {
     pub mission: MissionStore,
     /// Last heartbeat time per ground-station system id.
     pub gcs_seen: HashMap<u8, Instant>,
-    out: Vec<(Option<SocketAddr>, MavMessage)>,
+    out: Vec<(Option<SocketAddr>, Pending)>,
     /// The peer whose message is being handled: what is sent meanwhile is a reply to it.
     reply_to: Option<SocketAddr>,
     /// Commands answered (for reports).
@@ -182,7 +197,7 @@ impl Protocol {
     /// Queues a message for sending: to the requester while a message is being handled,
     /// otherwise to everyone.
     pub fn send(&mut self, m: MavMessage) {
-        self.out.push((self.reply_to, m));
+        self.out.push((self.reply_to, Pending::Msg(m)));
     }
 
     /// Encodes and removes the queued messages (each with the next sequence number).
@@ -191,9 +206,26 @@ impl Protocol {
         out.iter()
             .map(|(to, m)| {
                 let (sys, comp, seq) = (self.id.sysid, self.id.compid, self.seq);
-                let frame = match &self.signer {
-                    Some(s) => s.encode(sys, comp, seq, m),
-                    None => super::codec::encode(sys, comp, seq, m),
+                let frame = match (m, &self.signer) {
+                    (Pending::Msg(m), Some(s)) => s.encode(sys, comp, seq, m),
+                    (Pending::Msg(m), None) => super::codec::encode(sys, comp, seq, m),
+                    (
+                        Pending::Raw {
+                            msg_id,
+                            extra_crc,
+                            payload,
+                        },
+                        signer,
+                    ) => {
+                        let flags = u8::from(signer.is_some());
+                        let f = super::codec::encode_raw(
+                            sys, comp, seq, *msg_id, *extra_crc, payload, flags,
+                        );
+                        match signer {
+                            Some(s) => s.sign_raw(&f),
+                            None => f,
+                        }
+                    }
                 };
                 self.seq = self.seq.wrapping_add(1);
                 Outgoing { to: *to, frame }
@@ -264,7 +296,8 @@ impl Protocol {
                     );
                 }
                 let msgs = self.build(st.id);
-                self.out.extend(msgs.into_iter().map(|m| (None, m)));
+                self.out
+                    .extend(msgs.into_iter().map(|m| (None, Pending::Msg(m))));
                 let far = now + Duration::from_secs(3600);
                 let mut next = st.next.checked_add(iv).unwrap_or(far);
                 if next <= now {
@@ -430,6 +463,46 @@ impl Protocol {
         }
     }
 
+    /// Answers a valid frame the dialect cannot represent, as the protocol requires (see
+    /// [`super::unparsed`]), if it is addressed to us.
+    fn answer_unparsed(&mut self, o: Owed, header: MavHeader) {
+        let (sys, comp) = o.target;
+        if !((sys == 0 || sys == self.id.sysid) && (comp == 0 || comp == self.id.compid)) {
+            return;
+        }
+        let peer = (header.system_id as u8, header.component_id);
+        let ((msg_id, extra_crc), payload) = match o.reply {
+            OwedReply::CommandAck { command } => {
+                self.commands_acked += 1;
+                let unsupported = MavResult::MAV_RESULT_UNSUPPORTED as u8;
+                (
+                    unparsed::COMMAND_ACK,
+                    unparsed::command_ack_payload(command, unsupported, peer),
+                )
+            }
+            OwedReply::MissionAck {
+                result,
+                mission_type,
+            } => {
+                if self.mission.upload.as_ref().is_some_and(|u| u.peer == peer) {
+                    self.mission.upload = None; // an error ACK ends the transfer
+                }
+                (
+                    unparsed::MISSION_ACK,
+                    unparsed::mission_ack_payload(result, mission_type, peer),
+                )
+            }
+        };
+        self.out.push((
+            self.reply_to,
+            Pending::Raw {
+                msg_id,
+                extra_crc,
+                payload,
+            },
+        ));
+    }
+
     /// Whether a message with this target is for us.
     fn for_us(&self, msg: &MavMessage) -> bool {
         let sys_ok = msg
@@ -451,10 +524,14 @@ impl Protocol {
     }
 
     async fn handle_inner(&mut self, inc: Incoming) {
-        let Incoming { header, msg, .. } = inc;
+        let Incoming { header, body, .. } = inc;
         if header.system_id == self.id.sysid as u32 && header.component_id == self.id.compid {
             return; // our own frame echoed back
         }
+        let msg = match body {
+            Body::Msg(m) => m,
+            Body::Owed(o) => return self.answer_unparsed(o, header),
+        };
         if let MavMessage::HEARTBEAT(h) = &msg {
             if h.mavtype == MavType::MAV_TYPE_GCS {
                 self.gcs_seen.insert(header.system_id as u8, Instant::now());

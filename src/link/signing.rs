@@ -186,6 +186,16 @@ impl Signer {
         }
     }
 
+    /// Signs a MAVLink 2 frame built with the signed flag and room for the signature
+    /// ([`crate::link::codec::encode_raw`] with `incompat` 1).
+    pub fn sign_raw(&self, frame: &[u8]) -> Vec<u8> {
+        let mut raw = MAVLinkV2MessageRaw::new();
+        let n = frame.len().min(raw.as_mut_slice().len());
+        raw.as_mut_slice()[..n].copy_from_slice(&frame[..n]);
+        self.data.sign_message(&mut raw);
+        raw.raw_bytes().to_vec()
+    }
+
     /// Encodes `msg` as a signed MAVLink 2 frame from (`sysid`, `compid`) with sequence `seq`.
     pub fn encode(&self, sysid: u8, compid: u8, seq: u8, msg: &MavMessage) -> Vec<u8> {
         let header = MavHeader {

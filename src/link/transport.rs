@@ -18,8 +18,23 @@ use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream, UdpSocket};
 use tokio::sync::{broadcast, mpsc, watch};
 
-use super::codec::Decoder;
+use mavlink::Message;
+
+use super::codec::{Decoder, Frame};
 use super::signing::{Auth, Signer};
+use super::unparsed::{owed, Owed};
+
+/// What arrived: a message of the dialect, or a valid frame it cannot represent that is owed
+/// an answer.
+// A MavMessage is moved by value everywhere in this layer; boxing it would allocate per frame.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+pub enum Body {
+    /// A message.
+    Msg(MavMessage),
+    /// An unparsed frame and the answer it is owed.
+    Owed(Owed),
+}
 
 /// A decoded inbound message.
 #[derive(Debug, Clone)]
@@ -27,7 +42,7 @@ pub struct Incoming {
     /// Sender's header (system, component, sequence).
     pub header: MavHeader,
     /// The message.
-    pub msg: MavMessage,
+    pub body: Body,
     /// Where it came from.
     pub from: SocketAddr,
     /// The frame as received (for records).
@@ -36,6 +51,16 @@ pub struct Incoming {
     pub auth: Auth,
     /// The endpoint group it arrived through (0 unless the fleet is larger than 250).
     pub group: usize,
+}
+
+impl Incoming {
+    /// The system it is addressed to (0 = broadcast, and for messages without a target).
+    pub fn target_system(&self) -> u8 {
+        match &self.body {
+            Body::Msg(m) => m.target_system_id().unwrap_or(0),
+            Body::Owed(o) => o.target.0,
+        }
+    }
 }
 
 /// An outbound frame and who it is for: every peer (`to: None`: telemetry, events) or only the
@@ -53,8 +78,10 @@ pub struct Outgoing {
 pub struct LinkStats {
     /// Frames decoded.
     pub rx_frames: AtomicU64,
-    /// Frames that failed CRC or decoding.
+    /// Frames that failed their CRC.
     pub bad_frames: AtomicU64,
+    /// Frames with a valid CRC that the dialect cannot represent (unknown enum values).
+    pub unparsed_frames: AtomicU64,
     /// Bytes skipped while looking for frames.
     pub skipped_bytes: AtomicU64,
     /// Inbound frames dropped because the protocol task was busy.
@@ -115,14 +142,21 @@ pub struct Wiring {
 }
 
 fn drain(dec: &mut Decoder, from: SocketAddr, w: &Wiring) {
-    while let Some((header, msg, raw)) = dec.next_frame() {
+    while let Some((frame, raw)) = dec.next_any() {
         w.stats.rx_frames.fetch_add(1, Ordering::Relaxed);
+        let (header, body) = match frame {
+            Frame::Message(h, m) => (h, Body::Msg(m)),
+            Frame::Unparsed(u) => match owed(&u) {
+                Some(o) => (u.header, Body::Owed(o)),
+                None => continue, // counted in the decoder's unparsed_frames
+            },
+        };
         let auth = w.signer.as_ref().map_or(Auth::Unsigned, |s| s.check(&raw));
         let raw = Arc::new(raw);
         if w.inbound
             .try_send(Incoming {
                 header,
-                msg,
+                body,
                 from,
                 raw,
                 auth,
@@ -133,6 +167,9 @@ fn drain(dec: &mut Decoder, from: SocketAddr, w: &Wiring) {
             w.stats.dropped_in.fetch_add(1, Ordering::Relaxed);
         }
     }
+    w.stats
+        .unparsed_frames
+        .fetch_add(std::mem::take(&mut dec.unparsed_frames), Ordering::Relaxed);
     w.stats
         .bad_frames
         .fetch_add(std::mem::take(&mut dec.bad_frames), Ordering::Relaxed);
