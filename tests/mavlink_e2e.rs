@@ -434,7 +434,8 @@ fn mission_upload_download_and_auto_flight() {
         None
     })
     .expect("mission flown and landed");
-    assert_eq!(reached, vec![1, 2, 3]);
+    // The final LAND (item 4) is reached on touchdown, as the vehicle disarms.
+    assert_eq!(reached, vec![1, 2, 3, 4]);
     assert!(current.contains(&2) && current.contains(&4), "{current:?}");
     // Clear.
     c.send(&MavMessage::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA {

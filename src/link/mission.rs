@@ -161,6 +161,9 @@ fn position(it: &MISSION_ITEM_INT_DATA, home: &Home) -> Result<[f64; 3], ItemErr
     }
 }
 
+/// The highest speed a DO_CHANGE_SPEED may set, m/s.
+pub const MAX_SPEED_M_S: f64 = 20.0;
+
 /// Converts stored items into mission entries (skipping home for the ArduPilot personality).
 pub fn to_entries(
     items: &[MISSION_ITEM_INT_DATA],
@@ -203,6 +206,16 @@ pub fn to_entries(
                 }
             }
             MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH => NavItem::ReturnToLaunch,
+            // param1 speed type (airspeed or ground speed: the same here, in still air),
+            // param2 the speed, m/s (−1 or less: no change).
+            MavCmd::MAV_CMD_DO_CHANGE_SPEED => NavItem::ChangeSpeed {
+                speed_m_s: (finite(it.param2) > 0.0).then(|| finite(it.param2).min(MAX_SPEED_M_S)),
+            },
+            // param1 the item to jump to, param2 the repeat count (−1: for ever).
+            MavCmd::MAV_CMD_DO_JUMP => NavItem::Jump {
+                seq: finite(it.param1).clamp(0.0, u16::MAX as f64) as u16,
+                repeat: finite(it.param2).clamp(-1.0, 10_000.0) as i32,
+            },
             c => NavItem::Skip { command: c as u16 },
         };
         out.push(MissionEntry { seq: it.seq, item });

@@ -5,11 +5,13 @@
 //! REQUEST_DATA_STREAM, `*_INT` frames), so this layer handles them on purpose: deprecation
 //! warnings are allowed here.
 
+pub mod ap_params;
 pub mod clock;
 pub mod codec;
 #[allow(deprecated)]
 pub mod commands;
 pub mod endpoint;
+pub mod failsafe;
 #[allow(deprecated)]
 pub mod mission;
 pub mod missionfile;

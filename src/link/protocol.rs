@@ -2,7 +2,6 @@
 //! mission store), answers every message addressed to us, and schedules telemetry. Only this
 //! layer converts between domain types and `MavMessage`.
 
-use std::collections::HashMap;
 use std::sync::mpsc::Sender;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -11,6 +10,8 @@ use mavlink::dialects::ardupilotmega::*;
 use mavlink::{MavHeader, Message};
 use tokio::sync::{oneshot, watch};
 
+use super::ap_params::{self, ApValues, AP_SPECS};
+use super::failsafe::{Action, GcsFailsafe};
 use super::mission::{self, MissionStore};
 use super::modes::{self, AutopilotKind, Identity};
 use super::signing::Signer;
@@ -66,8 +67,6 @@ pub struct Protocol {
     streams: Vec<Stream>,
     /// The mission.
     pub mission: MissionStore,
-    /// Last heartbeat time per ground-station system id.
-    pub gcs_seen: HashMap<u8, Instant>,
     out: Vec<(Option<SocketAddr>, Pending)>,
     /// The peer whose message is being handled: what is sent meanwhile is a reply to it.
     reply_to: Option<SocketAddr>,
@@ -78,21 +77,33 @@ pub struct Protocol {
     pub lateness_us: Vec<u32>,
     started: Instant,
     fault_reported: bool,
-    failsafe: Option<Duration>,
-    failsafe_stage: Failsafe,
+    /// The ground-station link-loss failsafe.
+    pub failsafe: GcsFailsafe,
+    /// The settings behind ArduPilot's parameter names.
+    ap: ApValues,
     signer: Option<Arc<Signer>>,
     text_id: u16,
 }
 
-/// Link-loss failsafe progress.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Failsafe {
-    /// Link fine (or never seen).
-    Idle,
-    /// Link lost: holding since the instant.
-    Holding(Instant),
-    /// Link lost: landing.
-    Landing,
+/// Parameters listed: the vehicle's own, then ArduPilot's names.
+fn param_count() -> usize {
+    SPECS.len() + AP_SPECS.len()
+}
+
+/// Whether a message commands the vehicle (its sender takes control, for the failsafe).
+fn commands(msg: &MavMessage) -> bool {
+    matches!(
+        msg,
+        MavMessage::COMMAND_LONG(_)
+            | MavMessage::COMMAND_INT(_)
+            | MavMessage::SET_MODE(_)
+            | MavMessage::SET_POSITION_TARGET_LOCAL_NED(_)
+            | MavMessage::SET_POSITION_TARGET_GLOBAL_INT(_)
+            | MavMessage::MANUAL_CONTROL(_)
+            | MavMessage::RC_CHANNELS_OVERRIDE(_)
+            | MavMessage::SET_ACTUATOR_CONTROL_TARGET(_)
+            | MavMessage::MISSION_SET_CURRENT(_)
+    )
 }
 
 /// Streams that carry no vehicle state and keep going after a numerical fault.
@@ -170,15 +181,14 @@ impl Protocol {
             status,
             streams,
             mission,
-            gcs_seen: HashMap::new(),
             out: Vec::new(),
             reply_to: None,
             commands_acked: 0,
             lateness_us: Vec::new(),
             started: now,
             fault_reported: false,
-            failsafe: None,
-            failsafe_stage: Failsafe::Idle,
+            failsafe: GcsFailsafe::new(None),
+            ap: ApValues::new(id.sysid, 0.0),
             signer: None,
             text_id: 0,
         }
@@ -311,67 +321,51 @@ impl Protocol {
         self.run_failsafe(now);
     }
 
-    /// Sets the ground-station link-loss failsafe: once a GCS heartbeat has been seen, if every
-    /// GCS is silent for `secs` while armed in GUIDED or STABILIZE (the modes that need one), the
-    /// vehicle holds with state feedback (LOITER), and lands if the link is still lost `secs`
-    /// later. Both steps are announced by STATUSTEXT; a heartbeat again says the link is back and
-    /// the ground station has control (modes can be set again). 0 turns it off.
+    /// Sets the ground-station link-loss failsafe's timeout (`FS_GCS_TIMEOUT`), s; 0 turns it
+    /// off (`FS_GCS_ENABLE` 0). The rule is in [`super::failsafe`].
     pub fn set_failsafe(&mut self, secs: f64) {
-        self.failsafe = (secs > 0.0 && secs.is_finite()).then(|| Duration::from_secs_f64(secs));
+        self.failsafe.timeout =
+            (secs > 0.0 && secs.is_finite()).then(|| Duration::from_secs_f64(secs));
+        let keep = self.ap;
+        self.ap = ApValues {
+            limits: keep.limits,
+            rtl_alt_m: keep.rtl_alt_m,
+            ..ApValues::new(self.id.sysid, secs)
+        };
     }
 
     fn run_failsafe(&mut self, now: Instant) {
-        let Some(timeout) = self.failsafe else { return };
-        let Some(last) = self.gcs_seen.values().max().copied() else {
-            return;
-        };
-        let lost = now.duration_since(last) > timeout;
         let st = self.status();
         let mode_to = |m: crate::sim::Mode| {
             let (tx, _rx) = oneshot::channel();
             Request::SetMode(m, tx)
         };
-        match self.failsafe_stage {
-            Failsafe::Idle
-                if lost
-                    && st.armed
-                    && matches!(
-                        st.mode,
-                        crate::sim::Mode::Guided | crate::sim::Mode::Stabilize
-                    ) =>
-            {
-                self.failsafe_stage = Failsafe::Holding(now);
-                tracing::warn!(
-                    "system {}: ground-station link lost, holding (LOITER)",
-                    self.id.sysid
-                );
+        let sysid = self.id.sysid;
+        match self.failsafe.check(now, st.armed, st.mode) {
+            Some(Action::Hold) => {
+                tracing::warn!("system {sysid}: ground-station link lost, holding (LOITER)");
                 self.statustext(
                     MavSeverity::MAV_SEVERITY_CRITICAL,
                     "Failsafe: GCS link lost, LOITER",
                 );
                 self.tell(mode_to(crate::sim::Mode::Loiter));
             }
-            Failsafe::Holding(t0) if lost && now.duration_since(t0) > timeout => {
-                self.failsafe_stage = Failsafe::Landing;
-                tracing::warn!(
-                    "system {}: ground-station link still lost, landing",
-                    self.id.sysid
-                );
+            Some(Action::Land) => {
+                tracing::warn!("system {sysid}: ground-station link still lost, landing");
                 self.statustext(
                     MavSeverity::MAV_SEVERITY_CRITICAL,
                     "Failsafe: GCS link lost, LAND",
                 );
                 self.tell(mode_to(crate::sim::Mode::Land));
             }
-            Failsafe::Holding(_) | Failsafe::Landing if !lost => {
-                self.failsafe_stage = Failsafe::Idle;
-                tracing::info!("system {}: ground-station link regained", self.id.sysid);
+            Some(Action::Regained) => {
+                tracing::info!("system {sysid}: ground-station link regained");
                 self.statustext(
                     MavSeverity::MAV_SEVERITY_INFO,
                     "GCS link regained: ground station in control",
                 );
             }
-            _ => {}
+            None => {}
         }
     }
 
@@ -528,20 +522,26 @@ impl Protocol {
         if header.system_id == self.id.sysid as u32 && header.component_id == self.id.compid {
             return; // our own frame echoed back
         }
+        let peer = (header.system_id as u8, header.component_id);
         let msg = match body {
             Body::Msg(m) => m,
-            Body::Owed(o) => return self.answer_unparsed(o, header),
-        };
-        if let MavMessage::HEARTBEAT(h) = &msg {
-            if h.mavtype == MavType::MAV_TYPE_GCS {
-                self.gcs_seen.insert(header.system_id as u8, Instant::now());
+            Body::Owed(o) => {
+                self.failsafe.on_frame(peer, false, false, Instant::now());
+                return self.answer_unparsed(o, header);
             }
+        };
+        let gcs_heartbeat =
+            matches!(&msg, MavMessage::HEARTBEAT(h) if h.mavtype == MavType::MAV_TYPE_GCS);
+        let for_us = self.for_us(&msg);
+        self.failsafe.on_frame(
+            peer,
+            gcs_heartbeat,
+            for_us && commands(&msg),
+            Instant::now(),
+        );
+        if matches!(msg, MavMessage::HEARTBEAT(_)) || !for_us {
             return;
         }
-        if !self.for_us(&msg) {
-            return;
-        }
-        let peer = (header.system_id as u8, header.component_id);
         match msg {
             MavMessage::COMMAND_LONG(c) => self.command_long(c, peer).await,
             MavMessage::COMMAND_INT(c) => self.command_int(c, peer).await,
@@ -554,7 +554,7 @@ impl Protocol {
                 }
             }
             MavMessage::PARAM_REQUEST_LIST(_) => {
-                for i in 0..SPECS.len() {
+                for i in 0..param_count() {
                     self.param_value(i);
                 }
             }
@@ -636,21 +636,27 @@ impl Protocol {
         ));
     }
 
-    /// PARAM_VALUE for index `i`.
+    /// PARAM_VALUE for index `i`: the vehicle's own parameters first, then ArduPilot's names.
     pub fn param_value(&mut self, i: usize) {
-        let spec = &SPECS[i];
+        let (name, value) = match SPECS.get(i) {
+            Some(spec) => (spec.mav, (spec.get)(&self.params)),
+            None => match AP_SPECS.get(i - SPECS.len()) {
+                Some(a) => (a.name, (a.get)(&self.ap)),
+                None => return,
+            },
+        };
         self.send(MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
-            param_value: (spec.get)(&self.params) as f32,
-            param_count: SPECS.len() as u16,
+            param_value: value as f32,
+            param_count: param_count() as u16,
             param_index: i as u16,
-            param_id: spec.mav.into(),
+            param_id: name.into(),
             param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
         }));
     }
 
     fn param_read(&mut self, r: &PARAM_REQUEST_READ_DATA) {
         let i = if r.param_index >= 0 {
-            Some(r.param_index as usize).filter(|i| *i < SPECS.len())
+            Some(r.param_index as usize).filter(|i| *i < param_count())
         } else {
             let name = r
                 .param_id
@@ -658,7 +664,10 @@ impl Protocol {
                 .unwrap_or("")
                 .trim_end_matches('\0')
                 .to_string();
-            SPECS.iter().position(|s| s.mav == name)
+            SPECS
+                .iter()
+                .position(|s| s.mav == name)
+                .or_else(|| ap_params::find(&name).map(|k| SPECS.len() + k))
         };
         if let Some(i) = i {
             self.param_value(i);
@@ -672,6 +681,9 @@ impl Protocol {
             .unwrap_or("")
             .trim_end_matches('\0')
             .to_string();
+        if let Some(k) = ap_params::find(&name) {
+            return self.ap_param_set(k, p.param_value as f64);
+        }
         let Some(spec) = find_spec(&name) else { return };
         let i = SPECS.iter().position(|s| s.mav == spec.mav).unwrap_or(0);
         let v = p.param_value as f64;
@@ -711,6 +723,26 @@ impl Protocol {
             let to = self.reply_to.take();
             self.statustext(MavSeverity::MAV_SEVERITY_WARNING, &text);
             self.reply_to = to;
+        }
+    }
+
+    /// PARAM_SET of ArduPilot-named parameter `k`: applied (failsafe, guidance) or refused
+    /// with a STATUSTEXT; the value in force is echoed either way.
+    fn ap_param_set(&mut self, k: usize, x: f64) {
+        let spec = &AP_SPECS[k];
+        let refusal = ap_params::check(spec, x).err();
+        if refusal.is_none() {
+            (spec.set)(&mut self.ap, x);
+            let fs = self.ap.failsafe_s();
+            self.failsafe.timeout = (fs > 0.0).then(|| Duration::from_secs_f64(fs));
+            self.tell(Request::Guidance(self.ap.limits, self.ap.rtl_alt_m));
+        }
+        self.param_value(SPECS.len() + k);
+        if let Some(why) = refusal {
+            self.statustext(
+                MavSeverity::MAV_SEVERITY_WARNING,
+                &format!("{} refused: {why}", spec.name),
+            );
         }
     }
 

@@ -40,12 +40,28 @@ pub enum NavItem {
     },
     /// Return above home and land.
     ReturnToLaunch,
+    /// Change the horizontal reference speed (MAV_CMD_DO_CHANGE_SPEED), m/s (`None`: no
+    /// change).
+    ChangeSpeed {
+        /// New speed, m/s.
+        speed_m_s: Option<f64>,
+    },
+    /// Jump to item `seq` (MAV_CMD_DO_JUMP) `repeat` more times (negative: for ever).
+    Jump {
+        /// Target sequence number.
+        seq: u16,
+        /// Times to jump.
+        repeat: i32,
+    },
     /// An item the vehicle does not fly (skipped, reported).
     Skip {
         /// MAVLink command number.
         command: u16,
     },
 }
+
+/// The default lowest altitude of a return to launch, m.
+pub const RTL_ALT_M: f64 = 5.0;
 
 /// One mission entry: its MAVLink sequence number and what to do.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -135,6 +151,8 @@ pub struct Flight {
     pub reference: Setpoint,
     /// Reference speed limits.
     pub limits: Limits,
+    /// Lowest altitude of the return to launch, m.
+    pub rtl_alt_m: f64,
     /// Mission.
     pub mission: Vec<MissionEntry>,
     /// Index into `mission` of the current item.
@@ -145,6 +163,8 @@ pub struct Flight {
     pub events: Vec<FlightEvent>,
     landing: bool,
     landed_for: f64,
+    /// Jumps still to make, per mission entry (DO_JUMP items only).
+    jumps_left: Vec<i32>,
     arrived_at: Option<f64>,
     item_started: bool,
     time: f64,
@@ -161,12 +181,14 @@ impl Flight {
             goal: Setpoint::hold(Vector3::zeros(), 0.0),
             reference: Setpoint::hold(Vector3::zeros(), 0.0),
             limits: Limits::default(),
+            rtl_alt_m: RTL_ALT_M,
             mission: Vec::new(),
             current: 0,
             mission_state: MissionState::NoMission,
             events: Vec::new(),
             landing: false,
             landed_for: 0.0,
+            jumps_left: Vec::new(),
             arrived_at: None,
             item_started: false,
             time: 0.0,
@@ -233,7 +255,7 @@ impl Flight {
         match mode {
             Mode::Land => self.start_landing(v, None),
             Mode::Rtl => {
-                let alt = v.state.p_n.z.min(-5.0);
+                let alt = v.state.p_n.z.min(-self.rtl_alt_m);
                 self.goal = Setpoint::hold(Vector3::new(0.0, 0.0, alt), self.goal.yaw);
             }
             Mode::Auto => {
@@ -288,6 +310,7 @@ impl Flight {
     /// Replaces the mission (entries for seq 1..).
     pub fn set_mission(&mut self, mission: Vec<MissionEntry>) {
         self.mission = mission;
+        self.reset_jumps();
         self.current = 0;
         self.item_started = false;
         self.mission_state = if self.mission.is_empty() {
@@ -330,6 +353,7 @@ impl Flight {
             self.set_current(s)?;
         } else if self.mission_state == MissionState::Complete {
             self.current = 0;
+            self.reset_jumps();
         }
         self.set_mode(Mode::Auto, v)?;
         self.item_started = false;
@@ -380,11 +404,31 @@ impl Flight {
                 self.start_landing(v, Some([0.0, 0.0]));
             }
         }
-        advance(&mut self.reference, &self.goal, &self.limits, dt);
+        let limits = if self.landing {
+            Limits {
+                down: self.limits.land,
+                ..self.limits
+            }
+        } else {
+            self.limits
+        };
+        advance(&mut self.reference, &self.goal, &limits, dt);
         if self.landing {
             self.check_touchdown(v, dt);
         }
         self.controller.control(&v.state, &self.reference)
+    }
+
+    /// Every DO_JUMP item's repeat count, afresh.
+    fn reset_jumps(&mut self) {
+        self.jumps_left = self
+            .mission
+            .iter()
+            .map(|e| match e.item {
+                NavItem::Jump { repeat, .. } => repeat,
+                _ => 0,
+            })
+            .collect();
     }
 
     fn check_touchdown(&mut self, v: &Vehicle, dt: f64) {
@@ -395,7 +439,10 @@ impl Flight {
         }
         if self.landed_for >= 1.0 {
             self.events.push(FlightEvent::Landed);
-            if self.mode == Mode::Auto {
+            if self.mode == Mode::Auto && self.mission_state == MissionState::Active {
+                // The final LAND or RTL item is reached on touchdown.
+                self.events
+                    .push(FlightEvent::ItemReached(self.current_seq()));
                 self.mission_state = MissionState::Complete;
                 self.events.push(FlightEvent::MissionComplete);
             }
@@ -435,10 +482,31 @@ impl Flight {
                 self.events.push(FlightEvent::Skipped(entry.seq, command));
                 true
             }
+            NavItem::ChangeSpeed { speed_m_s } => {
+                if let Some(v) = speed_m_s {
+                    self.limits.horizontal = v;
+                }
+                true
+            }
+            NavItem::Jump { .. } => true,
         };
         if reached {
             if !matches!(entry.item, NavItem::Skip { .. }) {
                 self.events.push(FlightEvent::ItemReached(entry.seq));
+            }
+            if let NavItem::Jump { seq, .. } = entry.item {
+                let left = self.jumps_left.get(self.current).copied().unwrap_or(0);
+                let target = self.mission.iter().position(|e| e.seq == seq);
+                if let (true, Some(t)) = (left != 0, target) {
+                    if left > 0 {
+                        self.jumps_left[self.current] = left - 1;
+                    }
+                    self.current = t;
+                    self.item_started = false;
+                    self.events
+                        .push(FlightEvent::CurrentItem(self.current_seq()));
+                    return;
+                }
             }
             if self.current + 1 < self.mission.len() {
                 self.current += 1;
@@ -464,9 +532,12 @@ impl Flight {
             }
             NavItem::Land { pos_n } => self.start_landing(v, pos_n),
             NavItem::ReturnToLaunch => {
-                self.goal = Setpoint::hold(Vector3::new(0.0, 0.0, v.state.p_n.z.min(-5.0)), yaw)
+                self.goal = Setpoint::hold(
+                    Vector3::new(0.0, 0.0, v.state.p_n.z.min(-self.rtl_alt_m)),
+                    yaw,
+                )
             }
-            NavItem::Skip { .. } => {}
+            NavItem::Skip { .. } | NavItem::ChangeSpeed { .. } | NavItem::Jump { .. } => {}
         }
     }
 

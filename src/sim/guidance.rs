@@ -15,15 +15,18 @@ pub struct Limits {
     pub up: f64,
     /// Descent speed.
     pub down: f64,
+    /// Descent speed when landing.
+    pub land: f64,
 }
 
 impl Default for Limits {
-    /// 3 m/s horizontal, 1.5 m/s up, 1 m/s down.
+    /// 3 m/s horizontal, 1.5 m/s up, 1 m/s down and when landing.
     fn default() -> Self {
         Limits {
             horizontal: 3.0,
             up: 1.5,
             down: 1.0,
+            land: 1.0,
         }
     }
 }

@@ -57,6 +57,8 @@ pub enum Request {
     Manual(ManualInput),
     /// New parameters (validated); the controller is redesigned from them.
     Params(Box<Params>),
+    /// New guidance settings: reference speed limits and the return-to-launch altitude, m.
+    Guidance(super::guidance::Limits, f64),
 }
 
 /// What the physics thread publishes.
@@ -149,6 +151,10 @@ impl Craft {
             }
             Request::Mission(m) => f.set_mission(m),
             Request::Manual(m) => f.set_manual(&m),
+            Request::Guidance(limits, rtl_alt_m) => {
+                f.limits = limits;
+                f.rtl_alt_m = rtl_alt_m;
+            }
             Request::Params(p) => {
                 f.controller = controller_for(&p);
                 self.vehicle.set_params(*p);

@@ -87,6 +87,6 @@ fn refuse(r: Request, ls: &mut Lockstep) {
         | Request::MissionStart(_, reply)
         | Request::SetCurrent(_, reply) => drop(reply.send(no)),
         Request::Params(p) => ls.vehicle.set_params(*p),
-        Request::Mission(_) | Request::Manual(_) => {}
+        Request::Mission(_) | Request::Manual(_) | Request::Guidance(..) => {}
     }
 }
