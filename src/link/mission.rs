@@ -65,7 +65,10 @@ pub fn ack(peer: (u8, u8), result: MavMissionResult, mission_type: MavMissionTyp
     })
 }
 
-/// The home item (seq 0) as ArduPilot reports it.
+/// The home item (seq 0), at home, as ArduPilot's slot 0 — but in the frame
+/// GLOBAL_RELATIVE_ALT_INT at 0 m (the same point) rather than GLOBAL at its AMSL altitude:
+/// MAVSDK's mission plugin refuses a whole download ("Waypoint frame 0 not supported") when any
+/// waypoint is not relative-altitude.
 pub fn home_item(home: &Home, peer: (u8, u8)) -> MISSION_ITEM_INT_DATA {
     MISSION_ITEM_INT_DATA {
         param1: 0.0,
@@ -74,12 +77,12 @@ pub fn home_item(home: &Home, peer: (u8, u8)) -> MISSION_ITEM_INT_DATA {
         param4: 0.0,
         x: (home.lat_deg * 1e7).round() as i32,
         y: (home.lon_deg * 1e7).round() as i32,
-        z: home.alt_m as f32,
+        z: 0.0,
         seq: 0,
         command: MavCmd::MAV_CMD_NAV_WAYPOINT,
         target_system: peer.0,
         target_component: peer.1,
-        frame: MavFrame::MAV_FRAME_GLOBAL,
+        frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
         current: 0,
         autocontinue: 1,
         mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
