@@ -9,10 +9,14 @@ cargo test --doc
 
 if [ -d tests/python ] && ls tests/python/test_*.py >/dev/null 2>&1; then
     if [ ! -x .venv/bin/python ]; then
-        echo "test.sh: creating .venv for the Python tests (first run only, about a minute)"
+        echo "test.sh: creating .venv for the Python tests (first run only)"
         python3 -m venv .venv
-        echo "test.sh: installing $(grep -v '^#' tests/python/requirements.txt | tr '\n' ' ')into .venv"
+    fi
+    # (Re)install when the requirements changed since the last install.
+    if ! cmp -s tests/python/requirements.txt .venv/.requirements.txt; then
+        echo "test.sh: installing $(grep -v '^#' tests/python/requirements.txt | tr '\n' ' ')into .venv (about a minute)"
         .venv/bin/pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
+        cp tests/python/requirements.txt .venv/.requirements.txt
     fi
     echo "test.sh: Python tests (pytest tests/python) against target/debug/coaxsim"
     # The binary `cargo test --all-targets` just built for the integration tests (dev profile,

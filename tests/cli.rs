@@ -415,6 +415,9 @@ fn user_errors_are_one_line_without_a_backtrace() {
     assert!(e.contains("--sysid"), "{e}");
     let e = one_line_error(&["run", "--endpoint", "tcp:nowhere"]);
     assert!(e.contains("tcp:nowhere"), "{e}");
+    // A flag that only SITL pairing reads is refused without it, not ignored.
+    let e = one_line_error(&["run", "--dt", "0.002"]);
+    assert!(e.contains("--dt") && e.contains("--sitl"), "{e}");
     let dir = std::env::temp_dir().join(format!("coaxsim-cli-neg-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let neg = dir.join("neg.toml");

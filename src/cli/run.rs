@@ -107,6 +107,18 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         Some("ardupilot") => true,
         Some(other) => bail!("--sitl `{other}`: expected ardupilot"),
     };
+    if !sitl_mode {
+        let given = [
+            ("--sitl-port", args.sitl_port.is_some()),
+            ("--dt", args.dt.is_some()),
+            ("--sitl-channels", args.sitl_channels != [1, 2, 5, 6]),
+            ("--sitl-reverse-roll", args.sitl_reverse_roll),
+            ("--sitl-reverse-pitch", args.sitl_reverse_pitch),
+        ];
+        if let Some((flag, _)) = given.iter().find(|(_, g)| *g) {
+            bail!("{flag} is for SITL pairing: add --sitl ardupilot");
+        }
+    }
     let base_sysid = if sitl_mode { 101 } else { 1 };
     let sysid = match args.sysid {
         Some(s) if s == 0 || s == 255 => bail!("--sysid must be 1..254"),
