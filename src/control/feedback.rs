@@ -63,6 +63,10 @@ pub struct Setpoint {
     pub pos_n: Vector3<f64>,
     /// Velocity feed-forward, NED, m/s.
     pub vel_n: Vector3<f64>,
+    /// Acceleration feed-forward, NED, m/s² (sets the thrust and the reference tilt).
+    pub acc_n: Vector3<f64>,
+    /// Jerk feed-forward, NED, m/s³ (sets the reference tilt rate).
+    pub jerk_n: Vector3<f64>,
     /// Heading, rad (0 = North, positive clockwise seen from above).
     pub yaw: f64,
 }
@@ -73,6 +77,8 @@ impl Setpoint {
         Setpoint {
             pos_n,
             vel_n: Vector3::zeros(),
+            acc_n: Vector3::zeros(),
+            jerk_n: Vector3::zeros(),
             yaw,
         }
     }
@@ -89,6 +95,8 @@ pub struct Controller6 {
     pub yaw_kd: f64,
     /// Yaw torque limit, N·m.
     pub yaw_torque_max: f64,
+    /// Gravity, m/s².
+    pub gravity: f64,
 }
 
 /// Wraps an angle to (−π, π].
@@ -106,10 +114,16 @@ impl Controller6 {
             yaw_kp: c.yaw_kp,
             yaw_kd: c.yaw_kd,
             yaw_torque_max: c.yaw_torque_max,
+            gravity: p.vehicle.gravity,
         }
     }
 
-    /// The actuator command for state `s` and setpoint `sp`.
+    /// The actuator command for state `s` and setpoint `sp`: `u = u_ff − K (x − x_ref)` per
+    /// heading plane. With no acceleration or jerk in `sp` (the thesis's step responses),
+    /// `u_ff` is hover thrust and `x_ref` has no tilt: the thesis's state feedback exactly.
+    /// Otherwise the reference acceleration `a` (NED) sets the thrust `m·|a − g|` and the
+    /// reference tilt of each plane (`atan(a_plane / (g − a_down))`, the planar model being
+    /// differentially flat in position), and the jerk its rate.
     pub fn control(&self, s: &RigidState, sp: &Setpoint) -> Command {
         let (roll, pitch, yaw) = s.euler();
         let (sy, cy) = yaw.sin_cos();
@@ -118,14 +132,30 @@ impl Controller6 {
         let fwd = |v: &Vector3<f64>| cy * v.x + sy * v.y;
         let right = |v: &Vector3<f64>| -sy * v.x + cy * v.y;
         let ey = [-dp.z, -dv.z];
-        let e_f = [fwd(&dp), fwd(&dv), -pitch, -s.w_b.y];
-        let e_r = [right(&dp), right(&dv), roll, s.w_b.x];
+        let (hover, tilt_f, rate_f, tilt_r, rate_r) =
+            if sp.acc_n == Vector3::zeros() && sp.jerk_n == Vector3::zeros() {
+                (self.planar.hover, 0.0, 0.0, 0.0, 0.0)
+            } else {
+                let g = self.gravity;
+                let lift = (g - sp.acc_n.z).max(0.1 * g);
+                let (af, ar) = (fwd(&sp.acc_n), right(&sp.acc_n));
+                let scale = (af * af + ar * ar + lift * lift).sqrt() / g;
+                (
+                    self.planar.hover * scale,
+                    (af / lift).atan(),
+                    fwd(&sp.jerk_n) / lift,
+                    (ar / lift).atan(),
+                    right(&sp.jerk_n) / lift,
+                )
+            };
+        let e_f = [fwd(&dp), fwd(&dv), -pitch - tilt_f, -s.w_b.y - rate_f];
+        let e_r = [right(&dp), right(&dv), roll - tilt_r, s.w_b.x - rate_r];
         let k = &self.planar.k;
         let row_y = |r: usize| k[(r, 2)] * ey[0] + k[(r, 3)] * ey[1];
         let row_xt = |r: usize, e: &[f64; 4]| {
             k[(r, 0)] * e[0] + k[(r, 1)] * e[1] + k[(r, 4)] * e[2] + k[(r, 5)] * e[3]
         };
-        let thrust = self.planar.hover - row_y(0) - row_xt(0, &e_f) - row_xt(0, &e_r);
+        let thrust = hover - row_y(0) - row_xt(0, &e_f) - row_xt(0, &e_r);
         let psi_f = -row_y(1) - row_xt(1, &e_f);
         // The ψ row's y entries (zero in the block design, ~3e-7 in MATLAB's K) have no natural
         // 3-D direction; they act in the heading plane only, like the planar controller.

@@ -12,13 +12,16 @@
 //! | `WPNAV_SPEED` | cm/s | 20–2000 | horizontal reference speed (default 300) |
 //! | `WPNAV_SPEED_UP` | cm/s | 10–1000 | climb speed (default 150) |
 //! | `WPNAV_SPEED_DN` | cm/s | 10–500 | descent speed (default 100) |
-//! | `LAND_SPEED` | cm/s | 30–200 | final descent when landing (default 100) |
+//! | `LAND_SPEED` | cm/s | 30–200 | final descent when landing, below 3 m (default 50) |
+//! | `WPNAV_ACCEL` | cm/s² | 50–500 | horizontal acceleration of the reference (default 250) |
+//! | `WPNAV_ACCEL_Z` | cm/s² | 50–500 | vertical acceleration of the reference (default 150) |
+//! | `PSC_JERK_XY` | m/s³ | 1–20 | jerk of the reference (default 5) |
 //! | `RTL_ALT` | cm | 200–300000 | lowest altitude of the return to launch (default 500) |
 //!
 //! `BATT_CAPACITY` (mAh) is already one of ours under the same name. There is no `ANGLE_MAX`:
 //! the state feedback has no tilt limit; the gimbal's is `LIM_GIMBAL_DEG`.
 
-use crate::sim::guidance::Limits;
+use crate::sim::trajectory::Limits;
 
 /// The settings these names stand for.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -141,6 +144,30 @@ pub static AP_SPECS: &[ApSpec] = &[
         read_only: false,
         get: |v| v.limits.land * 100.0,
         set: |v, x| v.limits.land = x / 100.0,
+    },
+    ApSpec {
+        name: "WPNAV_ACCEL",
+        min: 50.0,
+        max: 500.0,
+        read_only: false,
+        get: |v| v.limits.accel_h * 100.0,
+        set: |v, x| v.limits.accel_h = x / 100.0,
+    },
+    ApSpec {
+        name: "WPNAV_ACCEL_Z",
+        min: 50.0,
+        max: 500.0,
+        read_only: false,
+        get: |v| v.limits.accel_v * 100.0,
+        set: |v, x| v.limits.accel_v = x / 100.0,
+    },
+    ApSpec {
+        name: "PSC_JERK_XY",
+        min: 1.0,
+        max: 20.0,
+        read_only: false,
+        get: |v| v.limits.jerk,
+        set: |v, x| v.limits.jerk = x,
     },
     ApSpec {
         name: "RTL_ALT",

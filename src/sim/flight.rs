@@ -4,8 +4,8 @@
 
 use nalgebra::Vector3;
 
-use super::guidance::{advance, Limits};
 use super::mode::Mode;
+use super::trajectory::{Limits, Trajectory, LAND_ALT_LOW_M};
 use crate::control::{Controller6, Setpoint};
 use crate::model::{Command, Vehicle};
 
@@ -147,8 +147,10 @@ pub struct Flight {
     pub manual: [f64; 4],
     /// Where the vehicle is going.
     pub goal: Setpoint,
-    /// The moving reference the controller tracks.
+    /// The moving reference the controller tracks (from `trajectory`).
     pub reference: Setpoint,
+    /// The jerk-limited trajectory toward `goal`.
+    pub trajectory: Trajectory,
     /// Reference speed limits.
     pub limits: Limits,
     /// Lowest altitude of the return to launch, m.
@@ -180,6 +182,7 @@ impl Flight {
             manual: [0.0; 4],
             goal: Setpoint::hold(Vector3::zeros(), 0.0),
             reference: Setpoint::hold(Vector3::zeros(), 0.0),
+            trajectory: Trajectory::default(),
             limits: Limits::default(),
             rtl_alt_m: RTL_ALT_M,
             mission: Vec::new(),
@@ -238,6 +241,7 @@ impl Flight {
     fn hold_here(&mut self, v: &Vehicle) {
         let (_, _, yaw) = v.state.euler();
         self.reference = Setpoint::hold(v.state.p_n, yaw);
+        self.trajectory = Trajectory::at_rest(v.state.p_n);
         self.goal = self.reference;
     }
 
@@ -404,7 +408,7 @@ impl Flight {
                 self.start_landing(v, Some([0.0, 0.0]));
             }
         }
-        let limits = if self.landing {
+        let limits = if self.landing && -v.state.p_n.z < LAND_ALT_LOW_M {
             Limits {
                 down: self.limits.land,
                 ..self.limits
@@ -412,7 +416,15 @@ impl Flight {
         } else {
             self.limits
         };
-        advance(&mut self.reference, &self.goal, &limits, dt);
+        self.trajectory.step(&self.goal.pos_n, &limits, dt);
+        let t = &self.trajectory;
+        self.reference = Setpoint {
+            pos_n: t.pos,
+            vel_n: t.vel,
+            acc_n: t.acc,
+            jerk_n: t.jerk,
+            yaw: self.goal.yaw,
+        };
         if self.landing {
             self.check_touchdown(v, dt);
         }

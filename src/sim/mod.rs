@@ -3,10 +3,10 @@
 
 pub mod flight;
 pub mod geo;
-pub mod guidance;
 pub mod mode;
 pub mod plant;
 pub mod stepper;
+pub mod trajectory;
 
 pub use flight::{Flight, FlightEvent, ManualInput, MissionEntry, MissionState, NavItem, Refusal};
 pub use mode::Mode;

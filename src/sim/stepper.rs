@@ -58,7 +58,7 @@ pub enum Request {
     /// New parameters (validated); the controller is redesigned from them.
     Params(Box<Params>),
     /// New guidance settings: reference speed limits and the return-to-launch altitude, m.
-    Guidance(super::guidance::Limits, f64),
+    Guidance(super::trajectory::Limits, f64),
 }
 
 /// What the physics thread publishes.

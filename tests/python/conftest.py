@@ -28,11 +28,11 @@ def coaxsim_bin():
 class Daemon:
     """A `coaxsim run` child process on a free loopback TCP port."""
 
-    def __init__(self, *extra, port=None):
+    def __init__(self, *extra, port=None, speedup=5):
         self.port = port or free_port()
         self.proc = subprocess.Popen(
             [coaxsim_bin(), "run", "--no-default-endpoints", "--endpoint", f"tcpin:127.0.0.1:{self.port}",
-             "--speedup", "5", *extra],
+             "--speedup", str(speedup), *extra],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
         )
