@@ -117,3 +117,22 @@ fn thrust_command_gives_the_thesis_operating_points() {
     let stdout = String::from_utf8_lossy(&st.stdout);
     assert!(stdout.contains("2 in the right half plane"), "{stdout}");
 }
+
+#[test]
+fn the_thesis_step_responses_do_not_use_the_guidance_feed_forward() {
+    // Fig 4.1 on the 6-DOF vehicle goes through the same controller as the daemon's flight
+    // modes; with a step setpoint (no reference acceleration) it is the thesis's state feedback
+    // exactly: the metrics are those of the planar replay to the step.
+    let m = step_metrics("thesis_fig4_1_6dof.toml");
+    let n = m.north.unwrap();
+    let u = m.up.unwrap();
+    assert_eq!(n.settling_time_s, Some(4.805));
+    assert!((u.settling_time_s.unwrap() - 4.184).abs() < 1e-9);
+    let p = step_metrics("thesis_fig4_1.toml");
+    assert!((m.max_tilt_deg - p.max_tilt_deg).abs() < 1e-6);
+    assert!(
+        (m.max_tilt_deg - 16.6157).abs() < 1e-3,
+        "{}",
+        m.max_tilt_deg
+    );
+}

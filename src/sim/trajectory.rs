@@ -185,6 +185,19 @@ mod tests {
     }
 
     #[test]
+    fn the_feed_forward_thrust_stays_inside_the_default_vehicles_18_n() {
+        // m·|a − g| for the largest acceleration the default limits allow, climbing.
+        let p = crate::model::Params::default();
+        let lim = Limits::default();
+        let (m, g) = (p.vehicle.mass, p.vehicle.gravity);
+        let worst = m * (lim.accel_h.powi(2) + (g + lim.accel_v).powi(2)).sqrt();
+        assert!(worst < p.limits.thrust_max, "{worst} N");
+        // And the tilt it asks for is that of 2.5 m/s²: about 14°.
+        let tilt = (lim.accel_h / g).atan().to_degrees();
+        assert!(tilt < 15.0, "{tilt}°");
+    }
+
+    #[test]
     fn climbs_and_descents_keep_their_own_limits() {
         let (over, _, vmax, amax, _) = fly(Vector3::new(0.0, 0.0, -5.0), 15.0);
         assert!(
