@@ -492,3 +492,19 @@ fn behind_real_time(pacing: &Pacing, sim_s: f64, wall_s: f64) -> Option<f64> {
         _ => None,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_window_below_95_percent_of_the_pace_is_reported() {
+        let one = Pacing::Speedup(1.0);
+        assert_eq!(behind_real_time(&one, 9.6, 10.0), None);
+        let w = behind_real_time(&one, 7.2, 10.0).unwrap();
+        assert!((w - 0.72).abs() < 1e-12);
+        // At 5x, 40 simulated seconds in 10 s is 0.8 of the pace.
+        assert!((behind_real_time(&Pacing::Speedup(5.0), 40.0, 10.0).unwrap() - 0.8).abs() < 1e-12);
+        assert_eq!(behind_real_time(&Pacing::Fast, 1.0, 10.0), None);
+    }
+}

@@ -79,104 +79,45 @@ pub struct ApSpec {
 
 fn no_set(_: &mut ApValues, _: f64) {}
 
+/// One row: name, range, then `ro` with a getter, or `rw` with a getter and a setter.
+macro_rules! ap {
+    ($name:literal, [$min:expr, $max:expr], ro, |$v:ident| $get:expr) => {
+        ApSpec {
+            name: $name,
+            min: $min,
+            max: $max,
+            read_only: true,
+            get: |$v| $get,
+            set: no_set,
+        }
+    };
+    ($name:literal, [$min:expr, $max:expr], rw, |$g:ident| $get:expr, |$s:ident, $x:ident| $set:expr) => {
+        ApSpec {
+            name: $name,
+            min: $min,
+            max: $max,
+            read_only: false,
+            get: |$g| $get,
+            set: |$s, $x| $set,
+        }
+    };
+}
+
 /// The table, in index order (after the vehicle's own parameters).
+#[rustfmt::skip]
 pub static AP_SPECS: &[ApSpec] = &[
-    ApSpec {
-        name: "SYSID_THISMAV",
-        min: 1.0,
-        max: 254.0,
-        read_only: true,
-        get: |v| f64::from(v.sysid),
-        set: no_set,
-    },
-    ApSpec {
-        name: "FRAME_CLASS",
-        min: 9.0,
-        max: 9.0,
-        read_only: true,
-        get: |_| 9.0,
-        set: no_set,
-    },
-    ApSpec {
-        name: "FS_GCS_ENABLE",
-        min: 0.0,
-        max: 7.0,
-        read_only: false,
-        get: |v| v.fs_gcs_enable,
-        set: |v, x| v.fs_gcs_enable = x.round(),
-    },
-    ApSpec {
-        name: "FS_GCS_TIMEOUT",
-        min: 2.0,
-        max: 120.0,
-        read_only: false,
-        get: |v| v.fs_gcs_timeout,
-        set: |v, x| v.fs_gcs_timeout = x,
-    },
-    ApSpec {
-        name: "WPNAV_SPEED",
-        min: 20.0,
-        max: 2000.0,
-        read_only: false,
-        get: |v| v.limits.horizontal * 100.0,
-        set: |v, x| v.limits.horizontal = x / 100.0,
-    },
-    ApSpec {
-        name: "WPNAV_SPEED_UP",
-        min: 10.0,
-        max: 1000.0,
-        read_only: false,
-        get: |v| v.limits.up * 100.0,
-        set: |v, x| v.limits.up = x / 100.0,
-    },
-    ApSpec {
-        name: "WPNAV_SPEED_DN",
-        min: 10.0,
-        max: 500.0,
-        read_only: false,
-        get: |v| v.limits.down * 100.0,
-        set: |v, x| v.limits.down = x / 100.0,
-    },
-    ApSpec {
-        name: "LAND_SPEED",
-        min: 30.0,
-        max: 200.0,
-        read_only: false,
-        get: |v| v.limits.land * 100.0,
-        set: |v, x| v.limits.land = x / 100.0,
-    },
-    ApSpec {
-        name: "WPNAV_ACCEL",
-        min: 50.0,
-        max: 500.0,
-        read_only: false,
-        get: |v| v.limits.accel_h * 100.0,
-        set: |v, x| v.limits.accel_h = x / 100.0,
-    },
-    ApSpec {
-        name: "WPNAV_ACCEL_Z",
-        min: 50.0,
-        max: 500.0,
-        read_only: false,
-        get: |v| v.limits.accel_v * 100.0,
-        set: |v, x| v.limits.accel_v = x / 100.0,
-    },
-    ApSpec {
-        name: "PSC_JERK_XY",
-        min: 1.0,
-        max: 20.0,
-        read_only: false,
-        get: |v| v.limits.jerk,
-        set: |v, x| v.limits.jerk = x,
-    },
-    ApSpec {
-        name: "RTL_ALT",
-        min: 200.0,
-        max: 300000.0,
-        read_only: false,
-        get: |v| v.rtl_alt_m * 100.0,
-        set: |v, x| v.rtl_alt_m = x / 100.0,
-    },
+    ap!("SYSID_THISMAV", [1.0, 254.0], ro, |v| f64::from(v.sysid)),
+    ap!("FRAME_CLASS", [9.0, 9.0], ro, |_v| 9.0),
+    ap!("FS_GCS_ENABLE", [0.0, 7.0], rw, |v| v.fs_gcs_enable, |v, x| v.fs_gcs_enable = x.round()),
+    ap!("FS_GCS_TIMEOUT", [2.0, 120.0], rw, |v| v.fs_gcs_timeout, |v, x| v.fs_gcs_timeout = x),
+    ap!("WPNAV_SPEED", [20.0, 2000.0], rw, |v| v.limits.horizontal * 100.0, |v, x| v.limits.horizontal = x / 100.0),
+    ap!("WPNAV_SPEED_UP", [10.0, 1000.0], rw, |v| v.limits.up * 100.0, |v, x| v.limits.up = x / 100.0),
+    ap!("WPNAV_SPEED_DN", [10.0, 500.0], rw, |v| v.limits.down * 100.0, |v, x| v.limits.down = x / 100.0),
+    ap!("LAND_SPEED", [30.0, 200.0], rw, |v| v.limits.land * 100.0, |v, x| v.limits.land = x / 100.0),
+    ap!("WPNAV_ACCEL", [50.0, 500.0], rw, |v| v.limits.accel_h * 100.0, |v, x| v.limits.accel_h = x / 100.0),
+    ap!("WPNAV_ACCEL_Z", [50.0, 500.0], rw, |v| v.limits.accel_v * 100.0, |v, x| v.limits.accel_v = x / 100.0),
+    ap!("PSC_JERK_XY", [1.0, 20.0], rw, |v| v.limits.jerk, |v, x| v.limits.jerk = x),
+    ap!("RTL_ALT", [200.0, 300000.0], rw, |v| v.rtl_alt_m * 100.0, |v, x| v.rtl_alt_m = x / 100.0),
 ];
 
 /// Index of `name` in [`AP_SPECS`].
