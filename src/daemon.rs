@@ -119,6 +119,8 @@ pub struct Report {
     pub refused_bad_signature: u64,
     /// Frames refused by signing: replayed (old timestamp).
     pub refused_replayed: u64,
+    /// Signed frames refused for a timestamp more than a minute ahead of our clock.
+    pub refused_future: u64,
     /// Median lateness of telemetry emissions against their schedule, ms.
     pub telemetry_lateness_p50_ms: f64,
     /// 99th-percentile lateness of telemetry emissions, ms.
@@ -415,7 +417,7 @@ pub async fn run_grouped(
             let refused = stats.refused();
             if refused > refused_told && last_refusal_notice.elapsed() >= Duration::from_secs(5) {
                 last_refusal_notice = Instant::now();
-                let text = format!("Signing: refused {} frame(s) (unsigned {}, bad signature {}, replayed {} in all)", refused - refused_told, ld(&stats.refused_unsigned), ld(&stats.refused_bad_signature), ld(&stats.refused_replayed));
+                let text = format!("Signing: refused {} frame(s) (unsigned {}, bad signature {}, replayed {}, future {} in all)", refused - refused_told, ld(&stats.refused_unsigned), ld(&stats.refused_bad_signature), ld(&stats.refused_replayed), ld(&stats.refused_future));
                 refused_told = refused;
                 tracing::warn!("{text}");
                 for p in protos.iter_mut() {
@@ -475,6 +477,7 @@ pub async fn run_grouped(
         refused_unsigned: ld(&stats.refused_unsigned),
         refused_bad_signature: ld(&stats.refused_bad_signature),
         refused_replayed: ld(&stats.refused_replayed),
+        refused_future: ld(&stats.refused_future),
         telemetry_lateness_p50_ms: quantile(&mut proto.lateness_us, 0.5) as f64 / 1000.0,
         telemetry_lateness_p99_ms: quantile(&mut proto.lateness_us, 0.99) as f64 / 1000.0,
         sitl: sitl_stats,

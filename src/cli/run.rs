@@ -273,7 +273,10 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         report.overruns,
         report.rx_frames,
         report.bad_frames,
-        report.refused_unsigned + report.refused_bad_signature + report.refused_replayed,
+        report.refused_unsigned
+            + report.refused_bad_signature
+            + report.refused_replayed
+            + report.refused_future,
         report.commands_acked
     );
     outln!("{}", serde_json::to_string(&report)?);

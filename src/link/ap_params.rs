@@ -17,10 +17,13 @@
 //! | `WPNAV_ACCEL_Z` | cm/s² | 50–500 | vertical acceleration of the reference (default 150) |
 //! | `PSC_JERK_XY` | m/s³ | 1–20 | jerk of the reference (default 5) |
 //! | `RTL_ALT` | cm | 200–300000 | lowest altitude of the return to launch (default 500) |
+//! | `FENCE_RADIUS` | m | 30–10000 | farthest a target may be from home (default 1000) |
+//! | `FENCE_ALT_MAX` | m | 10–1000 | highest a target may be above home (default 500) |
 //!
 //! `BATT_CAPACITY` (mAh) is already one of ours under the same name. There is no `ANGLE_MAX`:
 //! the state feedback has no tilt limit; the gimbal's is `LIM_GIMBAL_DEG`.
 
+use crate::sim::flight::Fence;
 use crate::sim::trajectory::Limits;
 
 /// The settings these names stand for.
@@ -36,6 +39,8 @@ pub struct ApValues {
     pub limits: Limits,
     /// Lowest return-to-launch altitude, m.
     pub rtl_alt_m: f64,
+    /// Bounds on position targets.
+    pub fence: Fence,
 }
 
 impl ApValues {
@@ -48,6 +53,7 @@ impl ApValues {
             fs_gcs_timeout: if on { failsafe_s } else { 5.0 },
             limits: Limits::default(),
             rtl_alt_m: crate::sim::flight::RTL_ALT_M,
+            fence: Fence::default(),
         }
     }
 
@@ -118,6 +124,8 @@ pub static AP_SPECS: &[ApSpec] = &[
     ap!("WPNAV_ACCEL_Z", [50.0, 500.0], rw, |v| v.limits.accel_v * 100.0, |v, x| v.limits.accel_v = x / 100.0),
     ap!("PSC_JERK_XY", [1.0, 20.0], rw, |v| v.limits.jerk, |v, x| v.limits.jerk = x),
     ap!("RTL_ALT", [200.0, 300000.0], rw, |v| v.rtl_alt_m * 100.0, |v, x| v.rtl_alt_m = x / 100.0),
+    ap!("FENCE_RADIUS", [30.0, 10000.0], rw, |v| v.fence.radius_m, |v, x| v.fence.radius_m = x),
+    ap!("FENCE_ALT_MAX", [10.0, 1000.0], rw, |v| v.fence.alt_max_m, |v, x| v.fence.alt_max_m = x),
 ];
 
 /// Index of `name` in [`AP_SPECS`].

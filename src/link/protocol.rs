@@ -85,6 +85,30 @@ pub struct Protocol {
     text_id: u16,
 }
 
+/// `text` in ASCII, as ground stations show STATUSTEXT (pymavlink prints other bytes as
+/// U+FFFD): units and symbols written out (`m/s^2`, `kg*m^2`, `deg`), anything else as `?`.
+pub fn ascii(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            c if c.is_ascii() => out.push(c),
+            '²' => out.push_str("^2"),
+            '³' => out.push_str("^3"),
+            '·' | '×' => out.push('*'),
+            '°' => out.push_str("deg"),
+            'µ' | 'μ' => out.push('u'),
+            '−' | '–' | '—' => out.push('-'),
+            '≤' => out.push_str("<="),
+            '≥' => out.push_str(">="),
+            'θ' => out.push_str("theta"),
+            'ψ' => out.push_str("psi"),
+            'Ω' => out.push_str("ohm"),
+            _ => out.push('?'),
+        }
+    }
+    out
+}
+
 /// Parameters listed: the vehicle's own, then ArduPilot's names.
 fn param_count() -> usize {
     SPECS.len() + AP_SPECS.len()
@@ -407,7 +431,7 @@ impl Protocol {
     /// Texts longer than 50 bytes go out in chunks with a common nonzero `id` and increasing
     /// `chunk_seq`, as the MAVLink spec describes (QGroundControl and pymavlink join them).
     pub fn statustext(&mut self, severity: MavSeverity, text: &str) {
-        let chunks = statustext_chunks(text);
+        let chunks = statustext_chunks(&ascii(text));
         let id = if chunks.len() > 1 {
             self.text_id = self.text_id.wrapping_add(1).max(1);
             self.text_id
@@ -735,7 +759,11 @@ impl Protocol {
             (spec.set)(&mut self.ap, x);
             let fs = self.ap.failsafe_s();
             self.failsafe.timeout = (fs > 0.0).then(|| Duration::from_secs_f64(fs));
-            self.tell(Request::Guidance(self.ap.limits, self.ap.rtl_alt_m));
+            self.tell(Request::Guidance(
+                self.ap.limits,
+                self.ap.rtl_alt_m,
+                self.ap.fence,
+            ));
         }
         self.param_value(SPECS.len() + k);
         if let Some(why) = refusal {
@@ -787,6 +815,17 @@ impl Protocol {
             ));
             return;
         }
+        if let Some(up) = &self.mission.upload {
+            if up.peer != peer {
+                // Another peer's upload is alive (it times out as usual): refuse, as ArduPilot.
+                self.send(mission::ack(
+                    peer,
+                    MavMissionResult::MAV_MISSION_DENIED,
+                    c.mission_type,
+                ));
+                return;
+            }
+        }
         if c.count == 0 {
             self.mission_clear(c.mission_type, peer);
             return;
@@ -823,6 +862,24 @@ impl Protocol {
         }
         let up = self.mission.upload.take().expect("checked above");
         match mission::to_entries(&up.items, &self.home, self.id.autopilot) {
+            Ok(entries) if !entries.iter().all(|e| self.ap.fence.admits(&e.item)) => {
+                let seq = entries
+                    .iter()
+                    .find(|e| !self.ap.fence.admits(&e.item))
+                    .map_or(0, |e| e.seq);
+                self.statustext(
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    &format!(
+                        "Mission refused: item {seq} lies beyond FENCE_RADIUS {} m / FENCE_ALT_MAX {} m",
+                        self.ap.fence.radius_m, self.ap.fence.alt_max_m
+                    ),
+                );
+                self.send(mission::ack(
+                    peer,
+                    MavMissionResult::MAV_MISSION_INVALID,
+                    MavMissionType::MAV_MISSION_TYPE_MISSION,
+                ));
+            }
             Ok(entries) => {
                 self.mission.items = up.items;
                 self.tell(Request::Mission(entries));
@@ -1021,6 +1078,15 @@ mod tests {
                 "message {state} sent with a non-finite state"
             );
         }
+    }
+
+    #[test]
+    fn statustext_is_ascii() {
+        assert_eq!(
+            ascii("`vehicle.inertia_xx` = 20 is out of range [1e-5, 10] (kg·m²), 9.81 m/s² at 14°"),
+            "`vehicle.inertia_xx` = 20 is out of range [1e-5, 10] (kg*m^2), 9.81 m/s^2 at 14deg"
+        );
+        assert_eq!(ascii("−1 ≤ ψ ≤ 1 あ"), "-1 <= psi <= 1 ?");
     }
 
     #[test]

@@ -104,6 +104,22 @@ pub enum Auth {
     /// Correctly signed, but not newer than its stream's last frame (a replay), or a new stream
     /// more than a minute old.
     Replayed,
+    /// Correctly signed, but stamped more than [`MAX_AHEAD`] ahead of our clock (a wrong clock,
+    /// or an attempt to push the signing clock past the 48-bit range and lock everyone out).
+    Future,
+}
+
+/// How far ahead of our clock an inbound signature timestamp may be: one minute, in the
+/// signature's 10 µs units.
+pub const MAX_AHEAD: u64 = 60 * 100_000;
+
+/// Now as a signature timestamp: 10 µs units since 2015-01-01 00:00 UTC.
+pub fn now_timestamp() -> u64 {
+    const EPOCH_2015: u64 = 1_420_070_400;
+    let since = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default();
+    (since.as_micros() as u64 / 10).saturating_sub(EPOCH_2015 * 100_000)
 }
 
 /// Whether `msg` is one of the read-only requests admitted unsigned with `allow_unsigned_read`:
@@ -170,6 +186,10 @@ impl Signer {
         raw.calculate_signature(&self.key, &mut sig);
         if sig != raw.signature_value() {
             Auth::BadSignature
+        } else if raw.signature_timestamp() > now_timestamp() + MAX_AHEAD {
+            // Checked before the crate sees it: accepting it would raise the signing clock,
+            // which every later frame we send then carries.
+            Auth::Future
         } else if self.data.verify_signature(&raw) {
             Auth::Signed
         } else {
@@ -182,7 +202,7 @@ impl Signer {
         match auth {
             Auth::Signed => true,
             Auth::Unsigned => self.allow_unsigned_read && is_read_only(msg),
-            Auth::BadSignature | Auth::Replayed => false,
+            Auth::BadSignature | Auth::Replayed | Auth::Future => false,
         }
     }
 
@@ -272,6 +292,50 @@ mod tests {
         assert_eq!(ours.check(&plain), Auth::Unsigned);
         // Signed frames still decode (CRC and payload) with the ordinary decoder.
         assert!(crate::link::codec::decode_frame(&g).is_some());
+    }
+
+    /// A frame signed with `key` on link `link` whose signature timestamp is `ts` (10 µs units
+    /// since 2015).
+    fn signed_at(key: &SigningKey, link: u8, ts: u64) -> Vec<u8> {
+        let mut raw = MAVLinkV2MessageRaw::new();
+        raw.serialize_message_for_signing(
+            MavHeader {
+                system_id: 255,
+                component_id: 190,
+                sequence: 0,
+            },
+            &set(),
+        );
+        raw.signature_timestamp_bytes_mut()
+            .copy_from_slice(&ts.to_le_bytes()[..6]);
+        *raw.signature_link_id_mut() = link;
+        let mut sig = [0u8; 6];
+        raw.calculate_signature(&key.0, &mut sig);
+        raw.signature_value_mut().copy_from_slice(&sig);
+        raw.raw_bytes().to_vec()
+    }
+
+    #[test]
+    fn a_timestamp_far_ahead_is_refused_and_leaves_our_clock_alone() {
+        let ours = Signer::new(&key(1), 0, false);
+        let far = signed_at(&key(1), 3, (1u64 << 48) - 1);
+        assert_eq!(ours.check(&far), Auth::Future);
+        let soon = signed_at(&key(1), 3, now_timestamp() + MAX_AHEAD / 2);
+        assert_eq!(
+            ours.check(&soon),
+            Auth::Signed,
+            "half a minute ahead is a clock skew"
+        );
+        // What we send next is stamped near now, not past the 48-bit range or wrapped.
+        let out = ours.encode(1, 1, 0, &set());
+        let mut raw = MAVLinkV2MessageRaw::new();
+        raw.as_mut_slice()[..out.len()].copy_from_slice(&out);
+        let ts = raw.signature_timestamp();
+        let now = now_timestamp();
+        assert!(ts >= now && ts <= now + MAX_AHEAD, "{ts} vs now {now}");
+        // Another client (its own stream) with the right clock is still admitted.
+        assert_eq!(ours.check(&signed_at(&key(1), 4, now + 1)), Auth::Signed);
+        assert!(!ours.admits(Auth::Future, &set()));
     }
 
     proptest::proptest! {

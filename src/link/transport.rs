@@ -96,6 +96,8 @@ pub struct LinkStats {
     pub refused_bad_signature: AtomicU64,
     /// Correctly signed frames refused as replays (old timestamp).
     pub refused_replayed: AtomicU64,
+    /// Signed frames stamped more than a minute ahead of our clock.
+    pub refused_future: AtomicU64,
 }
 
 impl LinkStats {
@@ -105,6 +107,7 @@ impl LinkStats {
             Auth::Unsigned => &self.refused_unsigned,
             Auth::BadSignature => &self.refused_bad_signature,
             Auth::Replayed => &self.refused_replayed,
+            Auth::Future => &self.refused_future,
             Auth::Signed => return,
         };
         c.fetch_add(1, Ordering::Relaxed);
@@ -115,6 +118,7 @@ impl LinkStats {
         self.refused_unsigned.load(Ordering::Relaxed)
             + self.refused_bad_signature.load(Ordering::Relaxed)
             + self.refused_replayed.load(Ordering::Relaxed)
+            + self.refused_future.load(Ordering::Relaxed)
     }
 }
 

@@ -63,6 +63,48 @@ pub enum NavItem {
 /// The default lowest altitude of a return to launch, m.
 pub const RTL_ALT_M: f64 = 5.0;
 
+/// Bounds on every position target (GUIDED targets, take-off, mission items): how far from
+/// home and how high above it the vehicle may be sent. A sanity limit against absurd targets
+/// (1e9 m, 3.4e38 m), not ArduPilot's geofence with its breach actions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fence {
+    /// Horizontal distance from home, m.
+    pub radius_m: f64,
+    /// Altitude above home, m.
+    pub alt_max_m: f64,
+}
+
+impl Default for Fence {
+    /// 1000 m from home, 500 m above it.
+    fn default() -> Self {
+        Fence {
+            radius_m: 1000.0,
+            alt_max_m: 500.0,
+        }
+    }
+}
+
+impl Fence {
+    /// Whether a mission item's position (if it has one) lies inside.
+    pub fn admits(&self, item: &NavItem) -> bool {
+        match *item {
+            NavItem::Waypoint { pos_n, .. } | NavItem::LoiterTime { pos_n, .. } => {
+                self.contains(&pos_n)
+            }
+            NavItem::Takeoff { alt_m } => self.contains(&[0.0, 0.0, -alt_m]),
+            NavItem::Land { pos_n: Some(p) } => self.contains(&[p[0], p[1], 0.0]),
+            _ => true,
+        }
+    }
+
+    /// Whether the NED point (m from home) lies inside (finite, within radius and altitude).
+    pub fn contains(&self, p: &[f64; 3]) -> bool {
+        p.iter().all(|v| v.is_finite())
+            && (p[0] * p[0] + p[1] * p[1]).sqrt() <= self.radius_m
+            && -p[2] <= self.alt_max_m
+    }
+}
+
 /// One mission entry: its MAVLink sequence number and what to do.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MissionEntry {
@@ -155,6 +197,8 @@ pub struct Flight {
     pub limits: Limits,
     /// Lowest altitude of the return to launch, m.
     pub rtl_alt_m: f64,
+    /// Bounds on position targets.
+    pub fence: Fence,
     /// Mission.
     pub mission: Vec<MissionEntry>,
     /// Index into `mission` of the current item.
@@ -185,6 +229,7 @@ impl Flight {
             trajectory: Trajectory::default(),
             limits: Limits::default(),
             rtl_alt_m: RTL_ALT_M,
+            fence: Fence::default(),
             mission: Vec::new(),
             current: 0,
             mission_state: MissionState::NoMission,
@@ -285,7 +330,7 @@ impl Flight {
 
     /// Takes off to `alt_m` above home in GUIDED (switching to GUIDED if needed). Needs arming.
     pub fn takeoff(&mut self, alt_m: f64, v: &Vehicle) -> Result<(), Refusal> {
-        if !self.armed {
+        if !(self.armed && alt_m.is_finite() && alt_m <= self.fence.alt_max_m) {
             return Err(Refusal::Denied);
         }
         if self.mode != Mode::Guided {
@@ -300,7 +345,7 @@ impl Flight {
 
     /// Flies to `pos_n` (NED) in GUIDED; `yaw` keeps the heading when `None`. Needs arming.
     pub fn goto(&mut self, pos_n: [f64; 3], yaw: Option<f64>, v: &Vehicle) -> Result<(), Refusal> {
-        if !self.armed {
+        if !self.armed || !self.fence.contains(&pos_n) {
             return Err(Refusal::Denied);
         }
         if self.mode != Mode::Guided {

@@ -57,8 +57,9 @@ pub enum Request {
     Manual(ManualInput),
     /// New parameters (validated); the controller is redesigned from them.
     Params(Box<Params>),
-    /// New guidance settings: reference speed limits and the return-to-launch altitude, m.
-    Guidance(super::trajectory::Limits, f64),
+    /// New guidance settings: trajectory limits, the return-to-launch altitude (m) and the
+    /// bounds on position targets.
+    Guidance(super::trajectory::Limits, f64, super::flight::Fence),
 }
 
 /// What the physics thread publishes.
@@ -151,9 +152,10 @@ impl Craft {
             }
             Request::Mission(m) => f.set_mission(m),
             Request::Manual(m) => f.set_manual(&m),
-            Request::Guidance(limits, rtl_alt_m) => {
+            Request::Guidance(limits, rtl_alt_m, fence) => {
                 f.limits = limits;
                 f.rtl_alt_m = rtl_alt_m;
+                f.fence = fence;
             }
             Request::Params(p) => {
                 f.controller = controller_for(&p);

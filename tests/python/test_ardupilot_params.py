@@ -67,3 +67,18 @@ def test_sets_are_checked_and_act(gcs):
         if abs(p.x - 8) < 0.3:
             break
     assert 0.7 < top < 1.6, f"top speed {top} m/s with WPNAV_SPEED 100 cm/s"
+
+
+def test_refusals_are_written_in_ascii(gcs):
+    # A refused set explains itself in a STATUSTEXT; ground stations show it as ASCII.
+    gcs.mav.param_set_send(gcs.target_system, gcs.target_component, b"VEH_IXX", 20.0, M.MAV_PARAM_TYPE_REAL32)
+    t = wait(gcs, "STATUSTEXT", lambda t: "VEH_IXX" in t.text, timeout=5)
+    chunks = [t.text]
+    end = time.time() + 1.0
+    while t.id and time.time() < end:  # a long text comes in chunks with one id
+        c = gcs.recv_match(type="STATUSTEXT", blocking=True, timeout=0.2)
+        if c is not None and c.id == t.id:
+            chunks.append(c.text)
+    text = "".join(chunks)
+    assert text.isascii() and "\ufffd" not in text, repr(text)
+    assert "kg*m^2" in text, text
