@@ -33,13 +33,14 @@ fn signed_clients_are_obeyed_and_unsigned_ones_refused() {
     assert_eq!(signed.read_param("VEH_MASS"), Some(0.9));
 
     let plain = d.udp_client(201);
-    // Telemetry still reaches an unsigned peer (signing authenticates, it does not encrypt)...
-    assert!(plain.vehicle_heartbeat().is_some());
-    // ...but it cannot command, write or (strict mode) read.
+    // An unsigned UDP peer earns no telemetry (nothing is reflected to a spoofable address)...
+    assert!(plain.vehicle_heartbeat().is_none());
+    // ...and it cannot command, write or (strict mode) read.
     assert_eq!(plain.arm(true), None, "unsigned arm must get no answer");
     assert_eq!(plain.set_param("VEH_MASS", 1.5), None);
     assert_eq!(plain.read_param("VEH_MASS"), None);
-    let told = plain.wait(Duration::from_secs(7), |_, m| match m {
+    // The peers that are served hear about the refusals.
+    let told = signed.wait(Duration::from_secs(7), |_, m| match m {
         MavMessage::STATUSTEXT(t) => {
             let s = t.text.to_str().unwrap_or("").to_string();
             s.starts_with("Signing: refused").then_some(s)

@@ -145,7 +145,10 @@ pub struct Wiring {
     pub group: usize,
 }
 
-fn drain(dec: &mut Decoder, from: SocketAddr, w: &Wiring) {
+/// Decodes what `dec` holds and passes it on; returns whether any frame was valid and, with
+/// signing on, admitted by the signature check (what a UDP peer must send to earn telemetry).
+fn drain(dec: &mut Decoder, from: SocketAddr, w: &Wiring) -> bool {
+    let mut earned = false;
     while let Some((frame, raw)) = dec.next_any() {
         w.stats.rx_frames.fetch_add(1, Ordering::Relaxed);
         let (header, body) = match frame {
@@ -156,6 +159,11 @@ fn drain(dec: &mut Decoder, from: SocketAddr, w: &Wiring) {
             },
         };
         let auth = w.signer.as_ref().map_or(Auth::Unsigned, |s| s.check(&raw));
+        earned |= match (&w.signer, &body) {
+            (None, _) => true,
+            (Some(s), Body::Msg(m)) => s.admits(auth, m),
+            (Some(_), Body::Owed(_)) => auth == Auth::Signed,
+        };
         let raw = Arc::new(raw);
         if w.inbound
             .try_send(Incoming {
@@ -180,27 +188,78 @@ fn drain(dec: &mut Decoder, from: SocketAddr, w: &Wiring) {
     w.stats
         .skipped_bytes
         .fetch_add(std::mem::take(&mut dec.skipped_bytes), Ordering::Relaxed);
+    earned
+}
+
+/// Most peers one UDP socket sends telemetry to; when full, the longest idle is dropped.
+pub const MAX_UDP_PEERS: usize = 256;
+
+/// Most new UDP peers admitted per second (a flood of fresh source addresses cannot crowd out
+/// the peers already served).
+pub const UDP_ADMISSIONS_PER_S: u32 = 20;
+
+/// A UDP socket's peers: those that have sent a valid (with signing, a verified) frame in the
+/// last [`PEER_TIMEOUT`]; bounded, and admissions rate-limited.
+#[derive(Debug, Default)]
+struct UdpPeers {
+    seen: HashMap<SocketAddr, Instant>,
+    window: Option<Instant>,
+    admitted: u32,
+}
+
+impl UdpPeers {
+    /// Notes a valid frame from `from`; returns whether it is (now) a peer.
+    fn earned(&mut self, from: SocketAddr, now: Instant) -> bool {
+        if let Some(t) = self.seen.get_mut(&from) {
+            *t = now;
+            return true;
+        }
+        match self.window {
+            Some(w) if now.duration_since(w) < Duration::from_secs(1) => {}
+            _ => {
+                self.window = Some(now);
+                self.admitted = 0;
+            }
+        }
+        if self.admitted >= UDP_ADMISSIONS_PER_S {
+            return false;
+        }
+        self.seen
+            .retain(|_, t| now.duration_since(*t) < PEER_TIMEOUT);
+        if self.seen.len() >= MAX_UDP_PEERS {
+            if let Some(oldest) = self.seen.iter().min_by_key(|(_, t)| **t).map(|(a, _)| *a) {
+                self.seen.remove(&oldest);
+            }
+        }
+        self.admitted += 1;
+        self.seen.insert(from, now);
+        true
+    }
 }
 
 /// Serves one UDP socket until shutdown. `target` is the `udpout` ground station, if any.
 pub async fn udp(sock: UdpSocket, target: Option<SocketAddr>, w: Wiring) {
     let mut rx = w.outbound.subscribe();
     let mut shutdown = w.shutdown.clone();
-    let mut peers: HashMap<SocketAddr, Instant> = HashMap::new();
+    let mut table = UdpPeers::default();
     let mut buf = vec![0u8; 65536];
     let mut dec = Decoder::new();
     loop {
         tokio::select! {
             r = sock.recv_from(&mut buf) => {
                 if let Ok((n, from)) = r {
-                    peers.insert(from, Instant::now());
+                    // A peer must earn telemetry with a valid frame: a spoofed or junk datagram
+                    // gets nothing back (no reflection), and costs one decode.
                     dec.push(&buf[..n]);
-                    drain(&mut dec, from, &w);
+                    if drain(&mut dec, from, &w) {
+                        table.earned(from, Instant::now());
+                    }
                     dec.clear();
                 }
             }
             m = rx.recv() => match m {
                 Ok(out) => {
+                    let peers = &mut table.seen;
                     peers.retain(|_, seen| seen.elapsed() < PEER_TIMEOUT);
                     if let Some(to) = out.to {
                         // A reply: only to its requester, if the request came through this socket.

@@ -1,0 +1,98 @@
+//! Hostile networks: a UDP peer must earn telemetry (no reflection or amplification).
+
+mod common;
+
+use std::net::UdpSocket;
+use std::time::{Duration, Instant};
+
+use coaxsim::link::codec::encode;
+use coaxsim::link::signing::{SigningKey, SigningSetup};
+use common::Daemon;
+use mavlink::dialects::ardupilotmega::{
+    MavAutopilot, MavMessage, MavModeFlag, MavState, MavType, HEARTBEAT_DATA,
+};
+
+/// Bytes received on `s` within `secs` s.
+fn received(s: &UdpSocket, secs: f64) -> usize {
+    s.set_read_timeout(Some(Duration::from_millis(100)))
+        .unwrap();
+    let (mut buf, mut n) = ([0u8; 2048], 0);
+    let end = Instant::now() + Duration::from_secs_f64(secs);
+    while Instant::now() < end {
+        if let Ok(k) = s.recv(&mut buf) {
+            n += k;
+        }
+    }
+    n
+}
+
+fn gcs_heartbeat() -> Vec<u8> {
+    encode(
+        255,
+        190,
+        0,
+        &MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+            custom_mode: 0,
+            mavtype: MavType::MAV_TYPE_GCS,
+            autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+            base_mode: MavModeFlag::empty(),
+            system_status: MavState::MAV_STATE_ACTIVE,
+            mavlink_version: 3,
+        }),
+    )
+}
+
+fn fresh(d: &Daemon) -> UdpSocket {
+    let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+    s.connect(d.udp).unwrap();
+    s
+}
+
+#[test]
+fn a_udp_peer_earns_telemetry_with_a_valid_frame_only() {
+    let d = Daemon::start(1.0);
+    let junk = fresh(&d);
+    junk.send(&[0x42]).unwrap();
+    junk.send(&[0xFD, 9, 0, 0, 1, 2, 3]).unwrap(); // a truncated frame
+    assert_eq!(received(&junk, 2.0), 0, "junk is answered with nothing");
+    let gcs = fresh(&d);
+    gcs.send(&gcs_heartbeat()).unwrap();
+    assert!(
+        received(&gcs, 1.5) > 500,
+        "a valid heartbeat earns telemetry"
+    );
+    d.stop();
+}
+
+#[test]
+fn with_signing_only_a_verified_frame_earns_telemetry() {
+    let key = SigningKey::from_passphrase("test");
+    let d = Daemon::start_signed(
+        1.0,
+        SigningSetup {
+            key: key.clone(),
+            allow_unsigned_read: false,
+        },
+    );
+    let junk = fresh(&d);
+    junk.send(&[0x42]).unwrap();
+    let unsigned = fresh(&d);
+    unsigned.send(&gcs_heartbeat()).unwrap();
+    assert_eq!(
+        received(&junk, 2.0),
+        0,
+        "a 1-byte datagram gets nothing back"
+    );
+    assert_eq!(
+        received(&unsigned, 0.5),
+        0,
+        "an unsigned heartbeat gets nothing back"
+    );
+    // A client with the key is served (tests/signing.rs covers what it may do).
+    let c = d.signed_udp_client(255, key.bytes(), 1);
+    assert!(
+        c.vehicle_heartbeat().is_some(),
+        "a signed client hears the vehicle"
+    );
+    d.stop();
+}
