@@ -96,3 +96,75 @@ fn with_signing_only_a_verified_frame_earns_telemetry() {
     );
     d.stop();
 }
+
+/// CPU time (user + system) of process `pid` so far, s (Linux /proc).
+fn cpu_seconds(pid: u32) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    let after = &stat[stat.rfind(')').unwrap() + 2..];
+    let f: Vec<&str> = after.split(' ').collect();
+    let ticks: f64 = f[11].parse::<f64>().unwrap() + f[12].parse::<f64>().unwrap();
+    ticks / 100.0 // USER_HZ
+}
+
+#[test]
+fn out_of_file_descriptors_the_accept_loop_backs_off() {
+    let probe = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = probe.local_addr().unwrap().port();
+    drop(probe);
+    let bin = env!("CARGO_BIN_EXE_coaxsim");
+    let mut child = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -n 64 && exec {bin} run --no-default-endpoints --endpoint tcpin:127.0.0.1:{port}"
+        ))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = child.id();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let mut first = None;
+    while first.is_none() && Instant::now() < deadline {
+        first = std::net::TcpStream::connect(("127.0.0.1", port)).ok();
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let first = first.expect("the daemon listens");
+    // 100 more connections: past 64 descriptors, accept fails with EMFILE.
+    let extra: Vec<_> = (0..100)
+        .filter_map(|_| std::net::TcpStream::connect(("127.0.0.1", port)).ok())
+        .collect();
+    std::thread::sleep(Duration::from_millis(500));
+    let c0 = cpu_seconds(pid);
+    let t0 = Instant::now();
+    // The first client is still served meanwhile.
+    first
+        .set_read_timeout(Some(Duration::from_millis(200)))
+        .unwrap();
+    let mut got = 0;
+    let mut buf = [0u8; 4096];
+    while t0.elapsed() < Duration::from_secs(3) {
+        use std::io::Read;
+        if let Ok(n) = (&first).read(&mut buf) {
+            got += n;
+        }
+    }
+    let cpu = (cpu_seconds(pid) - c0) / t0.elapsed().as_secs_f64();
+    drop(extra);
+    child.kill().unwrap();
+    let out = child.wait_with_output().unwrap();
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        got > 1000,
+        "the first client still gets telemetry ({got} bytes)"
+    );
+    assert!(
+        cpu < 0.10,
+        "CPU {:.0} % of a core at the descriptor limit",
+        cpu * 100.0
+    );
+    assert_eq!(
+        log.matches("TCP accept failed").count(),
+        1,
+        "said once: {log}"
+    );
+}

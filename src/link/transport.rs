@@ -293,18 +293,36 @@ pub async fn udp(sock: UdpSocket, target: Option<SocketAddr>, w: Wiring) {
 /// Accepts TCP clients until shutdown.
 pub async fn tcp(listener: TcpListener, w: Wiring) {
     let mut shutdown = w.shutdown.clone();
+    let mut told = false;
     loop {
         tokio::select! {
-            r = listener.accept() => {
-                if let Ok((stream, from)) = r {
+            r = listener.accept() => match r {
+                Ok((stream, from)) => {
+                    told = false;
                     let _ = stream.set_nodelay(true);
                     tokio::spawn(tcp_client(stream, from, w.clone()));
                 }
-            }
+                Err(e) => {
+                    // Out of file descriptors (EMFILE/ENFILE) or another accept error: the
+                    // pending connection stays queued, so accepting again at once would spin.
+                    // Back off, keep serving the clients there are, say so once.
+                    if !told {
+                        tracing::warn!("TCP accept failed: {e}; retrying every 100 ms (existing clients are served)");
+                        told = true;
+                    }
+                    tokio::select! {
+                        _ = tokio::time::sleep(ACCEPT_BACKOFF) => {}
+                        _ = shutdown.changed() => break,
+                    }
+                }
+            },
             _ = shutdown.changed() => break,
         }
     }
 }
+
+/// Pause after a failed accept.
+const ACCEPT_BACKOFF: Duration = Duration::from_millis(100);
 
 async fn tcp_client(stream: TcpStream, from: SocketAddr, w: Wiring) {
     let (mut rd, mut wr) = stream.into_split();
