@@ -8,9 +8,6 @@ use std::time::{Duration, Instant};
 use coaxsim::link::codec::encode;
 use coaxsim::link::signing::{SigningKey, SigningSetup};
 use common::Daemon;
-use mavlink::dialects::ardupilotmega::{
-    MavAutopilot, MavMessage, MavModeFlag, MavState, MavType, HEARTBEAT_DATA,
-};
 
 /// Bytes received on `s` within `secs` s.
 fn received(s: &UdpSocket, secs: f64) -> usize {
@@ -27,19 +24,7 @@ fn received(s: &UdpSocket, secs: f64) -> usize {
 }
 
 fn gcs_heartbeat() -> Vec<u8> {
-    encode(
-        255,
-        190,
-        0,
-        &MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-            custom_mode: 0,
-            mavtype: MavType::MAV_TYPE_GCS,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
-            base_mode: MavModeFlag::empty(),
-            system_status: MavState::MAV_STATE_ACTIVE,
-            mavlink_version: 3,
-        }),
-    )
+    encode(255, 190, 0, &common::gcs_heartbeat())
 }
 
 fn fresh(d: &Daemon) -> UdpSocket {

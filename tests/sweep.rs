@@ -8,6 +8,8 @@ use coaxsim::model::{ActuatorKind, Params};
 use coaxsim::sim::ModelKind;
 use coaxsim::sweep::{classify, grid, solve, sweep, Kind, Outcome, Search, Series, Setup};
 
+mod support;
+
 fn thesis_series() -> Series {
     let mut p = Params::default();
     p.simulation.actuators = ActuatorKind::Ideal;
@@ -90,26 +92,21 @@ fn cli_writes_csv_plot_and_summary_and_shards_merge_back() {
     let bin = env!("CARGO_BIN_EXE_coaxsim");
     let dir = std::env::temp_dir().join(format!("coaxsim-sweep-{}", std::process::id()));
     let run = |extra: &[&str], out: &std::path::Path| {
-        let st = Command::new(bin)
-            .args([
-                "sweep",
-                "--durations",
-                "0.1,0.5",
-                "--gains",
-                "thesis-matlab",
-                "--gains",
-                "computed",
-            ])
-            .args(extra)
-            .arg("--out")
-            .arg(out)
-            .output()
-            .unwrap();
-        assert!(
-            st.status.success(),
-            "{}",
-            String::from_utf8_lossy(&st.stderr)
-        );
+        let mut args: Vec<std::ffi::OsString> = [
+            "sweep",
+            "--durations",
+            "0.1,0.5",
+            "--gains",
+            "thesis-matlab",
+            "--gains",
+            "computed",
+        ]
+        .iter()
+        .chain(extra)
+        .map(|a| a.into())
+        .collect();
+        args.extend(["--out".into(), out.as_os_str().to_owned()]);
+        support::coaxsim_ok(args);
         std::fs::read_to_string(out.join("envelope.csv")).unwrap()
     };
     let full = run(&[], &dir.join("full"));
