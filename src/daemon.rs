@@ -19,9 +19,8 @@ use crate::link::clock::TickClock;
 use crate::link::endpoint::Bound;
 use crate::link::modes::Identity;
 use crate::link::protocol::Protocol;
-use crate::link::signing::Auth;
 use crate::link::signing::{Signer, SigningSetup};
-use crate::link::transport::{self, Body, LinkStats, Outgoing, Wiring};
+use crate::link::transport::{self, LinkStats, Outgoing, Wiring};
 use crate::model::swarm::GROUP_VEHICLES;
 use crate::model::{Params, Vehicle};
 use crate::record::tlog::{now_us, TlogWriter};
@@ -371,11 +370,7 @@ pub async fn run_grouped(
             Some(inc) = in_rx.recv() => {
                 record(&mut tlog, &inc.raw);
                 if let Some(s) = &signer {
-                    let ok = match &inc.body {
-                        Body::Msg(m) => s.admits(inc.auth, m),
-                        Body::Owed(_) => inc.auth == Auth::Signed,
-                    };
-                    if !ok {
+                    if !transport::admitted(s, inc.auth, &inc.body) {
                         stats.refuse(inc.auth);
                         continue;
                     }

@@ -166,7 +166,7 @@ pub fn decode_frame(frame: &[u8]) -> Option<(MavHeader, MavMessage)> {
 
 /// Decodes exactly one frame: a message, a valid frame the dialect cannot represent, or bad.
 pub fn decode(frame: &[u8]) -> Decoded {
-    let parsed = match frame.first() {
+    match frame.first() {
         Some(0xFD) => {
             let mut raw = MAVLinkV2MessageRaw::new();
             let Some(dst) = raw.as_mut_slice().get_mut(..frame.len()) else {
@@ -181,8 +181,7 @@ pub fn decode(frame: &[u8]) -> Decoded {
                 component_id: raw.component_id(),
                 sequence: raw.sequence(),
             };
-            let id = raw.message_id();
-            (h, id, raw.payload().to_vec(), MavlinkVersion::V2)
+            parsed(h, raw.message_id(), raw.payload(), MavlinkVersion::V2)
         }
         Some(0xFE) => {
             let mut raw = MAVLinkV1MessageRaw::new();
@@ -198,18 +197,25 @@ pub fn decode(frame: &[u8]) -> Decoded {
                 component_id: raw.component_id(),
                 sequence: raw.sequence(),
             };
-            let id = raw.message_id() as u32;
-            (h, id, raw.payload().to_vec(), MavlinkVersion::V1)
+            parsed(
+                h,
+                raw.message_id() as u32,
+                raw.payload(),
+                MavlinkVersion::V1,
+            )
         }
-        _ => return Decoded::Bad,
-    };
-    let (header, msg_id, payload, version) = parsed;
-    match MavMessage::parse(version, msg_id, &payload) {
+        _ => Decoded::Bad,
+    }
+}
+
+/// A CRC-checked payload parsed; copied out only when the dialect cannot represent it.
+fn parsed(header: MavHeader, msg_id: u32, payload: &[u8], version: MavlinkVersion) -> Decoded {
+    match MavMessage::parse(version, msg_id, payload) {
         Ok(m) => Decoded::Frame(Frame::Message(header, m)),
         Err(_) => Decoded::Frame(Frame::Unparsed(Unparsed {
             header,
             msg_id,
-            payload,
+            payload: payload.to_vec(),
         })),
     }
 }

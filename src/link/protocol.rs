@@ -348,14 +348,18 @@ impl Protocol {
     /// Sets the ground-station link-loss failsafe's timeout (`FS_GCS_TIMEOUT`), s; 0 turns it
     /// off (`FS_GCS_ENABLE` 0). The rule is in [`super::failsafe`].
     pub fn set_failsafe(&mut self, secs: f64) {
-        self.failsafe.timeout =
-            (secs > 0.0 && secs.is_finite()).then(|| Duration::from_secs_f64(secs));
-        let keep = self.ap;
-        self.ap = ApValues {
-            limits: keep.limits,
-            rtl_alt_m: keep.rtl_alt_m,
-            ..ApValues::new(self.id.sysid, secs)
-        };
+        let on = secs > 0.0 && secs.is_finite();
+        self.ap.fs_gcs_enable = f64::from(u8::from(on));
+        if on {
+            self.ap.fs_gcs_timeout = secs;
+        }
+        self.apply_failsafe();
+    }
+
+    /// The failsafe's timeout from `FS_GCS_ENABLE` / `FS_GCS_TIMEOUT` (the one place it is kept).
+    fn apply_failsafe(&mut self) {
+        let fs = self.ap.failsafe_s();
+        self.failsafe.timeout = (fs > 0.0).then(|| Duration::from_secs_f64(fs));
     }
 
     fn run_failsafe(&mut self, now: Instant) {
@@ -757,8 +761,7 @@ impl Protocol {
         let refusal = ap_params::check(spec, x).err();
         if refusal.is_none() {
             (spec.set)(&mut self.ap, x);
-            let fs = self.ap.failsafe_s();
-            self.failsafe.timeout = (fs > 0.0).then(|| Duration::from_secs_f64(fs));
+            self.apply_failsafe();
             self.tell(Request::Guidance(
                 self.ap.limits,
                 self.ap.rtl_alt_m,

@@ -145,6 +145,15 @@ pub struct Wiring {
     pub group: usize,
 }
 
+/// Whether `signer` lets a frame found `auth` and carrying `body` act: a message by
+/// [`Signer::admits`]; an unparsed frame only when correctly signed (it is never read-only).
+pub fn admitted(signer: &Signer, auth: Auth, body: &Body) -> bool {
+    match body {
+        Body::Msg(m) => signer.admits(auth, m),
+        Body::Owed(_) => auth == Auth::Signed,
+    }
+}
+
 /// Decodes what `dec` holds and passes it on; returns whether any frame was valid and, with
 /// signing on, admitted by the signature check (what a UDP peer must send to earn telemetry).
 fn drain(dec: &mut Decoder, from: SocketAddr, w: &Wiring) -> bool {
@@ -159,11 +168,7 @@ fn drain(dec: &mut Decoder, from: SocketAddr, w: &Wiring) -> bool {
             },
         };
         let auth = w.signer.as_ref().map_or(Auth::Unsigned, |s| s.check(&raw));
-        earned |= match (&w.signer, &body) {
-            (None, _) => true,
-            (Some(s), Body::Msg(m)) => s.admits(auth, m),
-            (Some(_), Body::Owed(_)) => auth == Auth::Signed,
-        };
+        earned |= w.signer.as_ref().is_none_or(|s| admitted(s, auth, &body));
         let raw = Arc::new(raw);
         if w.inbound
             .try_send(Incoming {

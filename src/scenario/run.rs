@@ -327,24 +327,32 @@ fn run_mission(
         } else {
             "DISARMED"
         };
-        let mut snap = Plant::snapshot_of(&craft.vehicle);
-        let crashed = sc.stop_at_ground_contact && contact.touched(-snap.pos_n[2]);
+        let crashed = sc.stop_at_ground_contact && contact.touched(-craft.vehicle.state.p_n.z);
         let last = k == steps || !craft.vehicle.is_finite() || crashed;
+        let row = k % every == 0 || crashed;
+        // A snapshot only for a row or the per-step observer, as in `run_observed`.
+        let mut snap = (row || each.is_some()).then(|| Plant::snapshot_of(&craft.vehicle));
         let dist = tl.disturbance(t);
         if last {
             let mut next = craft.clone();
             next.step_with(&dist);
-            Plant::inputs_of(&next.vehicle).apply_to(&mut snap);
+            if let Some(s) = snap.as_mut() {
+                Plant::inputs_of(&next.vehicle).apply_to(s);
+            }
         } else {
             craft.step_with(&dist);
             craft.flight.events.clear();
-            Plant::inputs_of(&craft.vehicle).apply_to(&mut snap);
+            if let Some(s) = snap.as_mut() {
+                Plant::inputs_of(&craft.vehicle).apply_to(s);
+            }
         }
-        if let Some(f) = each.as_mut() {
-            f(&snap);
-        }
-        if k % every == 0 || crashed {
-            sink(&Row { snap, mode });
+        if let Some(snap) = snap {
+            if let Some(f) = each.as_mut() {
+                f(&snap);
+            }
+            if row {
+                sink(&Row { snap, mode });
+            }
         }
         if last {
             break;

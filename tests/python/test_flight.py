@@ -27,6 +27,19 @@ def command(m, cmd, *params):
     return ack.result
 
 
+def upload(m, items):
+    """items: (command, frame, params[4], lat, lon, alt); seq 0 is home."""
+    m.mav.mission_count_send(m.target_system, m.target_component, len(items), mavlink.MAV_MISSION_TYPE_MISSION)
+    while True:
+        msg = wait(m, ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], timeout=10)
+        if msg.get_type() == "MISSION_ACK":
+            assert msg.type == mavlink.MAV_MISSION_ACCEPTED, msg
+            return
+        cmd, frame, p, la, lo, alt = items[msg.seq]
+        m.mav.mission_item_int_send(m.target_system, m.target_component, msg.seq, frame, cmd, 0, 1,
+                                    *p, la, lo, alt, mavlink.MAV_MISSION_TYPE_MISSION)
+
+
 def test_identity(gcs):
     hb = wait(gcs, "HEARTBEAT", lambda h: h.get_srcComponent() == 1)
     assert hb.type == mavlink.MAV_TYPE_COAXIAL
@@ -64,18 +77,10 @@ def test_guided_takeoff_mission_and_land(gcs):
     lat, lon = pos.lat, pos.lon
     d = 4e-5  # about 4.4 m of latitude, 3.6 m of longitude here
     wps = [(lat + int(d * 1e7), lon), (lat + int(d * 1e7), lon + int(d * 1e7)), (lat, lon + int(d * 1e7))]
-    items = [(0, mavlink.MAV_CMD_NAV_WAYPOINT, lat, lon, 0.0)]
-    items += [(i + 1, mavlink.MAV_CMD_NAV_WAYPOINT, la, lo, 5.0) for i, (la, lo) in enumerate(wps)]
-    m.mav.mission_count_send(m.target_system, m.target_component, len(items), mavlink.MAV_MISSION_TYPE_MISSION)
-    while True:
-        msg = wait(m, ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], timeout=10)
-        if msg.get_type() == "MISSION_ACK":
-            assert msg.type == mavlink.MAV_MISSION_ACCEPTED, msg
-            break
-        seq, cmd, la, lo, alt = items[msg.seq]
-        m.mav.mission_item_int_send(
-            m.target_system, m.target_component, seq, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, cmd,
-            0, 1, 0, 0.5, 0, float("nan"), la, lo, alt, mavlink.MAV_MISSION_TYPE_MISSION)
+    rel, p = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, (0, 0.5, 0, float("nan"))
+    items = [(mavlink.MAV_CMD_NAV_WAYPOINT, rel, p, lat, lon, 0.0)]
+    items += [(mavlink.MAV_CMD_NAV_WAYPOINT, rel, p, la, lo, 5.0) for la, lo in wps]
+    upload(m, items)
 
     m.set_mode("AUTO")
     reached = []

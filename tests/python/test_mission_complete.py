@@ -4,22 +4,9 @@ import time
 
 from pymavlink import mavutil
 
-from test_flight import command, wait
+from test_flight import command, upload, wait
 
 M = mavutil.mavlink
-
-
-def upload(m, items):
-    """items: (command, frame, params[4], lat, lon, alt); seq 0 is home."""
-    m.mav.mission_count_send(m.target_system, m.target_component, len(items), M.MAV_MISSION_TYPE_MISSION)
-    while True:
-        msg = wait(m, ["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], timeout=10)
-        if msg.get_type() == "MISSION_ACK":
-            assert msg.type == M.MAV_MISSION_ACCEPTED, msg
-            return
-        cmd, frame, p, la, lo, alt = items[msg.seq]
-        m.mav.mission_item_int_send(m.target_system, m.target_component, msg.seq, frame, cmd, 0, 1,
-                                    *p, la, lo, alt, M.MAV_MISSION_TYPE_MISSION)
 
 
 def test_every_item_is_reached_the_last_on_touchdown(gcs):
