@@ -19,11 +19,12 @@ use crate::link::clock::TickClock;
 use crate::link::endpoint::Bound;
 use crate::link::modes::Identity;
 use crate::link::protocol::Protocol;
+use crate::link::routes::Routes;
 use crate::link::signing::{Signer, SigningSetup};
-use crate::link::transport::{self, LinkStats, Outgoing, Wiring};
+use crate::link::transport::{self, Dest, LinkStats, Outgoing, Wiring};
 use crate::model::swarm::GROUP_VEHICLES;
 use crate::model::{Params, Vehicle};
-use crate::record::tlog::{now_us, TlogWriter};
+use crate::record::recorder::Recorder;
 use crate::sim::geo::Home;
 use crate::sim::stepper::{Pacing, Stepper};
 use crate::sitl::{server, ChannelMap, Lockstep, LockstepStats, StepSize};
@@ -84,7 +85,30 @@ pub struct DaemonConfig {
     pub failsafe_s: f64,
     /// MAVLink 2 signing (off when `None`).
     pub signing: Option<SigningSetup>,
+    /// Bounds on what peers and records may take.
+    pub limits: Limits,
 }
+
+/// Bounds on what peers and records may take.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Most peers one UDP socket serves (`--max-udp-peers`).
+    pub max_udp_peers: usize,
+    /// Largest `.tlog` file, bytes (`--record-max-mb`); recording stops there, said once.
+    pub record_max_bytes: u64,
+}
+
+impl Default for Limits {
+    fn default() -> Limits {
+        Limits {
+            max_udp_peers: crate::link::udp::MAX_UDP_PEERS,
+            record_max_bytes: DEFAULT_RECORD_MAX_MB * 1_000_000,
+        }
+    }
+}
+
+/// The default cap on a `.tlog`, MB (about 8 hours of one vehicle's default telemetry).
+pub const DEFAULT_RECORD_MAX_MB: u64 = 1000;
 
 /// What happened, reported at shutdown.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -110,6 +134,10 @@ pub struct Report {
     pub dropped_in: u64,
     /// Outbound frames a slow peer skipped.
     pub lagged_out: u64,
+    /// Replies and per-link frames dropped because their own link's queue was full.
+    pub link_queue_drops: u64,
+    /// TCP clients disconnected for not reading.
+    pub stalled_clients: u64,
     /// Commands acknowledged.
     pub commands_acked: u64,
     /// Frames refused by signing: unsigned.
@@ -137,13 +165,10 @@ pub fn quantile(v: &mut [u32], q: f64) -> u32 {
     v[((v.len() - 1) as f64 * q).round() as usize]
 }
 
-/// Appends a frame to the tlog, if recording; a write error stops recording (and says so).
-fn record(tlog: &mut Option<TlogWriter>, frame: &[u8]) {
+/// Appends a frame to the tlog, if recording.
+fn record(tlog: &mut Option<Recorder>, frame: &[u8]) {
     if let Some(t) = tlog.as_mut() {
-        if let Err(e) = t.write(now_us(), frame) {
-            tracing::error!("tlog: {e}; recording stopped");
-            *tlog = None;
-        }
+        t.record(frame);
     }
 }
 
@@ -172,8 +197,8 @@ fn spawn_transports(
         for b in endpoints {
             let w = wiring.clone();
             tasks.push(match b {
-                Bound::Tcp(l) => tokio::spawn(transport::tcp(l, w)),
-                Bound::Udp(s, target) => tokio::spawn(transport::udp(s, target, w)),
+                Bound::Tcp(l) => tokio::spawn(crate::link::tcp::tcp(l, w)),
+                Bound::Udp(s, target) => tokio::spawn(crate::link::udp::udp(s, target, w)),
             });
         }
         outs.push(out_tx);
@@ -181,17 +206,29 @@ fn spawn_transports(
     (tasks, outs)
 }
 
-/// Sends (and records) what every vehicle has queued, each through its group's channel.
+/// Sends (and records) what every vehicle has queued: telemetry for every link through its
+/// group's channel, replies and per-link telemetry through their link's own queue.
 fn send_frames(
     protos: &mut [Protocol],
     outs: &[broadcast::Sender<Arc<Outgoing>>],
+    routes: &Routes,
     per: usize,
-    tlog: &mut Option<TlogWriter>,
+    tlog: &mut Option<Recorder>,
 ) {
     for (i, p) in protos.iter_mut().enumerate() {
         for f in p.take_frames() {
             record(tlog, &f.frame);
-            let _ = outs[i / per].send(Arc::new(f));
+            match f.to {
+                Dest::All { .. } => {
+                    let _ = outs[i / per].send(Arc::new(f));
+                }
+                Dest::Peer(a) => {
+                    routes.to_peer(a, Arc::new(f.frame));
+                }
+                Dest::Link(l) => {
+                    routes.to_link(l, Arc::new(f.frame));
+                }
+            }
         }
     }
 }
@@ -260,12 +297,12 @@ pub async fn run_grouped(
     let params: Vec<Params> = (0..n).map(|i| fleet_params(&cfg.params, i)).collect();
     let mut tlog = match &cfg.record {
         None => None,
-        Some(path) => Some(
-            TlogWriter::create(path).map_err(|source| DaemonError::Record {
+        Some(path) => Some(Recorder::create(path, cfg.limits.record_max_bytes).map_err(
+            |source| DaemonError::Record {
                 path: path.display().to_string(),
                 source,
-            })?,
-        ),
+            },
+        )?),
     };
     let (req_tx, req_rx) = std::sync::mpsc::channel();
     let (ev_tx, mut ev_rx) = mpsc::unbounded_channel();
@@ -336,6 +373,7 @@ pub async fn run_grouped(
     let (in_tx, mut in_rx) = mpsc::channel(4096);
     let (sd_tx, sd_rx) = watch::channel(false);
     let stats = Arc::new(LinkStats::default());
+    let routes = Arc::new(Routes::default());
     let template = Wiring {
         inbound: in_tx,
         outbound: broadcast::channel(1).0, // replaced per group
@@ -343,6 +381,8 @@ pub async fn run_grouped(
         stats: stats.clone(),
         signer: signer.clone(),
         group: 0,
+        routes: routes.clone(),
+        max_udp_peers: cfg.limits.max_udp_peers,
     };
     let (tasks, outs) = spawn_transports(groups.into_iter().take(need), n, per, template);
 
@@ -356,6 +396,8 @@ pub async fn run_grouped(
     let mut refused_told = 0u64;
     let ld = |a: &std::sync::atomic::AtomicU64| a.load(Ordering::Relaxed);
     tokio::pin!(shutdown);
+    let mut flush = tokio::time::interval(crate::record::tlog::FLUSH_EVERY);
+    flush.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let mut clock = TickClock::start().map_err(|e| DaemonError::Thread(e.to_string()))?;
     loop {
         let due = protos
@@ -368,13 +410,15 @@ pub async fn run_grouped(
         tokio::select! {
             _ = &mut shutdown => break,
             Some(inc) = in_rx.recv() => {
-                record(&mut tlog, &inc.raw);
+                // Refused frames are counted, not recorded: an unauthenticated flood cannot
+                // fill the disk.
                 if let Some(s) = &signer {
                     if !transport::admitted(s, inc.auth, &inc.body) {
                         stats.refuse(inc.auth);
                         continue;
                     }
                 }
+                record(&mut tlog, &inc.raw);
                 // Route by target system within the group it came through: one vehicle, or all
                 // of the group's for broadcasts and heartbeats.
                 let first = inc.group * per;
@@ -394,6 +438,17 @@ pub async fn run_grouped(
                 }
             }
             _ = clock.ticked() => run_tick = true,
+            // The tlog is flushed on a clock of its own, whatever the traffic.
+            _ = flush.tick(), if tlog.is_some() => {
+                if let Some(t) = tlog.as_mut() {
+                    t.tick(Instant::now());
+                    for text in t.take_notices() {
+                        for p in protos.iter_mut() {
+                            p.statustext(MavSeverity::MAV_SEVERITY_ERROR, &text);
+                        }
+                    }
+                }
+            }
             // A fallback should a wake-up from the clock thread ever be missed.
             _ = tokio::time::sleep_until((due + Duration::from_millis(20)).into()) => run_tick = true,
         }
@@ -402,12 +457,6 @@ pub async fn run_grouped(
             let now = Instant::now();
             for p in protos.iter_mut() {
                 p.tick(now);
-            }
-            if let Some(t) = tlog.as_mut() {
-                if let Err(e) = t.maybe_flush() {
-                    tracing::error!("tlog: {e}; recording stopped");
-                    tlog = None;
-                }
             }
             let refused = stats.refused();
             if refused > refused_told && last_refusal_notice.elapsed() >= Duration::from_secs(5) {
@@ -427,10 +476,13 @@ pub async fn run_grouped(
                     tracing::warn!("fell behind real time: {w:.3} of the requested pace over the last {wall:.1} s ({} overrun(s) so far)", s.overruns);
                 }
                 report_sim_t = s.snap.t;
+                for p in protos.iter_mut() {
+                    p.forget_closed_links(|l| routes.is_open(l));
+                }
                 tracing::info!("t = {:.1} s, real-time factor {:.3}, {} vehicle(s); system {}: mode {}, armed {}", s.snap.t, s.realtime_factor, n, base_sysid, s.mode.name(), s.armed);
             }
         }
-        send_frames(&mut protos, &outs, per, &mut tlog);
+        send_frames(&mut protos, &outs, &routes, per, &mut tlog);
     }
     // Shutdown: stop the physics, let transports send what is queued, then stop them.
     stop.store(true, Ordering::Relaxed);
@@ -443,7 +495,7 @@ pub async fn run_grouped(
             p.on_event(ev);
         }
     }
-    send_frames(&mut protos, &outs, per, &mut tlog);
+    send_frames(&mut protos, &outs, &routes, per, &mut tlog);
     if let Some(t) = tlog.as_mut() {
         if let Err(e) = t.finish() {
             tracing::error!("tlog: {e}");
@@ -468,6 +520,8 @@ pub async fn run_grouped(
         unparsed_frames: ld(&stats.unparsed_frames),
         dropped_in: ld(&stats.dropped_in),
         lagged_out: ld(&stats.lagged_out),
+        link_queue_drops: ld(&routes.dropped),
+        stalled_clients: ld(&stats.stalled_clients),
         commands_acked: proto.commands_acked,
         refused_unsigned: ld(&stats.refused_unsigned),
         refused_bad_signature: ld(&stats.refused_bad_signature),

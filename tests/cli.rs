@@ -387,7 +387,10 @@ fn bench_fleet_measures_every_group_from_live_clients() {
     let rate = v["client_attitude_per_s_per_vehicle"].as_f64().unwrap();
     assert!(rate > 10.0 && rate < 55.0, "ATTITUDE per vehicle {rate}/s");
     assert!(v["client_msgs_per_s"].as_f64().unwrap() > 260.0 * rate);
-    assert!(v["command_samples"].as_u64().unwrap() > 5);
+    assert!(v["command_samples"].as_u64().unwrap() > 5, "{v}");
+    // Replies have their own queue per link: the fleet's telemetry cannot push an ACK out
+    // (one may be late on a slow machine; the client sends again after 1 s).
+    assert!(v["command_acks_lost"].as_u64().unwrap() <= 1, "{v}");
 }
 
 /// Runs `coaxsim ARGS` with `RUST_BACKTRACE=1` (as on many Rust developers' machines) and

@@ -754,7 +754,7 @@ fn command_and_parameter_flood_from_several_clients_while_flying() {
     let secs = t0.elapsed().as_secs_f64();
     let sent: u64 = floods.into_iter().map(|h| h.join().unwrap()).sum();
     let rate = att as f64 / secs;
-    // Replies to the flood go to every peer, so a TCP client can lose some frames (counted).
+    // Replies to the flood go through the flooders' own link queues, not the pilot's.
     assert!(
         (7.0..=12.5).contains(&rate),
         "ATTITUDE at {rate:.1} Hz during the flood"
@@ -771,8 +771,8 @@ fn command_and_parameter_flood_from_several_clients_while_flying() {
     let r = d.stop();
     eprintln!(
         "flood: {sent} messages from 3 clients in {secs:.1} s ({:.0}/s); ATTITUDE {rate:.1} Hz; {} commands acked; \
-         inbound dropped {}, outbound skipped for slow peers {}; overruns {}; real-time factor {:.3}",
-        sent as f64 / secs, r.commands_acked, r.dropped_in, r.lagged_out, r.overruns, r.realtime_factor
+         inbound dropped {}, outbound skipped for slow peers {}, replies dropped by full link queues {}; overruns {}; real-time factor {:.3}",
+        sent as f64 / secs, r.commands_acked, r.dropped_in, r.lagged_out, r.link_queue_drops, r.overruns, r.realtime_factor
     );
     assert_eq!(r.overruns, 0, "no deadline overruns");
     assert!(r.realtime_factor > 0.95);

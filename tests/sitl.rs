@@ -52,6 +52,7 @@ impl Physics {
                     record: None,
                     failsafe_s: 0.0,
                     signing: None,
+                    limits: Default::default(),
                 };
                 daemon::run(cfg, vec![tcp], async move {
                     let _ = stop_rx.await;

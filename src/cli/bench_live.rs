@@ -97,6 +97,7 @@ impl LiveDaemon {
                     record: None,
                     failsafe_s: 0.0,
                     signing: None,
+                    limits: Default::default(),
                 };
                 Ok(daemon::run_grouped(cfg, groups, async move {
                     let _ = stop_rx.await;
@@ -150,11 +151,16 @@ struct Samples {
     jitter_us: Vec<u32>,
     /// COMMAND_LONG → COMMAND_ACK, µs.
     ack_us: Vec<u32>,
+    /// Commands whose ACK did not come within [`ACK_TIMEOUT`] (sent again).
+    ack_lost: u64,
     /// Messages received.
     received: u64,
     /// ATTITUDE messages received (any system).
     attitudes: u64,
 }
+
+/// How long a command waits for its ACK before it counts as lost.
+const ACK_TIMEOUT: Duration = Duration::from_secs(1);
 
 /// Reads group 0 for `secs` s after a 1 s warm-up, timing system 1's ATTITUDE and a
 /// MAV_CMD_REQUEST_MESSAGE every 100 ms.
@@ -167,6 +173,10 @@ fn measure<C: MavConnection<MavMessage>>(conn: &C, secs: f64) -> Result<Samples>
     let mut next_cmd = start + warmup;
     while start.elapsed().as_secs_f64() < secs + 1.0 {
         let now = Instant::now();
+        if sent_at.is_some_and(|t| now.duration_since(t) > ACK_TIMEOUT) {
+            s.ack_lost += 1;
+            sent_at = None;
+        }
         if sent_at.is_none() && now >= next_cmd {
             conn.send(
                 &CLIENT,
@@ -242,6 +252,7 @@ pub fn live_fleet(secs: f64, vehicles: usize) -> Result<(serde_json::Value, Repo
         "command_ack_p50_ms": pct(&mut s.ack_us, 0.5),
         "command_ack_p99_ms": pct(&mut s.ack_us, 0.99),
         "command_samples": s.ack_us.len(),
+        "command_acks_lost": s.ack_lost,
         "client_msgs_per_s": s.received as f64 / wall,
         "client_attitude_per_s_per_vehicle": s.attitudes as f64 / wall / vehicles as f64,
         "lagged_out": report.lagged_out,

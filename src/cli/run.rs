@@ -59,6 +59,15 @@ pub struct RunArgs {
     /// Record every MAVLink frame sent and received to FILE (tlog: 8-byte big-endian µs + frame).
     #[arg(long, value_name = "FILE.tlog")]
     pub record: Option<PathBuf>,
+    /// Largest --record file, MB: recording stops there, with a log line and a STATUSTEXT.
+    #[arg(long, value_name = "MB", default_value_t = coaxsim::daemon::DEFAULT_RECORD_MAX_MB,
+          value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub record_max_mb: u64,
+    /// Most peers one UDP endpoint sends telemetry to (a peer earns its place with a valid
+    /// frame, a verified one with signing; when full, the longest idle is dropped).
+    #[arg(long, value_name = "N", default_value_t = coaxsim::link::udp::MAX_UDP_PEERS as u16,
+          value_parser = clap::value_parser!(u16).range(1..=10000))]
+    pub max_udp_peers: u16,
     /// Vehicles in this daemon, 1..=1000 (system ids from --sysid / instance+1 upward, homes as
     /// the parameter file's `[swarm]` section lays them out: by default 3 m apart toward East).
     /// Up to 250 share the endpoints; each further 250 get every endpoint again at port + 10·g
@@ -262,6 +271,10 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         vehicles,
         record: args.record.clone(),
         failsafe_s: args.gcs_failsafe,
+        limits: daemon::Limits {
+            max_udp_peers: usize::from(args.max_udp_peers),
+            record_max_bytes: args.record_max_mb * 1_000_000,
+        },
     };
     let report = daemon::run_grouped(cfg, groups, shutdown_signal()).await?;
     tracing::info!(

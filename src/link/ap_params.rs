@@ -19,11 +19,17 @@
 //! | `RTL_ALT` | cm | 200–300000 | lowest altitude of the return to launch (default 500) |
 //! | `FENCE_RADIUS` | m | 30–10000 | farthest a target may be from home (default 1000) |
 //! | `FENCE_ALT_MAX` | m | 10–1000 | highest a target may be above home (default 500) |
+//! | `FS_CRASH_CHECK` | | 0–1 | 1: disarm a vehicle tilted past 60° for 2 s (default 1) |
+//! | `BATT_LOW_MAH` | mAh | 0–100000 | low-battery failsafe threshold, remaining charge (default 20 % of `BATT_CAPACITY`; 0 off) |
+//! | `BATT_CRT_MAH` | mAh | 0–100000 | critical-battery threshold (default 10 %; 0 off) |
+//! | `BATT_FS_LOW_ACT` | | 0–2 | low action: 0 warn, 1 land, 2 RTL (default 2) |
+//! | `BATT_FS_CRT_ACT` | | 0–2 | critical action: 0 warn, 1 land, 2 RTL (default 1) |
 //!
 //! `BATT_CAPACITY` (mAh) is already one of ours under the same name. There is no `ANGLE_MAX`:
 //! the state feedback has no tilt limit; the gimbal's is `LIM_GIMBAL_DEG`.
 
 use crate::sim::flight::Fence;
+use crate::sim::safety::{BattAction, Safety};
 use crate::sim::trajectory::Limits;
 
 /// The settings these names stand for.
@@ -41,6 +47,8 @@ pub struct ApValues {
     pub rtl_alt_m: f64,
     /// Bounds on position targets.
     pub fence: Fence,
+    /// Crash check and battery failsafe.
+    pub safety: Safety,
 }
 
 impl ApValues {
@@ -54,6 +62,7 @@ impl ApValues {
             limits: Limits::default(),
             rtl_alt_m: crate::sim::flight::RTL_ALT_M,
             fence: Fence::default(),
+            safety: Safety::default(),
         }
     }
 
@@ -126,6 +135,11 @@ pub static AP_SPECS: &[ApSpec] = &[
     ap!("RTL_ALT", [200.0, 300000.0], rw, |v| v.rtl_alt_m * 100.0, |v, x| v.rtl_alt_m = x / 100.0),
     ap!("FENCE_RADIUS", [30.0, 10000.0], rw, |v| v.fence.radius_m, |v, x| v.fence.radius_m = x),
     ap!("FENCE_ALT_MAX", [10.0, 1000.0], rw, |v| v.fence.alt_max_m, |v, x| v.fence.alt_max_m = x),
+    ap!("FS_CRASH_CHECK", [0.0, 1.0], rw, |v| f64::from(u8::from(v.safety.crash_check)), |v, x| v.safety.crash_check = x >= 0.5),
+    ap!("BATT_LOW_MAH", [0.0, 100000.0], rw, |v| v.safety.low_mah, |v, x| v.safety.low_mah = x),
+    ap!("BATT_CRT_MAH", [0.0, 100000.0], rw, |v| v.safety.critical_mah, |v, x| v.safety.critical_mah = x),
+    ap!("BATT_FS_LOW_ACT", [0.0, 2.0], rw, |v| v.safety.low_action.number(), |v, x| v.safety.low_action = BattAction::from_number(x)),
+    ap!("BATT_FS_CRT_ACT", [0.0, 2.0], rw, |v| v.safety.critical_action.number(), |v, x| v.safety.critical_action = BattAction::from_number(x)),
 ];
 
 /// Index of `name` in [`AP_SPECS`].

@@ -179,9 +179,7 @@ impl Protocol {
                 } else if p2 == 0.0 {
                     Some(None)
                 } else if p2 > 0.0 && p2 <= MAX_INTERVAL_US {
-                    Some(Some(
-                        Duration::from_micros(p2 as u64).max(Duration::from_millis(1)),
-                    ))
+                    Some(Some(Duration::from_micros(p2 as u64)))
                 } else {
                     return MAV_RESULT_DENIED;
                 };

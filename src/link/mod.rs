@@ -6,6 +6,7 @@
 //! warnings are allowed here.
 
 pub mod ap_params;
+pub mod budget;
 pub mod clock;
 pub mod codec;
 #[allow(deprecated)]
@@ -19,9 +20,13 @@ pub mod missionfile;
 pub mod modes;
 #[allow(deprecated)]
 pub mod protocol;
+pub mod routes;
 #[allow(deprecated)]
 pub mod signing;
+pub mod streams;
+pub mod tcp;
 #[allow(deprecated)]
 pub mod telemetry;
 pub mod transport;
+pub mod udp;
 pub mod unparsed;

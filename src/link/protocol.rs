@@ -11,33 +11,26 @@ use mavlink::{MavHeader, Message};
 use tokio::sync::{oneshot, watch};
 
 use super::ap_params::{self, ApValues, AP_SPECS};
+use super::budget::Budget;
 use super::failsafe::{Action, GcsFailsafe};
 use super::mission::{self, MissionStore};
 use super::modes::{self, AutopilotKind, Identity};
+use super::routes::LinkId;
 use super::signing::Signer;
-use super::telemetry::{self, interval_of, Context, STREAMS};
-use super::transport::{Body, Incoming, Outgoing};
+use super::streams::Schedules;
+use super::telemetry::{self, Context};
+use super::transport::{Body, Dest, Incoming, Outgoing};
 use super::unparsed::{self, Owed, OwedReply};
 use crate::model::params::{find_spec, SPECS};
 use crate::model::Params;
 use crate::sim::flight::{FlightEvent, ManualInput, Refusal};
 use crate::sim::geo::Home;
+use crate::sim::safety::Safety;
 use crate::sim::stepper::{Addressed, Fleet, Request, Status};
 use std::net::SocketAddr;
 
 /// Parameters that cannot change while the daemon runs.
 const READ_ONLY: &[&str] = &["SIM_DT", "SIM_HOME_LAT", "SIM_HOME_LON", "SIM_HOME_ALT"];
-
-/// One telemetry stream.
-#[derive(Debug, Clone, Copy)]
-struct Stream {
-    id: u32,
-    default: Option<Duration>,
-    interval: Option<Duration>,
-    next: Instant,
-    /// Whether it has been sent since its schedule last changed (lateness is measured after).
-    emitted: bool,
-}
 
 /// A frame waiting to be encoded: a message of the dialect, or raw parts (for answers that the
 /// dialect cannot represent, such as a COMMAND_ACK for an unknown command number).
@@ -64,12 +57,16 @@ pub struct Protocol {
     index: usize,
     requests: Sender<Addressed>,
     status: watch::Receiver<Fleet>,
-    streams: Vec<Stream>,
+    streams: Schedules,
     /// The mission.
     pub mission: MissionStore,
-    out: Vec<(Option<SocketAddr>, Pending)>,
+    out: Vec<(Dest, Pending)>,
     /// The peer whose message is being handled: what is sent meanwhile is a reply to it.
     reply_to: Option<SocketAddr>,
+    /// The link that message arrived on (stream rates it sets are that link's).
+    reply_link: Option<LinkId>,
+    /// No links (events go to every link).
+    no_links: Arc<[LinkId]>,
     /// Commands answered (for reports).
     pub commands_acked: u64,
     /// How late each telemetry emission was relative to its schedule, µs (after the first
@@ -83,6 +80,8 @@ pub struct Protocol {
     ap: ApValues,
     signer: Option<Arc<Signer>>,
     text_id: u16,
+    /// Per-peer budget on requests that cost many replies.
+    budget: Budget,
 }
 
 /// `text` in ASCII, as ground stations show STATUSTEXT (pymavlink prints other bytes as
@@ -175,16 +174,8 @@ impl Protocol {
         status: watch::Receiver<Fleet>,
     ) -> Self {
         let now = Instant::now();
-        let streams = STREAMS
-            .iter()
-            .map(|(id, _, hz)| Stream {
-                id: *id,
-                default: interval_of(*hz),
-                interval: interval_of(*hz),
-                next: now,
-                emitted: false,
-            })
-            .collect();
+        let streams = Schedules::new(now);
+        let capacity_mah = params.battery.capacity_mah;
         let s = &params.simulation;
         let home = Home {
             lat_deg: s.home_lat_deg,
@@ -207,14 +198,20 @@ impl Protocol {
             mission,
             out: Vec::new(),
             reply_to: None,
+            reply_link: None,
+            no_links: Arc::from(Vec::new()),
             commands_acked: 0,
             lateness_us: Vec::new(),
             started: now,
             fault_reported: false,
             failsafe: GcsFailsafe::new(None),
-            ap: ApValues::new(id.sysid, 0.0),
+            ap: ApValues {
+                safety: Safety::for_capacity(capacity_mah),
+                ..ApValues::new(id.sysid, 0.0)
+            },
             signer: None,
             text_id: 0,
+            budget: Budget::default(),
         }
     }
 
@@ -231,7 +228,19 @@ impl Protocol {
     /// Queues a message for sending: to the requester while a message is being handled,
     /// otherwise to everyone.
     pub fn send(&mut self, m: MavMessage) {
-        self.out.push((self.reply_to, Pending::Msg(m)));
+        let to = self.dest();
+        self.out.push((to, Pending::Msg(m)));
+    }
+
+    /// Where what is sent now goes: to the requester while a message is being handled,
+    /// otherwise to every link.
+    fn dest(&self) -> Dest {
+        match self.reply_to {
+            Some(p) => Dest::Peer(p),
+            None => Dest::All {
+                except: self.no_links.clone(),
+            },
+        }
     }
 
     /// Encodes and removes the queued messages (each with the next sequence number).
@@ -262,7 +271,10 @@ impl Protocol {
                     }
                 };
                 self.seq = self.seq.wrapping_add(1);
-                Outgoing { to: *to, frame }
+                Outgoing {
+                    to: to.clone(),
+                    frame,
+                }
             })
             .collect()
     }
@@ -314,32 +326,21 @@ impl Protocol {
                 "Numerical fault: state not finite, vehicle frozen",
             );
         }
-        for i in 0..self.streams.len() {
-            let st = self.streams[i];
-            let Some(iv) = st.interval else { continue };
-            if !finite && !FAULT_SAFE.contains(&st.id) {
-                continue; // never send a non-finite state
-            }
-            if now >= st.next {
-                let warm = now.duration_since(self.started) > Duration::from_secs(1);
-                if warm && st.emitted && self.lateness_us.len() < LATENESS_SAMPLES {
-                    self.lateness_us.push(
-                        now.duration_since(st.next)
-                            .as_micros()
-                            .min(u32::MAX as u128) as u32,
-                    );
+        let warm = now.duration_since(self.started) > Duration::from_secs(1);
+        // Never send a non-finite state.
+        for due in self
+            .streams
+            .due(now, |id| finite || FAULT_SAFE.contains(&id))
+        {
+            if let Some(late) = due.late.filter(|_| warm) {
+                if self.lateness_us.len() < LATENESS_SAMPLES {
+                    self.lateness_us
+                        .push(late.as_micros().min(u32::MAX as u128) as u32);
                 }
-                let msgs = self.build(st.id);
-                self.out
-                    .extend(msgs.into_iter().map(|m| (None, Pending::Msg(m))));
-                let far = now + Duration::from_secs(3600);
-                let mut next = st.next.checked_add(iv).unwrap_or(far);
-                if next <= now {
-                    next = now.checked_add(iv).unwrap_or(far);
-                }
-                self.streams[i].next = next;
-                self.streams[i].emitted = true;
             }
+            let msgs = self.build(due.id);
+            self.out
+                .extend(msgs.into_iter().map(|m| (due.to.clone(), Pending::Msg(m))));
         }
         self.upload_timeouts(now);
         self.run_failsafe(now);
@@ -400,36 +401,25 @@ impl Protocol {
     /// When the next stream is due (at most 100 ms ahead, for upload timeouts).
     pub fn next_due(&self) -> Instant {
         let cap = Instant::now() + Duration::from_millis(100);
-        self.streams
-            .iter()
-            .filter(|s| s.interval.is_some())
-            .map(|s| s.next)
-            .fold(cap, Instant::min)
+        self.streams.next_due().map_or(cap, |t| t.min(cap))
     }
 
-    /// Sets the interval of stream `id`: `None` = off, `Some(None)` = default. False if unknown.
+    /// Sets the interval of stream `id` for the link of the message being handled (the
+    /// default schedule outside a message): `None` = off, `Some(None)` = default. False if
+    /// unknown. Floors in [`super::streams`].
     pub fn set_interval(&mut self, id: u32, iv: Option<Option<Duration>>) -> bool {
-        let Some(st) = self.streams.iter_mut().find(|s| s.id == id) else {
-            return false;
-        };
-        st.interval = match iv {
-            None => None,
-            Some(None) => st.default,
-            Some(Some(d)) => Some(d),
-        };
-        st.next = Instant::now()
-            .checked_add(st.interval.unwrap_or_default())
-            .unwrap_or_else(Instant::now);
-        st.emitted = false;
-        true
+        self.streams.set(self.reply_link, id, iv)
     }
 
-    /// Current interval of stream `id` in µs (−1 off, 0 unknown).
+    /// Current interval of stream `id` for the link of the message being handled, µs (−1
+    /// off, 0 unknown).
     pub fn interval_us(&self, id: u32) -> i32 {
-        match self.streams.iter().find(|s| s.id == id) {
-            None => 0,
-            Some(s) => s.interval.map(|d| d.as_micros() as i32).unwrap_or(-1),
-        }
+        self.streams.interval_us(self.reply_link, id)
+    }
+
+    /// Drops the stream rates of links that `open` says have closed.
+    pub fn forget_closed_links(&mut self, open: impl Fn(LinkId) -> bool) {
+        self.streams.forget_closed(open);
     }
 
     /// Texts longer than 50 bytes go out in chunks with a common nonzero `id` and increasing
@@ -472,8 +462,12 @@ impl Protocol {
                 ));
                 self.statustext(MAV_SEVERITY_INFO, &format!("Reached command #{seq}"));
             }
-            FlightEvent::CurrentItem(_) => {
-                let s = self.status();
+            FlightEvent::CurrentItem(seq) => {
+                // The event's own number: the published status may lag it.
+                let s = Status {
+                    mission_seq: seq,
+                    ..self.status()
+                };
                 self.send(telemetry::mission_current(&s));
             }
             FlightEvent::MissionComplete => self.statustext(MAV_SEVERITY_INFO, "Mission complete"),
@@ -482,6 +476,11 @@ impl Protocol {
                 MAV_SEVERITY_WARNING,
                 &format!("Skipped item {seq}: command {cmd} not flown"),
             ),
+            FlightEvent::Alarm(a) => {
+                let text = crate::sim::safety::alarm_text(a);
+                tracing::warn!("system {}: {text}", self.id.sysid);
+                self.statustext(MAV_SEVERITY_CRITICAL, text);
+            }
         }
     }
 
@@ -515,8 +514,9 @@ impl Protocol {
                 )
             }
         };
+        let to = self.dest();
         self.out.push((
-            self.reply_to,
+            to,
             Pending::Raw {
                 msg_id,
                 extra_crc,
@@ -541,8 +541,10 @@ impl Protocol {
     /// Handles one inbound message; replies go to its sender only.
     pub async fn handle(&mut self, inc: Incoming) {
         self.reply_to = Some(inc.from);
+        self.reply_link = Some(inc.link);
         self.handle_inner(inc).await;
         self.reply_to = None;
+        self.reply_link = None;
     }
 
     async fn handle_inner(&mut self, inc: Incoming) {
@@ -582,8 +584,11 @@ impl Protocol {
                 }
             }
             MavMessage::PARAM_REQUEST_LIST(_) => {
-                for i in 0..param_count() {
-                    self.param_value(i);
+                let now = Instant::now();
+                if self.reply_to.is_none_or(|p| self.budget.allow(p, now)) {
+                    for i in 0..param_count() {
+                        self.param_value(i);
+                    }
                 }
             }
             MavMessage::PARAM_REQUEST_READ(r) => self.param_read(&r),
@@ -627,7 +632,9 @@ impl Protocol {
                 }
             }
             MavMessage::TIMESYNC(t) if t.tc1 == 0 => {
-                let now_ns = self.status().snap.t * 1e9;
+                // Never 0: a TIMESYNC with tc1 = 0 is a request, not an answer (the physics
+                // may not have stepped yet).
+                let now_ns = (self.status().snap.t * 1e9).max(1.0);
                 self.send(MavMessage::TIMESYNC(TIMESYNC_DATA {
                     tc1: now_ns as i64,
                     ts1: t.ts1,
@@ -766,6 +773,7 @@ impl Protocol {
                 self.ap.limits,
                 self.ap.rtl_alt_m,
                 self.ap.fence,
+                self.ap.safety,
             ));
         }
         self.param_value(SPECS.len() + k);

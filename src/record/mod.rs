@@ -4,4 +4,5 @@ pub mod csv;
 pub mod figure;
 pub mod plot;
 pub mod plot_thrust;
+pub mod recorder;
 pub mod tlog;

@@ -1,7 +1,8 @@
 //! MAVLink telemetry logs (`.tlog`, as MAVProxy and QGroundControl write them): each record is an
 //! 8-byte big-endian timestamp (µs since the Unix epoch) followed by the raw MAVLink frame.
-//! Written through a buffer flushed at least every [`FLUSH_EVERY`], so a SIGKILL loses at most
-//! that much, and flushed and synced at shutdown, so a SIGTERM loses nothing.
+//! Written through a buffer flushed every [`FLUSH_EVERY`] (by a caller that ticks that often),
+//! so a SIGKILL loses little more than that, and flushed and synced at shutdown, so a SIGTERM
+//! loses nothing.
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
@@ -9,7 +10,7 @@ use std::path::Path;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 /// Longest time records stay in the buffer.
-pub const FLUSH_EVERY: Duration = Duration::from_millis(100);
+pub const FLUSH_EVERY: Duration = Duration::from_millis(50);
 
 /// A tlog being written.
 pub struct TlogWriter {
@@ -30,11 +31,16 @@ pub fn now_us() -> u64 {
 impl TlogWriter {
     /// Creates (truncates) the file.
     pub fn create(path: &Path) -> io::Result<TlogWriter> {
-        Ok(TlogWriter {
-            out: BufWriter::with_capacity(64 * 1024, File::create(path)?),
+        Ok(TlogWriter::from_file(File::create(path)?))
+    }
+
+    /// Writes to `file` from its current position.
+    pub fn from_file(file: File) -> TlogWriter {
+        TlogWriter {
+            out: BufWriter::with_capacity(64 * 1024, file),
             last_flush: Instant::now(),
             records: 0,
-        })
+        }
     }
 
     /// Appends one frame stamped `ts_us`.
@@ -45,13 +51,14 @@ impl TlogWriter {
         Ok(())
     }
 
-    /// Flushes if the buffer is older than [`FLUSH_EVERY`].
-    pub fn maybe_flush(&mut self) -> io::Result<()> {
+    /// Flushes if the buffer is older than [`FLUSH_EVERY`]; returns whether it did.
+    pub fn maybe_flush(&mut self) -> io::Result<bool> {
         if self.last_flush.elapsed() >= FLUSH_EVERY {
             self.out.flush()?;
             self.last_flush = Instant::now();
+            return Ok(true);
         }
-        Ok(())
+        Ok(false)
     }
 
     /// Flushes and syncs to disk.

@@ -5,6 +5,7 @@
 use nalgebra::Vector3;
 
 use super::mode::Mode;
+use super::safety::{self, Alarm, Monitor, Safety};
 use super::trajectory::{Limits, Trajectory, LAND_ALT_LOW_M};
 use crate::control::{Controller6, Setpoint};
 use crate::model::{Command, Vehicle};
@@ -149,6 +150,8 @@ pub enum FlightEvent {
     Landed,
     /// A mission item was skipped.
     Skipped(u16, u16),
+    /// A safety check acted (see [`super::safety`]).
+    Alarm(super::safety::Alarm),
 }
 
 /// Why a request was refused.
@@ -199,6 +202,9 @@ pub struct Flight {
     pub rtl_alt_m: f64,
     /// Bounds on position targets.
     pub fence: Fence,
+    /// Crash check and battery failsafe settings.
+    pub safety: Safety,
+    monitor: Monitor,
     /// Mission.
     pub mission: Vec<MissionEntry>,
     /// Index into `mission` of the current item.
@@ -230,6 +236,8 @@ impl Flight {
             limits: Limits::default(),
             rtl_alt_m: RTL_ALT_M,
             fence: Fence::default(),
+            safety: Safety::default(),
+            monitor: Monitor::default(),
             mission: Vec::new(),
             current: 0,
             mission_state: MissionState::NoMission,
@@ -280,6 +288,7 @@ impl Flight {
     fn disarm(&mut self, why: &'static str) {
         self.armed = false;
         self.landing = false;
+        self.monitor.disarmed();
         self.events.push(FlightEvent::Disarmed(why));
     }
 
@@ -432,6 +441,20 @@ impl Flight {
         self.time += dt;
         if !self.armed {
             return Command::default();
+        }
+        if let Some(a) = self.monitor.check(&self.safety, v, dt) {
+            self.events.push(FlightEvent::Alarm(a));
+            match a {
+                Alarm::Crash => {
+                    self.disarm("crash");
+                    return Command::default();
+                }
+                Alarm::BatteryLow(act) | Alarm::BatteryCritical(act) => {
+                    if let Some(m) = safety::mode_for(act, self.mode, self.landing) {
+                        let _ = self.set_mode(m, v);
+                    }
+                }
+            }
         }
         if !self.mode.uses_feedback() {
             let p = &v.params;

@@ -5,6 +5,7 @@ pub mod flight;
 pub mod geo;
 pub mod mode;
 pub mod plant;
+pub mod safety;
 pub mod stepper;
 pub mod trajectory;
 

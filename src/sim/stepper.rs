@@ -57,9 +57,14 @@ pub enum Request {
     Manual(ManualInput),
     /// New parameters (validated); the controller is redesigned from them.
     Params(Box<Params>),
-    /// New guidance settings: trajectory limits, the return-to-launch altitude (m) and the
-    /// bounds on position targets.
-    Guidance(super::trajectory::Limits, f64, super::flight::Fence),
+    /// New guidance settings: trajectory limits, the return-to-launch altitude (m), the
+    /// bounds on position targets, and the crash check and battery failsafe.
+    Guidance(
+        super::trajectory::Limits,
+        f64,
+        super::flight::Fence,
+        super::safety::Safety,
+    ),
 }
 
 /// What the physics thread publishes.
@@ -107,8 +112,10 @@ pub struct Craft {
 impl Craft {
     /// A craft at rest at its home.
     pub fn new(params: Params) -> Craft {
+        let mut flight = Flight::new(controller_for(&params));
+        flight.safety = super::safety::Safety::for_capacity(params.battery.capacity_mah);
         Craft {
-            flight: Flight::new(controller_for(&params)),
+            flight,
             vehicle: Vehicle::new(params),
         }
     }
@@ -152,10 +159,11 @@ impl Craft {
             }
             Request::Mission(m) => f.set_mission(m),
             Request::Manual(m) => f.set_manual(&m),
-            Request::Guidance(limits, rtl_alt_m, fence) => {
+            Request::Guidance(limits, rtl_alt_m, fence, safety) => {
                 f.limits = limits;
                 f.rtl_alt_m = rtl_alt_m;
                 f.fence = fence;
+                f.safety = safety;
             }
             Request::Params(p) => {
                 f.controller = controller_for(&p);

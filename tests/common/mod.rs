@@ -123,6 +123,7 @@ impl Daemon {
                     record: None,
                     failsafe_s,
                     signing,
+                    limits: Default::default(),
                 };
                 daemon::run_grouped(cfg, groups, async move {
                     let _ = stop_rx.await;

@@ -1,0 +1,227 @@
+//! Telemetry schedules: the default one every link gets, and one per link that asked for
+//! rates of its own (SET_MESSAGE_INTERVAL and REQUEST_DATA_STREAM apply to the link they
+//! arrived on, as ArduPilot's per-channel `SRx_*` rates do).
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use super::routes::LinkId;
+use super::telemetry::{interval_of, STREAMS};
+use super::transport::Dest;
+
+/// The shortest interval any stream may be set to (500 Hz; the physics runs at 1 kHz).
+pub const MIN_INTERVAL: Duration = Duration::from_millis(2);
+
+/// The shortest interval of HEARTBEAT (10 Hz); it cannot be slower than 1 Hz or off either.
+pub const MIN_HEARTBEAT_INTERVAL: Duration = Duration::from_millis(100);
+
+/// One telemetry stream.
+#[derive(Debug, Clone, Copy)]
+struct Stream {
+    id: u32,
+    default: Option<Duration>,
+    interval: Option<Duration>,
+    next: Instant,
+    /// Whether it has been sent since its schedule last changed (lateness is measured after).
+    emitted: bool,
+}
+
+/// A stream that is due: its message id, who it is for, and (for the default schedule's
+/// streams, once sent before) how late it is.
+#[derive(Debug, Clone)]
+pub struct Due {
+    /// Message id.
+    pub id: u32,
+    /// Everyone but the links with their own schedule, or one link.
+    pub to: Dest,
+    /// Lateness relative to its schedule, when it is measured.
+    pub late: Option<Duration>,
+}
+
+/// Every schedule of one vehicle.
+#[derive(Debug, Clone)]
+pub struct Schedules {
+    default: Vec<Stream>,
+    links: Vec<(LinkId, Vec<Stream>)>,
+    /// The links that have a schedule of their own (they skip the default one).
+    custom: Arc<[LinkId]>,
+}
+
+impl Schedules {
+    /// The default schedule (the rates of [`STREAMS`]), every stream due at `now`.
+    pub fn new(now: Instant) -> Schedules {
+        let default = STREAMS
+            .iter()
+            .map(|(id, _, hz)| Stream {
+                id: *id,
+                default: interval_of(*hz),
+                interval: interval_of(*hz),
+                next: now,
+                emitted: false,
+            })
+            .collect();
+        Schedules {
+            default,
+            links: Vec::new(),
+            custom: Arc::from(Vec::new()),
+        }
+    }
+
+    /// Links with a schedule of their own.
+    pub fn custom(&self) -> Arc<[LinkId]> {
+        self.custom.clone()
+    }
+
+    /// The streams due at `now` (those `keep` accepts), each rescheduled.
+    pub fn due(&mut self, now: Instant, keep: impl Fn(u32) -> bool) -> Vec<Due> {
+        let mut out = Vec::new();
+        let all = Dest::All {
+            except: self.custom.clone(),
+        };
+        take_due(&mut self.default, now, &keep, &all, true, &mut out);
+        for (link, streams) in self.links.iter_mut() {
+            take_due(streams, now, &keep, &Dest::Link(*link), false, &mut out);
+        }
+        out
+    }
+
+    /// When the next stream of any schedule is due (`None` if all are off).
+    pub fn next_due(&self) -> Option<Instant> {
+        self.default
+            .iter()
+            .chain(self.links.iter().flat_map(|(_, s)| s.iter()))
+            .filter(|s| s.interval.is_some())
+            .map(|s| s.next)
+            .min()
+    }
+
+    /// Sets the interval of stream `id` for `link` (the default schedule for `None`): `None` =
+    /// off, `Some(None)` = its default, `Some(Some(d))` = `d`, no shorter than
+    /// [`MIN_INTERVAL`] ([`MIN_HEARTBEAT_INTERVAL`] for HEARTBEAT). False if unknown.
+    pub fn set(&mut self, link: Option<LinkId>, id: u32, iv: Option<Option<Duration>>) -> bool {
+        if !self.default.iter().any(|s| s.id == id) {
+            return false;
+        }
+        let streams = match link {
+            None => &mut self.default,
+            Some(l) => self.link_mut(l),
+        };
+        let Some(st) = streams.iter_mut().find(|s| s.id == id) else {
+            return false;
+        };
+        let floor = if id == 0 {
+            MIN_HEARTBEAT_INTERVAL
+        } else {
+            MIN_INTERVAL
+        };
+        st.interval = match iv {
+            None => None,
+            Some(None) => st.default,
+            Some(Some(d)) => Some(d.max(floor)),
+        };
+        st.next = Instant::now()
+            .checked_add(st.interval.unwrap_or_default())
+            .unwrap_or_else(Instant::now);
+        st.emitted = false;
+        true
+    }
+
+    /// The interval of stream `id` for `link` in µs (−1 off, 0 unknown).
+    pub fn interval_us(&self, link: Option<LinkId>, id: u32) -> i32 {
+        let streams = link
+            .and_then(|l| self.links.iter().find(|(k, _)| *k == l))
+            .map_or(&self.default, |(_, s)| s);
+        match streams.iter().find(|s| s.id == id) {
+            None => 0,
+            Some(s) => s.interval.map(|d| d.as_micros() as i32).unwrap_or(-1),
+        }
+    }
+
+    /// Drops the schedules of links `open` says are closed.
+    pub fn forget_closed(&mut self, open: impl Fn(LinkId) -> bool) {
+        let before = self.links.len();
+        self.links.retain(|(l, _)| open(*l));
+        if self.links.len() != before {
+            self.custom = self.links.iter().map(|(l, _)| *l).collect();
+        }
+    }
+
+    /// Link `l`'s schedule, a copy of the default one the first time.
+    fn link_mut(&mut self, l: LinkId) -> &mut Vec<Stream> {
+        let k = match self.links.iter().position(|(k, _)| *k == l) {
+            Some(k) => k,
+            None => {
+                self.links.push((l, self.default.clone()));
+                self.custom = self.links.iter().map(|(l, _)| *l).collect();
+                self.links.len() - 1
+            }
+        };
+        &mut self.links[k].1
+    }
+}
+
+/// Moves the due streams of `streams` to `out`, for `to`.
+fn take_due(
+    streams: &mut [Stream],
+    now: Instant,
+    keep: &impl Fn(u32) -> bool,
+    to: &Dest,
+    measured: bool,
+    out: &mut Vec<Due>,
+) {
+    for st in streams.iter_mut() {
+        let Some(iv) = st.interval else { continue };
+        if now < st.next || !keep(st.id) {
+            continue;
+        }
+        let late = (measured && st.emitted).then(|| now.duration_since(st.next));
+        out.push(Due {
+            id: st.id,
+            to: to.clone(),
+            late,
+        });
+        let far = now + Duration::from_secs(3600);
+        let mut next = st.next.checked_add(iv).unwrap_or(far);
+        if next <= now {
+            next = now.checked_add(iv).unwrap_or(far);
+        }
+        st.next = next;
+        st.emitted = true;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn count(due: &[Due], id: u32, to: &Dest) -> usize {
+        due.iter().filter(|d| d.id == id && &d.to == to).count()
+    }
+
+    #[test]
+    fn a_link_s_rates_are_its_own_and_floored() {
+        let t0 = Instant::now();
+        let mut s = Schedules::new(t0);
+        assert!(s.set(Some(7), 30, Some(Some(Duration::from_micros(1)))));
+        assert_eq!(s.interval_us(Some(7), 30), 2000, "floored at 2 ms");
+        assert_eq!(s.interval_us(None, 30), 100_000, "the default is untouched");
+        assert_eq!(s.interval_us(Some(8), 30), 100_000, "so is another link's");
+        assert!(s.set(Some(7), 0, Some(Some(Duration::from_millis(1)))));
+        assert_eq!(s.interval_us(Some(7), 0), 100_000, "heartbeat floor");
+        assert!(!s.set(Some(7), 9999, None), "unknown stream");
+        // Over one second link 7 gets ~500 ATTITUDE and the others the default 10.
+        let (mut mine, mut all) = (0, 0);
+        let everyone = Dest::All {
+            except: Arc::from(vec![7]),
+        };
+        for ms in 0..1000 {
+            let due = s.due(t0 + Duration::from_millis(ms + 10), |_| true);
+            mine += count(&due, 30, &Dest::Link(7));
+            all += count(&due, 30, &everyone);
+        }
+        assert!((499..=502).contains(&mine), "link 7: {mine}");
+        assert!((10..=11).contains(&all), "everyone else: {all}");
+        s.forget_closed(|l| l != 7);
+        assert!(s.custom().is_empty());
+    }
+}

@@ -1,0 +1,167 @@
+//! The TCP transport: an accept loop, and per client a reader and a writer with its own link.
+
+use std::net::SocketAddr;
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio::net::{TcpListener, TcpStream};
+use tokio::sync::{broadcast, mpsc};
+
+use super::codec::Decoder;
+use super::routes::{LinkFrame, LinkId};
+use super::transport::{drain, Outgoing, Wiring, TCP_SEND_BUFFER, TCP_SEND_DEADLINE};
+
+/// Most bytes a TCP client's writer gathers into one write.
+const TCP_BATCH_BYTES: usize = 16 * 1024;
+
+/// Pause after a failed accept.
+const ACCEPT_BACKOFF: Duration = Duration::from_millis(100);
+
+/// Accepts TCP clients until shutdown.
+pub async fn tcp(listener: TcpListener, w: Wiring) {
+    let mut shutdown = w.shutdown.clone();
+    let mut told = false;
+    loop {
+        tokio::select! {
+            r = listener.accept() => match r {
+                Ok((stream, from)) => {
+                    told = false;
+                    let _ = stream.set_nodelay(true);
+                    // A bounded kernel buffer: what a client that stops reading can hold up.
+                    let _ = socket2::SockRef::from(&stream).set_send_buffer_size(TCP_SEND_BUFFER);
+                    tokio::spawn(tcp_client(stream, from, w.clone()));
+                }
+                Err(e) => {
+                    // Out of file descriptors (EMFILE/ENFILE) or another accept error: the
+                    // pending connection stays queued, so accepting again at once would spin.
+                    // Back off, keep serving the clients there are, say so once.
+                    if !told {
+                        tracing::warn!("TCP accept failed: {e}; retrying every 100 ms (existing clients are served)");
+                        told = true;
+                    }
+                    tokio::select! {
+                        _ = tokio::time::sleep(ACCEPT_BACKOFF) => {}
+                        _ = shutdown.changed() => break,
+                    }
+                }
+            },
+            _ = shutdown.changed() => break,
+        }
+    }
+}
+
+/// Gathers what is queued for this client, replies first, into `batch` (up to
+/// [`TCP_BATCH_BYTES`]); returns the frames gathered.
+fn gather(
+    batch: &mut Vec<u8>,
+    first: Option<&[u8]>,
+    own: &mut mpsc::Receiver<LinkFrame>,
+    rx: &mut broadcast::Receiver<std::sync::Arc<Outgoing>>,
+    link: LinkId,
+    w: &Wiring,
+) -> u64 {
+    batch.clear();
+    let mut frames = 0;
+    if let Some(f) = first {
+        batch.extend_from_slice(f);
+        frames += 1;
+    }
+    while batch.len() < TCP_BATCH_BYTES {
+        match own.try_recv() {
+            Ok((_, f)) => {
+                batch.extend_from_slice(&f);
+                frames += 1;
+            }
+            Err(_) => break,
+        }
+    }
+    while batch.len() < TCP_BATCH_BYTES {
+        match rx.try_recv() {
+            Ok(o) if o.for_link(link) => {
+                batch.extend_from_slice(&o.frame);
+                frames += 1;
+            }
+            Ok(_) => {}
+            Err(broadcast::error::TryRecvError::Lagged(n)) => {
+                w.stats.lagged_out.fetch_add(n, Ordering::Relaxed);
+            }
+            Err(_) => break,
+        }
+    }
+    frames
+}
+
+/// Writes what is queued for one client until it closes, shutdown, or its socket takes no
+/// write for [`TCP_SEND_DEADLINE`] (it is not reading: disconnected, logged).
+async fn writer(
+    mut wr: tokio::net::tcp::OwnedWriteHalf,
+    from: SocketAddr,
+    link: LinkId,
+    mut own: mpsc::Receiver<LinkFrame>,
+    w: Wiring,
+) {
+    let mut rx = w.outbound.subscribe();
+    let mut shutdown = w.shutdown.clone();
+    let mut batch = Vec::with_capacity(TCP_BATCH_BYTES);
+    loop {
+        let frames = tokio::select! {
+            biased;
+            _ = shutdown.changed() => break,
+            m = own.recv() => match m {
+                Some((_, f)) => gather(&mut batch, Some(&f), &mut own, &mut rx, link, &w),
+                None => break,
+            },
+            m = rx.recv() => match m {
+                Ok(o) if o.for_link(link) => gather(&mut batch, Some(&o.frame), &mut own, &mut rx, link, &w),
+                Ok(_) => continue,
+                Err(broadcast::error::RecvError::Lagged(n)) => {
+                    w.stats.lagged_out.fetch_add(n, Ordering::Relaxed);
+                    continue;
+                }
+                Err(broadcast::error::RecvError::Closed) => break,
+            },
+        };
+        match tokio::time::timeout(TCP_SEND_DEADLINE, wr.write_all(&batch)).await {
+            Ok(Ok(())) => {
+                w.stats.tx_packets.fetch_add(frames, Ordering::Relaxed);
+            }
+            Ok(Err(_)) => break,
+            Err(_) => {
+                w.stats.stalled_clients.fetch_add(1, Ordering::Relaxed);
+                tracing::warn!(
+                    "TCP client {from} has not read for {} s: disconnected",
+                    TCP_SEND_DEADLINE.as_secs()
+                );
+                break;
+            }
+        }
+    }
+    let _ = wr.shutdown().await;
+}
+
+async fn tcp_client(stream: TcpStream, from: SocketAddr, w: Wiring) {
+    let (mut rd, wr) = stream.into_split();
+    let (link, own) = w.routes.open();
+    w.routes.bind_peer(from, link);
+    let mut write = tokio::spawn(writer(wr, from, link, own, w.clone()));
+    let mut shutdown = w.shutdown.clone();
+    let mut buf = vec![0u8; 4096];
+    let mut dec = Decoder::new();
+    loop {
+        tokio::select! {
+            r = rd.read(&mut buf) => match r {
+                Ok(0) | Err(_) => break,
+                Ok(n) => {
+                    dec.push(&buf[..n]);
+                    drain(&mut dec, from, link, &w).await;
+                }
+            },
+            // The writer gave up (a stalled or closed client): so does the reader.
+            _ = &mut write => break,
+            _ = shutdown.changed() => break,
+        }
+    }
+    w.routes.close(link);
+    write.abort();
+}
