@@ -330,10 +330,25 @@ pub async fn run_grouped(
             let ls = Lockstep::new(vehicle, setup.map, setup.step, setup.no_time_sync);
             let (tx, status_rx) = watch::channel(server::initial_status(&ls));
             let sock = setup.socket;
+            let fast = setup.no_time_sync;
             let h = builder.spawn(move || {
-                Some(server::serve(sock, ls, req_rx, tx, || {
-                    stop2.load(Ordering::Relaxed)
-                }))
+                // As fast as the autopilot goes: busy-poll for its next packet. At a set pace
+                // the packets are far apart, and blocking costs nothing.
+                let waiting = server::Waiting {
+                    busy_poll: if fast {
+                        server::BUSY_POLL
+                    } else {
+                        Duration::ZERO
+                    },
+                };
+                Some(server::serve_with(
+                    sock,
+                    ls,
+                    req_rx,
+                    tx,
+                    || stop2.load(Ordering::Relaxed),
+                    waiting,
+                ))
             });
             (h, status_rx)
         }

@@ -45,6 +45,8 @@ enum Command {
     Replay(cli::replay::ReplayArgs),
     /// Thrust against rotor speed (thesis Figs 4.12-4.15) and the step response of eq 4.4.
     Thrust(cli::thrust::ThrustArgs),
+    /// The ArduCopter parameter file for flying this vehicle through SITL, derived from it.
+    ArdupilotParams(cli::ardupilot_params::ArdupilotParamsArgs),
 }
 
 /// Reads and validates a parameter file: the embedded default when `path` is `None`.
@@ -125,6 +127,14 @@ fn dispatch(cli: Cli) -> Result<u8> {
         Command::Thrust(args) => {
             let (p, _) = load_params(&cli.params)?;
             cli::thrust::run(&args, &p)?;
+        }
+        Command::ArdupilotParams(args) => {
+            let (p, _) = load_params(&cli.params)?;
+            let source = cli.params.as_ref().map_or_else(
+                || "the embedded default vehicle (params/coaxuav_v2.toml)".to_string(),
+                |f| f.display().to_string(),
+            );
+            cli::ardupilot_params::run(&args, &p, &source)?;
         }
     }
     Ok(0)

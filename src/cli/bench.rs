@@ -34,6 +34,10 @@ pub struct BenchArgs {
     /// group) for `--seconds` and print its figures and whether it holds real time.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1000))]
     pub fleet: Option<u16>,
+    /// Only measure the ArduPilot SITL lock-step against a fake JSON backend (one packet in
+    /// flight at 1,200 Hz), five rounds of `--seconds` with the busy-poll on and off.
+    #[arg(long, conflicts_with = "fleet")]
+    pub sitl: bool,
 }
 
 /// Median and best ns per call of `f` over 7 rounds of `n` calls (a round disturbed by the host
@@ -158,6 +162,9 @@ fn fleet_ns_per_vehicle_step() -> f64 {
 
 /// Runs every measurement and prints the figures.
 pub fn run_bench(args: &BenchArgs) -> Result<()> {
+    if args.sitl {
+        return print(&super::bench_sitl::sitl_figures(args.seconds)?, args.json);
+    }
     if let Some(n) = args.fleet {
         let (mut fig, r) = live_fleet(args.seconds, n.into())?;
         fig["vehicles"] = json!(n);

@@ -1,7 +1,9 @@
 //! Subcommands of the `coaxsim` binary.
 
+pub mod ardupilot_params;
 pub mod bench;
 pub mod bench_live;
+pub mod bench_sitl;
 pub mod gains;
 pub mod out;
 pub mod replay;

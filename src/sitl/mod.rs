@@ -4,8 +4,10 @@
 pub mod lockstep;
 pub mod mapping;
 pub mod packet;
+pub mod parm;
 pub mod reply;
 pub mod server;
+pub mod tune;
 
 pub use lockstep::{Lockstep, LockstepStats, StepSize};
 pub use mapping::ChannelMap;
