@@ -494,7 +494,12 @@ pub async fn run_grouped(
                 for p in protos.iter_mut() {
                     p.forget_closed_links(|l| routes.is_open(l));
                 }
-                tracing::info!("t = {:.1} s, real-time factor {:.3}, {} vehicle(s); system {}: mode {}, armed {}", s.snap.t, s.realtime_factor, n, base_sysid, s.mode.name(), s.armed);
+                let mode = if s.external {
+                    "external (ArduPilot flies it)"
+                } else {
+                    s.mode.name()
+                };
+                tracing::info!("t = {:.1} s, real-time factor {:.3}, {} vehicle(s); system {}: mode {mode}, armed {}", s.snap.t, s.realtime_factor, n, base_sysid, s.armed);
             }
         }
         send_frames(&mut protos, &outs, &routes, per, &mut tlog);

@@ -16,6 +16,8 @@ use serde_json::Value;
 
 struct Physics {
     addr: SocketAddr,
+    /// The true-state MAVLink link (TCP).
+    truth: SocketAddr,
     stop: Option<tokio::sync::oneshot::Sender<()>>,
     thread: Option<std::thread::JoinHandle<daemon::Report>>,
 }
@@ -25,6 +27,7 @@ impl Physics {
         let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
         let addr = sock.local_addr().unwrap();
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let (truth_tx, truth_rx) = std::sync::mpsc::channel();
         let thread = std::thread::spawn(move || {
             let rt = tokio::runtime::Runtime::new().unwrap();
             rt.block_on(async move {
@@ -33,6 +36,7 @@ impl Physics {
                 let tcp = bind(Endpoint::TcpIn("127.0.0.1:0".parse().unwrap()))
                     .await
                     .unwrap();
+                truth_tx.send(tcp.local_addr().unwrap()).unwrap();
                 let cfg = DaemonConfig {
                     params: p,
                     identity: Identity {
@@ -63,6 +67,7 @@ impl Physics {
         });
         Physics {
             addr,
+            truth: truth_rx.recv_timeout(Duration::from_secs(10)).unwrap(),
             stop: Some(stop_tx),
             thread: Some(thread),
         }
@@ -365,4 +370,34 @@ fn closed_loop_hover_on_the_fake_side() {
     assert!(worst_tilt < 0.02, "level within {worst_tilt} rad");
     let stats = ph.stop().sitl.unwrap();
     assert_eq!(stats.malformed, 0);
+}
+
+#[test]
+fn the_true_state_link_says_an_external_autopilot_flies() {
+    use mavlink::dialects::ardupilotmega::*;
+    use mavlink::MavConnection;
+    let ph = Physics::start();
+    let (mut f, _) = airborne(&ph, 2.0);
+    let conn = mavlink::connect::<MavMessage>(&format!("tcpout:{}", ph.truth)).unwrap();
+    let (mut hb, mut att) = (None, 0);
+    let end = std::time::Instant::now() + Duration::from_secs(3);
+    let mut r = f.step(&REST);
+    while std::time::Instant::now() < end && (hb.is_none() || att < 3) {
+        r = f.step(&hover_pwm(&r, 2.0, 0.0, 0.0, 0.0));
+        if let Ok((h, m)) = conn.try_recv() {
+            match m {
+                MavMessage::HEARTBEAT(b) if h.system_id == 101 => hb = Some(b),
+                MavMessage::ATTITUDE(_) => att += 1,
+                _ => {}
+            }
+        }
+    }
+    let hb = hb.expect("a heartbeat on the true-state link");
+    assert_eq!(hb.autopilot, MavAutopilot::MAV_AUTOPILOT_INVALID);
+    assert!(!hb
+        .base_mode
+        .contains(MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED));
+    assert_eq!(hb.custom_mode, 0);
+    assert!(att >= 3, "the true state streams");
+    ph.stop();
 }

@@ -39,6 +39,9 @@ pub fn standard_mode(m: Mode) -> MavStandardMode {
 
 /// HEARTBEAT for the current status (flags written explicitly, never defaulted).
 pub fn heartbeat(id: &Identity, s: &Status) -> MavMessage {
+    if s.external {
+        return external_heartbeat(id, s);
+    }
     let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
     if matches!(
@@ -69,6 +72,30 @@ pub fn heartbeat(id: &Identity, s: &Status) -> MavMessage {
         },
         base_mode: base,
         system_status,
+        mavlink_version: 3,
+    })
+}
+
+/// The heartbeat of a vehicle an external autopilot flies (the SITL true-state link): no
+/// custom mode (the custom-mode flag clear, number 0), the armed flag from the rotors turning,
+/// autopilot "invalid" (this link is not the flight controller: ArduPilot's own link is).
+fn external_heartbeat(_id: &Identity, s: &Status) -> MavMessage {
+    let mut base = MavModeFlag::empty();
+    if s.armed {
+        base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+    }
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: 0,
+        mavtype: MavType::MAV_TYPE_COAXIAL,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+        base_mode: base,
+        system_status: if !s.finite {
+            MavState::MAV_STATE_CRITICAL
+        } else if s.armed {
+            MavState::MAV_STATE_ACTIVE
+        } else {
+            MavState::MAV_STATE_STANDBY
+        },
         mavlink_version: 3,
     })
 }

@@ -1057,6 +1057,7 @@ mod tests {
             steps: 10,
             overruns: 0,
             finite: false,
+            external: false,
         };
         let (_tx, rx) = watch::channel(Arc::new(vec![st]));
         let (req, _r) = std::sync::mpsc::channel();

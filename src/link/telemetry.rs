@@ -270,6 +270,11 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Vec<MavMessage> {
             vtol_state: MavVtolState::MAV_VTOL_STATE_UNDEFINED,
             landed_state: landed_state(s),
         }),
+        436 if s.external => MavMessage::CURRENT_MODE(CURRENT_MODE_DATA {
+            custom_mode: 0,
+            intended_custom_mode: 0,
+            standard_mode: MavStandardMode::MAV_STANDARD_MODE_NON_STANDARD,
+        }),
         436 => modes::current_mode(s.mode),
         11030 => {
             let cv = (sn.batt_voltage * 100.0).round() as u16;

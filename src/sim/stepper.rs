@@ -92,6 +92,8 @@ pub struct Status {
     pub overruns: u64,
     /// Whether the state is finite (false stops stepping).
     pub finite: bool,
+    /// An external autopilot flies the vehicle (ArduPilot SITL): no mode of ours is in force.
+    pub external: bool,
 }
 
 /// The statuses of every vehicle, published together.
@@ -351,5 +353,6 @@ fn status_of(v: &Vehicle, f: &Flight, rtf: f64, overruns: u64) -> Status {
         steps: v.steps,
         overruns,
         finite: true,
+        external: false,
     }
 }

@@ -16,7 +16,7 @@ fn status_of(ls: &Lockstep, realtime_factor: f64) -> Status {
     let v = &ls.vehicle;
     Status {
         snap: Plant::snapshot_of(v),
-        // ArduPilot flies the vehicle: no mode of ours is in force.
+        // ArduPilot flies the vehicle: no mode of ours is in force (`external`).
         mode: Mode::Stabilize,
         armed: v.act.rpm.iter().any(|r| *r > 1.0),
         mission_seq: 0,
@@ -27,6 +27,7 @@ fn status_of(ls: &Lockstep, realtime_factor: f64) -> Status {
         steps: v.steps,
         overruns: 0,
         finite: v.is_finite(),
+        external: true,
     }
 }
 
