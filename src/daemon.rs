@@ -16,6 +16,7 @@ use mavlink::dialects::ardupilotmega::{MavSeverity, MISSION_ITEM_INT_DATA};
 use tokio::sync::{broadcast, mpsc, watch};
 
 use crate::link::clock::TickClock;
+use crate::link::driver::Driver;
 use crate::link::endpoint::Bound;
 use crate::link::modes::Identity;
 use crate::link::protocol::Protocol;
@@ -26,7 +27,8 @@ use crate::model::swarm::GROUP_VEHICLES;
 use crate::model::{Params, Vehicle};
 use crate::record::recorder::Recorder;
 use crate::sim::geo::Home;
-use crate::sim::stepper::{Pacing, Stepper};
+use crate::sim::port::Pacing;
+use crate::sim::stepper::Stepper;
 use crate::sitl::{server, ChannelMap, Lockstep, LockstepStats, StepSize};
 
 /// Why the daemon could not run.
@@ -195,11 +197,8 @@ fn spawn_transports(
             ..template.clone()
         };
         for b in endpoints {
-            let w = wiring.clone();
-            tasks.push(match b {
-                Bound::Tcp(l) => tokio::spawn(crate::link::tcp::tcp(l, w)),
-                Bound::Udp(s, target) => tokio::spawn(crate::link::udp::udp(s, target, w)),
-            });
+            tracing::debug!("group {group}: serving {}", b.describe());
+            tasks.push(tokio::spawn(b.serve(wiring.clone())));
         }
         outs.push(out_tx);
     }

@@ -8,15 +8,20 @@
 //! - [`model`]: parameters, planar and 6-DOF equations of motion, thrust, actuators, battery,
 //!   RK4, linearisation. Pure: no I/O, no async, no clock.
 //! - [`control`]: controllability, pole placement (KNV, block design), LQR, state feedback. Pure.
-//! - [`sim`]: plants behind one NED/FRD interface, flight logic and modes, guidance, the
-//!   geodetic frame, and the real-time physics thread.
-//! - [`link`]: MAVLink: framing, endpoints and transports, the protocol (parameters, telemetry,
-//!   missions, commands, modes), signing, the telemetry clock.
-//! - [`sitl`]: ArduPilot SITL's JSON physics backend (lock-step, channel mapping, replies).
+//! - [`sim`]: plants behind one NED/FRD interface, the craft (a vehicle with its flight logic),
+//!   flight modes, guidance and safety checks, the geodetic frame, the physics port (requests in,
+//!   status out) and the real-time physics thread.
+//! - [`link`]: MAVLink: framing, endpoints, transports and per-link queues, the protocol
+//!   (parameters, telemetry streams, missions, commands, modes, failsafe), signing, the
+//!   telemetry clock.
+//! - [`sitl`]: ArduPilot SITL's JSON physics backend (lock-step, channel mapping, replies) and
+//!   the ArduCopter parameters derived from the vehicle.
 //! - [`record`]: telemetry CSV, tlogs, figures.
 //! - [`scenario`]: scenario files, deterministic replay, metrics, swarms.
 //! - [`sweep`]: disturbance-recovery envelopes.
 //! - [`daemon`]: assembles the physics thread, protocols and transports of `coaxsim run`.
+
+#![forbid(unsafe_code)]
 
 pub mod control;
 pub mod daemon;

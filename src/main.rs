@@ -4,6 +4,8 @@
 //! line on stderr, never with a backtrace), 3 a replay whose state became non-finite, 101 a
 //! bug (a panic, with its backtrace when `RUST_BACKTRACE` asks for one).
 
+#![forbid(unsafe_code)]
+
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;

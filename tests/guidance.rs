@@ -4,7 +4,7 @@
 
 use coaxsim::model::{Disturbance, Params};
 use coaxsim::scenario::{run, Scenario};
-use coaxsim::sim::stepper::Craft;
+use coaxsim::sim::craft::Craft;
 use coaxsim::sim::Mode;
 
 /// Steps `craft` for `secs` s, calling `f` with (t s, position NED, speed m/s) after each step.

@@ -4,7 +4,7 @@
 
 mod common;
 
-use std::io::{Read, Write};
+use std::io::Write;
 use std::net::{TcpStream, UdpSocket};
 use std::time::{Duration, Instant};
 
@@ -12,6 +12,13 @@ use coaxsim::link::codec::encode;
 use coaxsim::link::transport::TCP_SEND_DEADLINE;
 use common::Daemon;
 use mavlink::dialects::ardupilotmega::*;
+
+/// These tests load the machine on purpose: one at a time, so that each measures its own.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn alone() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
 
 /// `n` COMMAND_LONGs from `c`, one at a time; returns each one's ACK time (None if unanswered
 /// within 1 s).
@@ -36,6 +43,7 @@ fn worst(t: &[Option<Duration>]) -> (f64, usize) {
 
 #[test]
 fn a_param_list_flood_leaves_another_clients_acks_answered() {
+    let _alone = alone();
     let d = Daemon::start(1.0);
     let gcs = d.tcp_client();
     gcs.vehicle_heartbeat().expect("vehicle heard");
@@ -86,6 +94,7 @@ fn a_param_list_flood_leaves_another_clients_acks_answered() {
 
 #[test]
 fn a_client_that_never_reads_is_dropped_and_another_keeps_its_rate() {
+    let _alone = alone();
     let d = Daemon::start(1.0);
     // The stalled client: a tiny receive buffer, every stream asked at 500 Hz (for itself
     // only), and it never reads.
@@ -116,31 +125,23 @@ fn a_client_that_never_reads_is_dropped_and_another_keeps_its_rate() {
         None::<()>
     });
     let rate = att as f64 / start.elapsed().as_secs_f64();
-    // By now the stalled client has been cut off: what it finds is the buffered bytes, then
-    // the end of the stream.
-    stalled
-        .set_read_timeout(Some(Duration::from_secs(2)))
-        .unwrap();
-    let mut buf = vec![0u8; 1 << 16];
+    // By now the stalled client has been cut off: the daemon has closed its socket, so what the
+    // client writes is answered with a reset (its receive window, shut for seconds, need not
+    // have drained yet).
+    let hb = encode(250, 190, 0, &common::gcs_heartbeat());
     let mut closed = false;
-    let mut got = 0usize;
-    loop {
-        match stalled.read(&mut buf) {
-            Ok(0) => {
-                closed = true;
-                break;
-            }
-            Ok(n) => got += n,
-            Err(e) if e.kind() == std::io::ErrorKind::ConnectionReset => {
-                closed = true;
-                break;
-            }
-            Err(_) => break,
+    let until = Instant::now() + Duration::from_secs(10);
+    while Instant::now() < until {
+        if stalled.write_all(&hb).is_err() {
+            closed = true;
+            break;
         }
+        std::thread::sleep(Duration::from_millis(100));
     }
     let r = d.stop();
     eprintln!(
-        "stalled TCP client: disconnected = {closed} ({} stalled in the report, {got} bytes were pending, deadline {} s); other client ATTITUDE {rate:.2}/s",
+        "stalled TCP client: disconnected = {closed} after {:.1} s ({} stalled in the report, deadline {} s); other client ATTITUDE {rate:.2}/s",
+        t0.elapsed().as_secs_f64(),
         r.stalled_clients,
         TCP_SEND_DEADLINE.as_secs()
     );
@@ -158,6 +159,7 @@ fn a_client_that_never_reads_is_dropped_and_another_keeps_its_rate() {
 
 #[test]
 fn twenty_thousand_junk_sources_leave_a_udp_ground_station_served() {
+    let _alone = alone();
     let d = Daemon::start(1.0);
     let gcs = d.udp_client(255);
     gcs.vehicle_heartbeat().expect("vehicle heard");

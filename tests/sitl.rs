@@ -9,7 +9,7 @@ use coaxsim::daemon::{self, DaemonConfig, SitlSetup};
 use coaxsim::link::endpoint::{bind, Endpoint};
 use coaxsim::link::modes::{AutopilotKind, Identity};
 use coaxsim::model::Params;
-use coaxsim::sim::stepper::Pacing;
+use coaxsim::sim::port::Pacing;
 use coaxsim::sitl::packet::ServoPacket;
 use coaxsim::sitl::{ChannelMap, StepSize};
 use serde_json::Value;

@@ -142,7 +142,7 @@ fn codec_msgs_per_s() -> f64 {
 /// Physics-only fleet throughput: ns per vehicle-step for 1000 hovering vehicles stepped as the
 /// daemon does (in parallel on all cores).
 fn fleet_ns_per_vehicle_step() -> f64 {
-    use coaxsim::sim::stepper::Craft;
+    use coaxsim::sim::craft::Craft;
     use rayon::prelude::*;
     let mut fleet: Vec<Craft> = (0..1000).map(|_| Craft::new(Params::default())).collect();
     for c in fleet.iter_mut() {

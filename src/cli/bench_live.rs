@@ -11,7 +11,7 @@ use coaxsim::daemon::{self, quantile, DaemonConfig, Report};
 use coaxsim::link::endpoint::{bind, Endpoint};
 use coaxsim::link::modes::{AutopilotKind, Identity};
 use coaxsim::model::Params;
-use coaxsim::sim::stepper::Pacing;
+use coaxsim::sim::port::Pacing;
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::{MavConnection, MavHeader};
 use serde_json::json;

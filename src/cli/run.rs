@@ -11,7 +11,7 @@ use coaxsim::link::modes::{AutopilotKind, Identity};
 use coaxsim::link::signing::{SigningKey, SigningSetup};
 use coaxsim::model::Params;
 use coaxsim::sim::geo::Home;
-use coaxsim::sim::stepper::Pacing;
+use coaxsim::sim::port::Pacing;
 use coaxsim::sitl::{ChannelMap, StepSize};
 
 /// Options of `coaxsim run`.

@@ -9,7 +9,7 @@ use mavlink::dialects::ardupilotmega::*;
 use super::modes;
 use super::protocol::Protocol;
 use crate::sim::flight::ManualInput;
-use crate::sim::stepper::Request;
+use crate::sim::port::Request;
 use crate::sim::Mode;
 
 /// The magic param2 of COMPONENT_ARM_DISARM that forces a disarm in the air.

@@ -11,10 +11,13 @@ pub mod clock;
 pub mod codec;
 #[allow(deprecated)]
 pub mod commands;
+pub mod driver;
 pub mod endpoint;
 pub mod failsafe;
 #[allow(deprecated)]
 pub mod mission;
+#[allow(deprecated)]
+pub mod mission_transfer;
 pub mod missionfile;
 #[allow(deprecated)]
 pub mod modes;

@@ -3,7 +3,7 @@
 
 use mavlink::dialects::ardupilotmega::*;
 
-use crate::sim::stepper::Status;
+use crate::sim::port::Status;
 use crate::sim::Mode;
 
 /// Which autopilot the vehicle presents as.

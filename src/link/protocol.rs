@@ -13,8 +13,9 @@ use tokio::sync::{oneshot, watch};
 use super::ap_params::{self, ApValues, AP_SPECS};
 use super::budget::Budget;
 use super::failsafe::{Action, GcsFailsafe};
-use super::mission::{self, MissionStore};
-use super::modes::{self, AutopilotKind, Identity};
+use super::mission;
+use super::mission_transfer::{MissionTransfer, Outcome, To};
+use super::modes::{self, Identity};
 use super::routes::LinkId;
 use super::signing::Signer;
 use super::streams::Schedules;
@@ -25,8 +26,8 @@ use crate::model::params::{find_spec, SPECS};
 use crate::model::Params;
 use crate::sim::flight::{FlightEvent, ManualInput, Refusal};
 use crate::sim::geo::Home;
+use crate::sim::port::{Addressed, Fleet, Reply, Request, Status};
 use crate::sim::safety::Safety;
-use crate::sim::stepper::{Addressed, Fleet, Request, Status};
 use std::net::SocketAddr;
 
 /// Parameters that cannot change while the daemon runs.
@@ -58,8 +59,8 @@ pub struct Protocol {
     requests: Sender<Addressed>,
     status: watch::Receiver<Fleet>,
     streams: Schedules,
-    /// The mission.
-    pub mission: MissionStore,
+    /// The mission and its transfers.
+    pub missions: MissionTransfer,
     out: Vec<(Dest, Pending)>,
     /// The peer whose message is being handled: what is sent meanwhile is a reply to it.
     reply_to: Option<SocketAddr>,
@@ -182,10 +183,7 @@ impl Protocol {
             lon_deg: s.home_lon_deg,
             alt_m: s.home_alt_m,
         };
-        let mut mission = MissionStore::default();
-        if id.autopilot == AutopilotKind::ArduPilot {
-            mission.items.push(mission::home_item(&home, (0, 0)));
-        }
+        let missions = MissionTransfer::new(home, id.autopilot);
         Protocol {
             id,
             seq: 0,
@@ -195,7 +193,7 @@ impl Protocol {
             requests,
             status,
             streams,
-            mission,
+            missions,
             out: Vec::new(),
             reply_to: None,
             reply_link: None,
@@ -285,12 +283,12 @@ impl Protocol {
     }
 
     /// Sends a request to the physics thread and waits for its verdict.
-    pub async fn ask(
-        &self,
-        make: impl FnOnce(oneshot::Sender<Result<(), Refusal>>) -> Request,
-    ) -> MavResult {
+    pub async fn ask(&self, make: impl FnOnce(Reply) -> Request) -> MavResult {
         let (tx, rx) = oneshot::channel();
-        if self.requests.send((self.index, make(tx))).is_err() {
+        let reply = Reply::new(move |v| {
+            let _ = tx.send(v);
+        });
+        if self.requests.send((self.index, make(reply))).is_err() {
             return MavResult::MAV_RESULT_FAILED;
         }
         match tokio::time::timeout(Duration::from_secs(2), rx).await {
@@ -342,7 +340,8 @@ impl Protocol {
             self.out
                 .extend(msgs.into_iter().map(|m| (due.to.clone(), Pending::Msg(m))));
         }
-        self.upload_timeouts(now);
+        let o = self.missions.tick(now);
+        self.apply(o);
         self.run_failsafe(now);
     }
 
@@ -365,10 +364,7 @@ impl Protocol {
 
     fn run_failsafe(&mut self, now: Instant) {
         let st = self.status();
-        let mode_to = |m: crate::sim::Mode| {
-            let (tx, _rx) = oneshot::channel();
-            Request::SetMode(m, tx)
-        };
+        let mode_to = |m: crate::sim::Mode| Request::SetMode(m, Reply::ignored());
         let sysid = self.id.sysid;
         match self.failsafe.check(now, st.armed, st.mode) {
             Some(Action::Hold) => {
@@ -505,9 +501,7 @@ impl Protocol {
                 result,
                 mission_type,
             } => {
-                if self.mission.upload.as_ref().is_some_and(|u| u.peer == peer) {
-                    self.mission.upload = None; // an error ACK ends the transfer
-                }
+                self.missions.end_upload_of(peer); // an error ACK ends the transfer
                 (
                     unparsed::MISSION_ACK,
                     unparsed::mission_ack_payload(result, mission_type, peer),
@@ -553,22 +547,19 @@ impl Protocol {
             return; // our own frame echoed back
         }
         let peer = (header.system_id as u8, header.component_id);
+        let now = Instant::now();
         let msg = match body {
             Body::Msg(m) => m,
             Body::Owed(o) => {
-                self.failsafe.on_frame(peer, false, false, Instant::now());
+                self.failsafe.on_frame(peer, false, false, now);
                 return self.answer_unparsed(o, header);
             }
         };
         let gcs_heartbeat =
             matches!(&msg, MavMessage::HEARTBEAT(h) if h.mavtype == MavType::MAV_TYPE_GCS);
         let for_us = self.for_us(&msg);
-        self.failsafe.on_frame(
-            peer,
-            gcs_heartbeat,
-            for_us && commands(&msg),
-            Instant::now(),
-        );
+        self.failsafe
+            .on_frame(peer, gcs_heartbeat, for_us && commands(&msg), now);
         if matches!(msg, MavMessage::HEARTBEAT(_)) || !for_us {
             return;
         }
@@ -583,23 +574,48 @@ impl Protocol {
                     let _ = self.ask(|r| Request::SetMode(mode, r)).await;
                 }
             }
-            MavMessage::PARAM_REQUEST_LIST(_) => {
-                let now = Instant::now();
-                if self.reply_to.is_none_or(|p| self.budget.allow(p, now)) {
-                    for i in 0..param_count() {
-                        self.param_value(i);
-                    }
+            // One list per peer per second (see `budget`): a flood costs the others nothing.
+            MavMessage::PARAM_REQUEST_LIST(_)
+                if self.reply_to.is_none_or(|p| self.budget.allow(p, now)) =>
+            {
+                for i in 0..param_count() {
+                    self.param_value(i);
                 }
             }
             MavMessage::PARAM_REQUEST_READ(r) => self.param_read(&r),
             MavMessage::PARAM_SET(p) => self.param_set(&p),
-            MavMessage::MISSION_COUNT(c) => self.mission_count(&c, peer),
-            MavMessage::MISSION_ITEM_INT(it) => self.mission_item(it, peer),
-            MavMessage::MISSION_ITEM(it) => self.mission_item(mission::from_float(&it), peer),
-            MavMessage::MISSION_REQUEST_LIST(r) => self.mission_request_list(r.mission_type, peer),
-            MavMessage::MISSION_REQUEST_INT(r) => self.mission_request(r.seq, r.mission_type, peer),
-            MavMessage::MISSION_REQUEST(r) => self.mission_request(r.seq, r.mission_type, peer),
-            MavMessage::MISSION_CLEAR_ALL(c) => self.mission_clear(c.mission_type, peer),
+            MavMessage::MISSION_COUNT(c) => {
+                let o = self.missions.count(&c, peer, now);
+                self.apply(o);
+            }
+            MavMessage::MISSION_ITEM_INT(it) => {
+                let o = self.missions.item(it, peer, now, &self.ap.fence);
+                self.apply(o);
+            }
+            MavMessage::MISSION_ITEM(it) => {
+                let o = self
+                    .missions
+                    .item(mission::from_float(&it), peer, now, &self.ap.fence);
+                self.apply(o);
+            }
+            MavMessage::MISSION_REQUEST_LIST(r) => {
+                let o = self.missions.request_list(r.mission_type, peer);
+                self.apply(o);
+            }
+            MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+                seq, mission_type, ..
+            })
+            | MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA {
+                seq, mission_type, ..
+            }) => {
+                let current = self.status().mission_seq;
+                let o = self.missions.request(seq, mission_type, peer, current);
+                self.apply(o);
+            }
+            MavMessage::MISSION_CLEAR_ALL(c) => {
+                let o = self.missions.clear(c.mission_type, peer);
+                self.apply(o);
+            }
             MavMessage::MISSION_SET_CURRENT(c) => {
                 let seq = c.seq;
                 let _ = self.ask(|r| Request::SetCurrent(seq, r)).await;
@@ -809,191 +825,25 @@ impl Protocol {
         }));
     }
 
-    fn mission_count(&mut self, c: &MISSION_COUNT_DATA, peer: (u8, u8)) {
-        if c.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
-            self.send(mission::ack(
-                peer,
-                MavMissionResult::MAV_MISSION_UNSUPPORTED,
-                c.mission_type,
-            ));
-            return;
-        }
-        if c.count > mission::MAX_ITEMS {
-            self.send(mission::ack(
-                peer,
-                MavMissionResult::MAV_MISSION_NO_SPACE,
-                c.mission_type,
-            ));
-            return;
-        }
-        if let Some(up) = &self.mission.upload {
-            if up.peer != peer {
-                // Another peer's upload is alive (it times out as usual): refuse, as ArduPilot.
-                self.send(mission::ack(
-                    peer,
-                    MavMissionResult::MAV_MISSION_DENIED,
-                    c.mission_type,
-                ));
-                return;
+    /// Sends what the mission handler produced: replies to the requester (or everyone),
+    /// warnings, a new mission for the physics.
+    fn apply(&mut self, o: Outcome) {
+        for (to, m) in o.send {
+            match to {
+                To::Requester => self.send(m),
+                To::All => {
+                    let held = self.reply_to.take();
+                    self.send(m);
+                    self.reply_to = held;
+                }
             }
         }
-        if c.count == 0 {
-            self.mission_clear(c.mission_type, peer);
-            return;
+        for w in o.warnings {
+            self.statustext(MavSeverity::MAV_SEVERITY_WARNING, &w);
         }
-        self.mission.upload = Some(mission::Upload {
-            count: c.count,
-            items: Vec::with_capacity(c.count as usize),
-            peer,
-            asked: Instant::now(),
-            tries: 1,
-        });
-        self.send(mission::request(0, peer));
-    }
-
-    fn mission_item(&mut self, it: MISSION_ITEM_INT_DATA, peer: (u8, u8)) {
-        let Some(up) = self.mission.upload.as_mut() else {
-            return;
-        };
-        if up.peer != peer || it.mission_type != MavMissionType::MAV_MISSION_TYPE_MISSION {
-            return;
+        if let Some(entries) = o.mission {
+            self.tell(Request::Mission(entries));
         }
-        let expected = up.items.len() as u16;
-        if it.seq != expected {
-            self.send(mission::request(expected, peer));
-            return;
-        }
-        up.items.push(it);
-        if up.items.len() < up.count as usize {
-            up.asked = Instant::now();
-            up.tries = 1;
-            let next = up.items.len() as u16;
-            self.send(mission::request(next, peer));
-            return;
-        }
-        let up = self.mission.upload.take().expect("checked above");
-        match mission::to_entries(&up.items, &self.home, self.id.autopilot) {
-            Ok(entries) if !entries.iter().all(|e| self.ap.fence.admits(&e.item)) => {
-                let seq = entries
-                    .iter()
-                    .find(|e| !self.ap.fence.admits(&e.item))
-                    .map_or(0, |e| e.seq);
-                self.statustext(
-                    MavSeverity::MAV_SEVERITY_WARNING,
-                    &format!(
-                        "Mission refused: item {seq} lies beyond FENCE_RADIUS {} m / FENCE_ALT_MAX {} m",
-                        self.ap.fence.radius_m, self.ap.fence.alt_max_m
-                    ),
-                );
-                self.send(mission::ack(
-                    peer,
-                    MavMissionResult::MAV_MISSION_INVALID,
-                    MavMissionType::MAV_MISSION_TYPE_MISSION,
-                ));
-            }
-            Ok(entries) => {
-                self.mission.items = up.items;
-                self.tell(Request::Mission(entries));
-                self.send(mission::ack(
-                    peer,
-                    MavMissionResult::MAV_MISSION_ACCEPTED,
-                    MavMissionType::MAV_MISSION_TYPE_MISSION,
-                ));
-            }
-            Err(e) => {
-                let result = match e {
-                    mission::ItemError::Frame(..) => {
-                        MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME
-                    }
-                    mission::ItemError::Coordinates(..) => MavMissionResult::MAV_MISSION_INVALID,
-                };
-                self.statustext(
-                    MavSeverity::MAV_SEVERITY_WARNING,
-                    &format!("Mission refused: {e}"),
-                );
-                self.send(mission::ack(
-                    peer,
-                    result,
-                    MavMissionType::MAV_MISSION_TYPE_MISSION,
-                ));
-            }
-        }
-    }
-
-    fn upload_timeouts(&mut self, now: Instant) {
-        let Some(up) = self.mission.upload.as_mut() else {
-            return;
-        };
-        if now.duration_since(up.asked) < mission::ITEM_TIMEOUT {
-            return;
-        }
-        if up.tries >= mission::MAX_RETRIES {
-            let peer = up.peer;
-            self.mission.upload = None;
-            self.send(mission::ack(
-                peer,
-                MavMissionResult::MAV_MISSION_OPERATION_CANCELLED,
-                MavMissionType::MAV_MISSION_TYPE_MISSION,
-            ));
-            return;
-        }
-        up.tries += 1;
-        up.asked = now;
-        let (seq, peer) = (up.items.len() as u16, up.peer);
-        self.send(mission::request(seq, peer));
-    }
-
-    fn mission_request_list(&mut self, t: MavMissionType, peer: (u8, u8)) {
-        let count = if t == MavMissionType::MAV_MISSION_TYPE_MISSION {
-            self.mission.items.len() as u16
-        } else {
-            0
-        };
-        self.send(MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-            count,
-            target_system: peer.0,
-            target_component: peer.1,
-            mission_type: t,
-            opaque_id: 0,
-        }));
-    }
-
-    fn mission_request(&mut self, seq: u16, t: MavMissionType, peer: (u8, u8)) {
-        if t != MavMissionType::MAV_MISSION_TYPE_MISSION || seq as usize >= self.mission.items.len()
-        {
-            self.send(mission::ack(
-                peer,
-                MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
-                t,
-            ));
-            return;
-        }
-        let mut it = if seq == 0 && self.id.autopilot == AutopilotKind::ArduPilot {
-            mission::home_item(&self.home, peer)
-        } else {
-            self.mission.items[seq as usize].clone()
-        };
-        it.target_system = peer.0;
-        it.target_component = peer.1;
-        it.current = u8::from(seq == self.status().mission_seq);
-        self.send(MavMessage::MISSION_ITEM_INT(it));
-    }
-
-    fn mission_clear(&mut self, t: MavMissionType, peer: (u8, u8)) {
-        if t == MavMissionType::MAV_MISSION_TYPE_MISSION
-            || t == MavMissionType::MAV_MISSION_TYPE_ALL
-        {
-            self.mission
-                .items
-                .truncate(usize::from(self.id.autopilot == AutopilotKind::ArduPilot));
-            self.mission.upload = None;
-            self.tell(Request::Mission(Vec::new()));
-        }
-        self.send(mission::ack(
-            peer,
-            MavMissionResult::MAV_MISSION_ACCEPTED,
-            t,
-        ));
     }
 
     /// Loads a mission (for `--mission FILE`): items with seq 0..n as the personality expects.
@@ -1001,9 +851,8 @@ impl Protocol {
         &mut self,
         items: Vec<MISSION_ITEM_INT_DATA>,
     ) -> Result<usize, mission::ItemError> {
-        let entries = mission::to_entries(&items, &self.home, self.id.autopilot)?;
+        let entries = self.missions.preload(items)?;
         let n = entries.len();
-        self.mission.items = items;
         self.tell(Request::Mission(entries));
         Ok(n)
     }
@@ -1035,6 +884,7 @@ impl Protocol {
 mod tests {
     use super::*;
     use crate::link::codec::Decoder;
+    use crate::link::modes::AutopilotKind;
     use crate::sim::{MissionState, Mode, Snapshot};
     use std::sync::Arc;
 

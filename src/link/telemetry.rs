@@ -8,7 +8,7 @@ use mavlink::dialects::ardupilotmega::*;
 use super::modes::{self, Identity};
 use crate::model::Params;
 use crate::sim::geo::Home;
-use crate::sim::stepper::Status;
+use crate::sim::port::Status;
 use crate::sim::{MissionState, Mode};
 
 /// Streamed messages and their default rates, Hz (documented in the README).

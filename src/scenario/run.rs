@@ -306,7 +306,7 @@ fn run_mission(
 ) -> Plant {
     let p = &sc.params;
     let dt = p.simulation.dt;
-    let mut craft = crate::sim::stepper::Craft::new(p.clone());
+    let mut craft = crate::sim::craft::Craft::new(p.clone());
     let i = &sc.initial;
     craft.vehicle.state.p_n = Vector3::from(i.position);
     craft.vehicle.state.v_n = Vector3::from(i.velocity);

@@ -1,10 +1,12 @@
 //! The simulation layer: plants behind one interface, flight modes and logic, guidance, the
 //! geodetic frame around home, and the real-time stepper.
 
+pub mod craft;
 pub mod flight;
 pub mod geo;
 pub mod mode;
 pub mod plant;
+pub mod port;
 pub mod safety;
 pub mod stepper;
 pub mod trajectory;

@@ -11,169 +11,13 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
-use tokio::sync::{mpsc::UnboundedSender, oneshot, watch};
+use tokio::sync::{mpsc::UnboundedSender, watch};
 
-use super::flight::{Flight, FlightEvent, ManualInput, MissionEntry, MissionState, Refusal};
-use super::mode::Mode;
-use super::plant::{Plant, Snapshot};
-use crate::control::gains::resolve;
-use crate::control::{Controller6, GainSpec};
-use crate::model::{Disturbance, Params, Vehicle};
-
-/// How wall-clock time relates to simulated time.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Pacing {
-    /// Simulated time runs `factor` times as fast as wall time (1 = real time).
-    Speedup(f64),
-    /// As fast as possible.
-    Fast,
-}
-
-/// A request to the physics thread; each carries a reply channel where a result matters.
-#[derive(Debug)]
-pub enum Request {
-    /// Arm (true) or disarm; `force` allows disarming in the air.
-    Arm {
-        /// Arm or disarm.
-        arm: bool,
-        /// Force.
-        force: bool,
-        /// Result.
-        reply: oneshot::Sender<Result<(), Refusal>>,
-    },
-    /// Change mode.
-    SetMode(Mode, oneshot::Sender<Result<(), Refusal>>),
-    /// Take off to an altitude above home, m.
-    Takeoff(f64, oneshot::Sender<Result<(), Refusal>>),
-    /// Fly to a NED position (m) with an optional heading (rad).
-    Goto([f64; 3], Option<f64>, oneshot::Sender<Result<(), Refusal>>),
-    /// Start the mission, optionally at an item.
-    MissionStart(Option<u16>, oneshot::Sender<Result<(), Refusal>>),
-    /// Make a mission item current.
-    SetCurrent(u16, oneshot::Sender<Result<(), Refusal>>),
-    /// Replace the mission.
-    Mission(Vec<MissionEntry>),
-    /// Manual input.
-    Manual(ManualInput),
-    /// New parameters (validated); the controller is redesigned from them.
-    Params(Box<Params>),
-    /// New guidance settings: trajectory limits, the return-to-launch altitude (m), the
-    /// bounds on position targets, and the crash check and battery failsafe.
-    Guidance(
-        super::trajectory::Limits,
-        f64,
-        super::flight::Fence,
-        super::safety::Safety,
-    ),
-}
-
-/// What the physics thread publishes.
-#[derive(Debug, Clone, Copy)]
-pub struct Status {
-    /// The vehicle.
-    pub snap: Snapshot,
-    /// Mode.
-    pub mode: Mode,
-    /// Armed.
-    pub armed: bool,
-    /// Current mission item seq.
-    pub mission_seq: u16,
-    /// Mission items (excluding home).
-    pub mission_len: u16,
-    /// Mission progress.
-    pub mission_state: MissionState,
-    /// Landing in progress.
-    pub landing: bool,
-    /// Achieved real-time factor over the last report window.
-    pub realtime_factor: f64,
-    /// Steps taken.
-    pub steps: u64,
-    /// Times the stepper fell more than 0.5 s behind and had to re-base its deadlines.
-    pub overruns: u64,
-    /// Whether the state is finite (false stops stepping).
-    pub finite: bool,
-    /// An external autopilot flies the vehicle (ArduPilot SITL): no mode of ours is in force.
-    pub external: bool,
-}
-
-/// The statuses of every vehicle, published together.
-pub type Fleet = Arc<Vec<Status>>;
-
-/// A request to vehicle `usize` of the fleet.
-pub type Addressed = (usize, Request);
-
-/// One simulated vehicle: the airframe and its flight logic.
-#[derive(Debug, Clone)]
-pub struct Craft {
-    /// The airframe.
-    pub vehicle: Vehicle,
-    /// Its flight logic.
-    pub flight: Flight,
-}
-
-impl Craft {
-    /// A craft at rest at its home.
-    pub fn new(params: Params) -> Craft {
-        let mut flight = Flight::new(controller_for(&params));
-        flight.safety = super::safety::Safety::for_capacity(params.battery.capacity_mah);
-        Craft {
-            flight,
-            vehicle: Vehicle::new(params),
-        }
-    }
-
-    /// One physics step of the flight logic and the airframe.
-    pub fn step(&mut self) {
-        self.step_with(&Disturbance::default());
-    }
-
-    /// One physics step with a disturbance acting.
-    pub fn step_with(&mut self, dist: &Disturbance) {
-        let dt = self.vehicle.dt();
-        if !self.vehicle.is_finite() {
-            return; // a numerical fault freezes this craft; the others fly on
-        }
-        let cmd = self.flight.step(&self.vehicle, dt);
-        self.vehicle.step(&cmd, dist);
-    }
-
-    fn handle(&mut self, r: Request) {
-        let v = &self.vehicle;
-        let f = &mut self.flight;
-        match r {
-            Request::Arm { arm, force, reply } => {
-                let _ = reply.send(f.arm(arm, force, v));
-            }
-            Request::SetMode(m, reply) => {
-                let _ = reply.send(f.set_mode(m, v));
-            }
-            Request::Takeoff(alt, reply) => {
-                let _ = reply.send(f.takeoff(alt, v));
-            }
-            Request::Goto(p, yaw, reply) => {
-                let _ = reply.send(f.goto(p, yaw, v));
-            }
-            Request::MissionStart(first, reply) => {
-                let _ = reply.send(f.mission_start(first, v));
-            }
-            Request::SetCurrent(seq, reply) => {
-                let _ = reply.send(f.set_current(seq));
-            }
-            Request::Mission(m) => f.set_mission(m),
-            Request::Manual(m) => f.set_manual(&m),
-            Request::Guidance(limits, rtl_alt_m, fence, safety) => {
-                f.limits = limits;
-                f.rtl_alt_m = rtl_alt_m;
-                f.fence = fence;
-                f.safety = safety;
-            }
-            Request::Params(p) => {
-                f.controller = controller_for(&p);
-                self.vehicle.set_params(*p);
-            }
-        }
-    }
-}
+use super::craft::Craft;
+use super::flight::{Flight, FlightEvent};
+use super::plant::Plant;
+use super::port::{Addressed, Fleet, Pacing, Status};
+use crate::model::{Params, Vehicle};
 
 /// The fleet, its pacing and its channels.
 pub struct Stepper {
@@ -186,13 +30,6 @@ pub struct Stepper {
     overruns: u64,
     steps: u64,
     publish_every: u64,
-}
-
-/// Builds the 6-DOF controller for `p` from its poles (block design).
-pub fn controller_for(p: &Params) -> Controller6 {
-    let k =
-        resolve(&GainSpec::Computed, p).unwrap_or_else(|_| crate::control::gains::thesis_matlab());
-    Controller6::new(k, p)
 }
 
 /// Fleets at least this large step their vehicles in parallel (rayon), each vehicle independent,

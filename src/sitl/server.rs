@@ -9,7 +9,7 @@ use tokio::sync::watch;
 
 use super::lockstep::{Lockstep, LockstepStats};
 use crate::sim::flight::Refusal;
-use crate::sim::stepper::{Addressed, Fleet, Request, Status};
+use crate::sim::port::{Addressed, Fleet, Request, Status};
 use crate::sim::{MissionState, Mode, Plant};
 
 fn status_of(ls: &Lockstep, realtime_factor: f64) -> Status {
@@ -169,12 +169,12 @@ pub fn serve_with(
 fn refuse(r: Request, ls: &mut Lockstep) {
     let no = Err(Refusal::Denied);
     match r {
-        Request::Arm { reply, .. } => drop(reply.send(no)),
+        Request::Arm { reply, .. } => reply.send(no),
         Request::SetMode(_, reply)
         | Request::Takeoff(_, reply)
         | Request::Goto(_, _, reply)
         | Request::MissionStart(_, reply)
-        | Request::SetCurrent(_, reply) => drop(reply.send(no)),
+        | Request::SetCurrent(_, reply) => reply.send(no),
         Request::Params(p) => ls.vehicle.set_params(*p),
         Request::Mission(_) | Request::Manual(_) | Request::Guidance(..) => {}
     }

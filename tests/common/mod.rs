@@ -10,7 +10,7 @@ use coaxsim::link::endpoint::{bind, Endpoint};
 use coaxsim::link::modes::{AutopilotKind, Identity};
 use coaxsim::link::signing::SigningSetup;
 use coaxsim::model::Params;
-use coaxsim::sim::stepper::Pacing;
+use coaxsim::sim::port::Pacing;
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::{MavConnection, MavHeader};
 

@@ -1,0 +1,354 @@
+//! The mission transfer handler: upload (vehicle-driven requests with retries), download and
+//! clear, as a struct that owns the store and returns what to send. It takes the time as an
+//! argument, so tests drive its timeouts with a fake clock.
+
+use std::time::Instant;
+
+use mavlink::dialects::ardupilotmega::*;
+
+use super::mission::{self, MissionStore};
+use super::modes::AutopilotKind;
+use crate::sim::flight::Fence;
+use crate::sim::geo::Home;
+use crate::sim::MissionEntry;
+
+/// Who a message is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum To {
+    /// The peer whose message is being answered.
+    Requester,
+    /// Everyone (a request the vehicle repeats on its own, when nobody is being answered).
+    All,
+}
+
+/// What handling one message (or one tick) produced.
+#[derive(Debug, Default)]
+pub struct Outcome {
+    /// Messages to send and to whom.
+    pub send: Vec<(To, MavMessage)>,
+    /// Warnings for the ground station (STATUSTEXT).
+    pub warnings: Vec<String>,
+    /// A new mission for the physics (empty: cleared).
+    pub mission: Option<Vec<MissionEntry>>,
+}
+
+impl Outcome {
+    fn reply(m: MavMessage) -> Outcome {
+        Outcome {
+            send: vec![(To::Requester, m)],
+            ..Outcome::default()
+        }
+    }
+}
+
+/// The mission store and its transfers.
+#[derive(Debug, Clone)]
+pub struct MissionTransfer {
+    /// Stored items and any upload in progress.
+    pub store: MissionStore,
+    home: Home,
+    autopilot: AutopilotKind,
+}
+
+const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
+
+impl MissionTransfer {
+    /// An empty store (with home as item 0 for the ArduPilot personality).
+    pub fn new(home: Home, autopilot: AutopilotKind) -> MissionTransfer {
+        let mut store = MissionStore::default();
+        if autopilot == AutopilotKind::ArduPilot {
+            store.items.push(mission::home_item(&home, (0, 0)));
+        }
+        MissionTransfer {
+            store,
+            home,
+            autopilot,
+        }
+    }
+
+    /// MISSION_COUNT from `peer` at `now`: starts an upload (or refuses it).
+    pub fn count(&mut self, c: &MISSION_COUNT_DATA, peer: (u8, u8), now: Instant) -> Outcome {
+        let refuse = |r| Outcome::reply(mission::ack(peer, r, c.mission_type));
+        if c.mission_type != MISSION {
+            return refuse(MavMissionResult::MAV_MISSION_UNSUPPORTED);
+        }
+        if c.count > mission::MAX_ITEMS {
+            return refuse(MavMissionResult::MAV_MISSION_NO_SPACE);
+        }
+        if self.store.upload.as_ref().is_some_and(|up| up.peer != peer) {
+            // Another peer's upload is alive (it times out as usual): refuse, as ArduPilot.
+            return refuse(MavMissionResult::MAV_MISSION_DENIED);
+        }
+        if c.count == 0 {
+            return self.clear(c.mission_type, peer);
+        }
+        self.store.upload = Some(mission::Upload {
+            count: c.count,
+            items: Vec::with_capacity(c.count as usize),
+            peer,
+            asked: now,
+            tries: 1,
+        });
+        Outcome::reply(mission::request(0, peer))
+    }
+
+    /// MISSION_ITEM_INT from `peer` at `now`; the last item ends the upload, checked against
+    /// `fence`.
+    pub fn item(
+        &mut self,
+        it: MISSION_ITEM_INT_DATA,
+        peer: (u8, u8),
+        now: Instant,
+        fence: &Fence,
+    ) -> Outcome {
+        let Some(up) = self.store.upload.as_mut() else {
+            return Outcome::default();
+        };
+        if up.peer != peer || it.mission_type != MISSION {
+            return Outcome::default();
+        }
+        let expected = up.items.len() as u16;
+        if it.seq != expected {
+            return Outcome::reply(mission::request(expected, peer));
+        }
+        up.items.push(it);
+        if up.items.len() < up.count as usize {
+            up.asked = now;
+            up.tries = 1;
+            return Outcome::reply(mission::request(up.items.len() as u16, peer));
+        }
+        let up = self.store.upload.take().expect("checked above");
+        let ack = |r| (To::Requester, mission::ack(peer, r, MISSION));
+        match mission::to_entries(&up.items, &self.home, self.autopilot) {
+            Ok(entries) => match entries.iter().find(|e| !fence.admits(&e.item)) {
+                Some(e) => Outcome {
+                    send: vec![ack(MavMissionResult::MAV_MISSION_INVALID)],
+                    warnings: vec![format!(
+                        "Mission refused: item {} lies beyond FENCE_RADIUS {} m / FENCE_ALT_MAX {} m",
+                        e.seq, fence.radius_m, fence.alt_max_m
+                    )],
+                    mission: None,
+                },
+                None => {
+                    self.store.items = up.items;
+                    Outcome {
+                        send: vec![ack(MavMissionResult::MAV_MISSION_ACCEPTED)],
+                        warnings: Vec::new(),
+                        mission: Some(entries),
+                    }
+                }
+            },
+            Err(e) => {
+                let result = match e {
+                    mission::ItemError::Frame(..) => {
+                        MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME
+                    }
+                    mission::ItemError::Coordinates(..) => MavMissionResult::MAV_MISSION_INVALID,
+                };
+                Outcome {
+                    send: vec![ack(result)],
+                    warnings: vec![format!("Mission refused: {e}")],
+                    mission: None,
+                }
+            }
+        }
+    }
+
+    /// At `now`: asks again for an item not received within [`mission::ITEM_TIMEOUT`], and
+    /// abandons the upload after [`mission::MAX_RETRIES`] requests.
+    pub fn tick(&mut self, now: Instant) -> Outcome {
+        let Some(up) = self.store.upload.as_mut() else {
+            return Outcome::default();
+        };
+        if now.duration_since(up.asked) < mission::ITEM_TIMEOUT {
+            return Outcome::default();
+        }
+        let peer = up.peer;
+        if up.tries >= mission::MAX_RETRIES {
+            self.store.upload = None;
+            let cancelled = MavMissionResult::MAV_MISSION_OPERATION_CANCELLED;
+            return Outcome {
+                send: vec![(To::All, mission::ack(peer, cancelled, MISSION))],
+                ..Outcome::default()
+            };
+        }
+        up.tries += 1;
+        up.asked = now;
+        Outcome {
+            send: vec![(To::All, mission::request(up.items.len() as u16, peer))],
+            ..Outcome::default()
+        }
+    }
+
+    /// Ends `peer`'s upload, if it has one (an error ACK for it was sent elsewhere).
+    pub fn end_upload_of(&mut self, peer: (u8, u8)) {
+        if self.store.upload.as_ref().is_some_and(|u| u.peer == peer) {
+            self.store.upload = None;
+        }
+    }
+
+    /// MISSION_REQUEST_LIST: the count (0 for other mission types).
+    pub fn request_list(&self, t: MavMissionType, peer: (u8, u8)) -> Outcome {
+        let count = if t == MISSION {
+            self.store.items.len() as u16
+        } else {
+            0
+        };
+        Outcome::reply(MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+            count,
+            target_system: peer.0,
+            target_component: peer.1,
+            mission_type: t,
+            opaque_id: 0,
+        }))
+    }
+
+    /// MISSION_REQUEST(_INT) for `seq`; `current` is the item in progress.
+    pub fn request(&self, seq: u16, t: MavMissionType, peer: (u8, u8), current: u16) -> Outcome {
+        if t != MISSION || seq as usize >= self.store.items.len() {
+            let invalid = MavMissionResult::MAV_MISSION_INVALID_SEQUENCE;
+            return Outcome::reply(mission::ack(peer, invalid, t));
+        }
+        let mut it = if seq == 0 && self.autopilot == AutopilotKind::ArduPilot {
+            mission::home_item(&self.home, peer)
+        } else {
+            self.store.items[seq as usize].clone()
+        };
+        it.target_system = peer.0;
+        it.target_component = peer.1;
+        it.current = u8::from(seq == current);
+        Outcome::reply(MavMessage::MISSION_ITEM_INT(it))
+    }
+
+    /// MISSION_CLEAR_ALL (or a count of 0).
+    pub fn clear(&mut self, t: MavMissionType, peer: (u8, u8)) -> Outcome {
+        let mut out = Outcome::reply(mission::ack(
+            peer,
+            MavMissionResult::MAV_MISSION_ACCEPTED,
+            t,
+        ));
+        if t == MISSION || t == MavMissionType::MAV_MISSION_TYPE_ALL {
+            let keep = usize::from(self.autopilot == AutopilotKind::ArduPilot);
+            self.store.items.truncate(keep);
+            self.store.upload = None;
+            out.mission = Some(Vec::new());
+        }
+        out
+    }
+
+    /// Loads a mission (for `--mission FILE`): items with seq 0..n as the personality expects.
+    pub fn preload(
+        &mut self,
+        items: Vec<MISSION_ITEM_INT_DATA>,
+    ) -> Result<Vec<MissionEntry>, mission::ItemError> {
+        let entries = mission::to_entries(&items, &self.home, self.autopilot)?;
+        self.store.items = items;
+        Ok(entries)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    fn item(seq: u16) -> MISSION_ITEM_INT_DATA {
+        MISSION_ITEM_INT_DATA {
+            seq,
+            frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+            command: MavCmd::MAV_CMD_NAV_WAYPOINT,
+            x: 473_977_420,
+            y: 85_455_940,
+            z: 5.0,
+            mission_type: MISSION,
+            autocontinue: 1,
+            ..Default::default()
+        }
+    }
+
+    fn requested(o: &Outcome) -> Vec<(To, u16)> {
+        o.send
+            .iter()
+            .filter_map(|(to, m)| match m {
+                MavMessage::MISSION_REQUEST_INT(r) => Some((*to, r.seq)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_lost_request_is_asked_again_after_1_5_s_of_a_fake_clock() {
+        let home = Home {
+            lat_deg: 47.397742,
+            lon_deg: 8.545594,
+            alt_m: 488.0,
+        };
+        let mut m = MissionTransfer::new(home, AutopilotKind::ArduPilot);
+        let fence = Fence::default();
+        let gcs = (255, 190);
+        let t0 = Instant::now();
+        let count = MISSION_COUNT_DATA {
+            count: 3,
+            target_system: 1,
+            target_component: 1,
+            mission_type: MISSION,
+            opaque_id: 0,
+        };
+        assert_eq!(requested(&m.count(&count, gcs, t0)), [(To::Requester, 0)]);
+        let o = m.item(item(0), gcs, t0 + Duration::from_millis(10), &fence);
+        assert_eq!(requested(&o), [(To::Requester, 1)]);
+        // The request for item 1 is lost: nothing until 1.5 s after it, then it is asked again.
+        let asked = t0 + Duration::from_millis(10);
+        assert!(m.tick(asked + Duration::from_millis(1499)).send.is_empty());
+        let again = m.tick(asked + Duration::from_millis(1500));
+        assert_eq!(requested(&again), [(To::All, 1)]);
+        // A second peer cannot take the upload over meanwhile.
+        let o = m.count(&count, (250, 190), asked + Duration::from_millis(1600));
+        assert!(matches!(o.send[0].1, MavMessage::MISSION_ACK(ref a)
+            if a.mavtype == MavMissionResult::MAV_MISSION_DENIED));
+        // The upload completes from the retry.
+        let t = asked + Duration::from_millis(1700);
+        assert_eq!(
+            requested(&m.item(item(1), gcs, t, &fence)),
+            [(To::Requester, 2)]
+        );
+        let done = m.item(item(2), gcs, t, &fence);
+        assert!(matches!(done.send[0].1, MavMessage::MISSION_ACK(ref a)
+            if a.mavtype == MavMissionResult::MAV_MISSION_ACCEPTED));
+        assert_eq!(done.mission.map(|e| e.len()), Some(2), "home is not flown");
+        assert_eq!(m.store.items.len(), 3);
+        assert!(
+            m.tick(t + Duration::from_secs(10)).send.is_empty(),
+            "no upload left"
+        );
+    }
+
+    #[test]
+    fn an_upload_is_abandoned_after_its_retries() {
+        let home = Home {
+            lat_deg: 0.0,
+            lon_deg: 0.0,
+            alt_m: 0.0,
+        };
+        let mut m = MissionTransfer::new(home, AutopilotKind::Generic);
+        let t0 = Instant::now();
+        let count = MISSION_COUNT_DATA {
+            count: 2,
+            target_system: 1,
+            target_component: 1,
+            mission_type: MISSION,
+            opaque_id: 0,
+        };
+        m.count(&count, (255, 190), t0);
+        let mut t = t0;
+        for _ in 1..mission::MAX_RETRIES {
+            t += mission::ITEM_TIMEOUT;
+            assert_eq!(requested(&m.tick(t)).len(), 1);
+        }
+        t += mission::ITEM_TIMEOUT;
+        let o = m.tick(t);
+        assert!(matches!(o.send[0].1, MavMessage::MISSION_ACK(ref a)
+            if a.mavtype == MavMissionResult::MAV_MISSION_OPERATION_CANCELLED));
+        assert!(m.store.upload.is_none());
+    }
+}
