@@ -21,6 +21,7 @@ pub mod mission_transfer;
 pub mod missionfile;
 #[allow(deprecated)]
 pub mod modes;
+pub mod param_table;
 #[allow(deprecated)]
 pub mod protocol;
 pub mod routes;

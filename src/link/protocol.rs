@@ -10,28 +10,25 @@ use mavlink::dialects::ardupilotmega::*;
 use mavlink::{MavHeader, Message};
 use tokio::sync::{oneshot, watch};
 
-use super::ap_params::{self, ApValues, AP_SPECS};
+use super::ap_params::ApValues;
 use super::budget::Budget;
 use super::failsafe::{Action, GcsFailsafe};
 use super::mission;
 use super::mission_transfer::{MissionTransfer, Outcome, To};
 use super::modes::{self, Identity};
+use super::param_table::{Change, ParamTable};
 use super::routes::LinkId;
 use super::signing::Signer;
 use super::streams::Schedules;
 use super::telemetry::{self, Context};
 use super::transport::{Body, Dest, Incoming, Outgoing};
 use super::unparsed::{self, Owed, OwedReply};
-use crate::model::params::{find_spec, SPECS};
 use crate::model::Params;
 use crate::sim::flight::{FlightEvent, ManualInput, Refusal};
 use crate::sim::geo::Home;
 use crate::sim::port::{Addressed, Fleet, Reply, Request, Status};
 use crate::sim::safety::Safety;
 use std::net::SocketAddr;
-
-/// Parameters that cannot change while the daemon runs.
-const READ_ONLY: &[&str] = &["SIM_DT", "SIM_HOME_LAT", "SIM_HOME_LON", "SIM_HOME_ALT"];
 
 /// A frame waiting to be encoded: a message of the dialect, or raw parts (for answers that the
 /// dialect cannot represent, such as a COMMAND_ACK for an unknown command number).
@@ -52,8 +49,8 @@ pub struct Protocol {
     /// Who we are.
     pub id: Identity,
     seq: u8,
-    /// Parameters in force (mirrors the physics thread's).
-    pub params: Params,
+    /// The parameters in force (the vehicle's, as the physics has them, and ArduPilot's names).
+    pub table: ParamTable,
     home: Home,
     index: usize,
     requests: Sender<Addressed>,
@@ -77,8 +74,6 @@ pub struct Protocol {
     fault_reported: bool,
     /// The ground-station link-loss failsafe.
     pub failsafe: GcsFailsafe,
-    /// The settings behind ArduPilot's parameter names.
-    ap: ApValues,
     signer: Option<Arc<Signer>>,
     text_id: u16,
     /// Per-peer budget on requests that cost many replies.
@@ -107,11 +102,6 @@ pub fn ascii(text: &str) -> String {
         }
     }
     out
-}
-
-/// Parameters listed: the vehicle's own, then ArduPilot's names.
-fn param_count() -> usize {
-    SPECS.len() + AP_SPECS.len()
 }
 
 /// Whether a message commands the vehicle (its sender takes control, for the failsafe).
@@ -187,7 +177,13 @@ impl Protocol {
         Protocol {
             id,
             seq: 0,
-            params,
+            table: ParamTable {
+                params,
+                ap: ApValues {
+                    safety: Safety::for_capacity(capacity_mah),
+                    ..ApValues::new(id.sysid, 0.0)
+                },
+            },
             home,
             index,
             requests,
@@ -203,10 +199,6 @@ impl Protocol {
             started: now,
             fault_reported: false,
             failsafe: GcsFailsafe::new(None),
-            ap: ApValues {
-                safety: Safety::for_capacity(capacity_mah),
-                ..ApValues::new(id.sysid, 0.0)
-            },
             signer: None,
             text_id: 0,
             budget: Budget::default(),
@@ -307,7 +299,7 @@ impl Protocol {
         let s = self.status();
         let c = Context {
             id: &self.id,
-            params: &self.params,
+            params: &self.table.params,
             home: &self.home,
         };
         telemetry::build(id, &c, &s)
@@ -349,16 +341,16 @@ impl Protocol {
     /// off (`FS_GCS_ENABLE` 0). The rule is in [`super::failsafe`].
     pub fn set_failsafe(&mut self, secs: f64) {
         let on = secs > 0.0 && secs.is_finite();
-        self.ap.fs_gcs_enable = f64::from(u8::from(on));
+        self.table.ap.fs_gcs_enable = f64::from(u8::from(on));
         if on {
-            self.ap.fs_gcs_timeout = secs;
+            self.table.ap.fs_gcs_timeout = secs;
         }
         self.apply_failsafe();
     }
 
     /// The failsafe's timeout from `FS_GCS_ENABLE` / `FS_GCS_TIMEOUT` (the one place it is kept).
     fn apply_failsafe(&mut self) {
-        let fs = self.ap.failsafe_s();
+        let fs = self.table.ap.failsafe_s();
         self.failsafe.timeout = (fs > 0.0).then(|| Duration::from_secs_f64(fs));
     }
 
@@ -578,24 +570,28 @@ impl Protocol {
             MavMessage::PARAM_REQUEST_LIST(_)
                 if self.reply_to.is_none_or(|p| self.budget.allow(p, now)) =>
             {
-                for i in 0..param_count() {
-                    self.param_value(i);
+                for m in self.table.list() {
+                    self.send(m);
                 }
             }
-            MavMessage::PARAM_REQUEST_READ(r) => self.param_read(&r),
+            MavMessage::PARAM_REQUEST_READ(r) => {
+                if let Some(m) = self.table.read(&r) {
+                    self.send(m);
+                }
+            }
             MavMessage::PARAM_SET(p) => self.param_set(&p),
             MavMessage::MISSION_COUNT(c) => {
                 let o = self.missions.count(&c, peer, now);
                 self.apply(o);
             }
             MavMessage::MISSION_ITEM_INT(it) => {
-                let o = self.missions.item(it, peer, now, &self.ap.fence);
+                let o = self.missions.item(it, peer, now, &self.table.ap.fence);
                 self.apply(o);
             }
             MavMessage::MISSION_ITEM(it) => {
-                let o = self
-                    .missions
-                    .item(mission::from_float(&it), peer, now, &self.ap.fence);
+                let o =
+                    self.missions
+                        .item(mission::from_float(&it), peer, now, &self.table.ap.fence);
                 self.apply(o);
             }
             MavMessage::MISSION_REQUEST_LIST(r) => {
@@ -689,115 +685,38 @@ impl Protocol {
 
     /// PARAM_VALUE for index `i`: the vehicle's own parameters first, then ArduPilot's names.
     pub fn param_value(&mut self, i: usize) {
-        let (name, value) = match SPECS.get(i) {
-            Some(spec) => (spec.mav, (spec.get)(&self.params)),
-            None => match AP_SPECS.get(i - SPECS.len()) {
-                Some(a) => (a.name, (a.get)(&self.ap)),
-                None => return,
-            },
-        };
-        self.send(MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
-            param_value: value as f32,
-            param_count: param_count() as u16,
-            param_index: i as u16,
-            param_id: name.into(),
-            param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
-        }));
-    }
-
-    fn param_read(&mut self, r: &PARAM_REQUEST_READ_DATA) {
-        let i = if r.param_index >= 0 {
-            Some(r.param_index as usize).filter(|i| *i < param_count())
-        } else {
-            let name = r
-                .param_id
-                .to_str()
-                .unwrap_or("")
-                .trim_end_matches('\0')
-                .to_string();
-            SPECS
-                .iter()
-                .position(|s| s.mav == name)
-                .or_else(|| ap_params::find(&name).map(|k| SPECS.len() + k))
-        };
-        if let Some(i) = i {
-            self.param_value(i);
+        if let Some(m) = self.table.value(i) {
+            self.send(m);
         }
     }
 
+    /// PARAM_SET: the echo and any refusal to the requester, a fault notice to everyone, the
+    /// change to the physics.
     fn param_set(&mut self, p: &PARAM_SET_DATA) {
-        let name = p
-            .param_id
-            .to_str()
-            .unwrap_or("")
-            .trim_end_matches('\0')
-            .to_string();
-        if let Some(k) = ap_params::find(&name) {
-            return self.ap_param_set(k, p.param_value as f64);
-        }
-        let Some(spec) = find_spec(&name) else { return };
-        let i = SPECS.iter().position(|s| s.mav == spec.mav).unwrap_or(0);
-        let v = p.param_value as f64;
-        let mut announce = None;
-        let refusal = if READ_ONLY.contains(&spec.mav) {
-            Some("read-only while running".to_string())
-        } else {
-            let mut next = self.params.clone();
-            match next.set(spec.mav, v) {
-                Ok(()) => {
-                    let (before, after) = (self.params.faults.describe(), next.faults.describe());
-                    if before != after {
-                        announce = Some(if after.is_empty() {
-                            "Faults cleared".to_string()
-                        } else {
-                            format!("Fault injected: {}", after.join(", "))
-                        });
-                    }
-                    self.params = next.clone();
-                    self.tell(Request::Params(Box::new(next)));
-                    None
-                }
-                Err(e) => Some(e.to_string()),
-            }
-        };
+        let o = self.table.set(p);
         // The echo first (what a parameter client waits for), then the explanation.
-        self.param_value(i);
-        if let Some(why) = refusal {
-            self.statustext(
-                MavSeverity::MAV_SEVERITY_WARNING,
-                &format!("{name} refused: {why}"),
-            );
+        if let Some(m) = o.echo {
+            self.send(m);
         }
-        if let Some(text) = announce {
+        if let Some(why) = o.refused {
+            self.statustext(MavSeverity::MAV_SEVERITY_WARNING, &why);
+        }
+        if let Some(text) = o.announce {
             // Everyone should know, not only the peer that injected it.
             tracing::warn!("system {}: {text}", self.id.sysid);
             let to = self.reply_to.take();
             self.statustext(MavSeverity::MAV_SEVERITY_WARNING, &text);
             self.reply_to = to;
         }
-    }
-
-    /// PARAM_SET of ArduPilot-named parameter `k`: applied (failsafe, guidance) or refused
-    /// with a STATUSTEXT; the value in force is echoed either way.
-    fn ap_param_set(&mut self, k: usize, x: f64) {
-        let spec = &AP_SPECS[k];
-        let refusal = ap_params::check(spec, x).err();
-        if refusal.is_none() {
-            (spec.set)(&mut self.ap, x);
-            self.apply_failsafe();
-            self.tell(Request::Guidance(
-                self.ap.limits,
-                self.ap.rtl_alt_m,
-                self.ap.fence,
-                self.ap.safety,
-            ));
-        }
-        self.param_value(SPECS.len() + k);
-        if let Some(why) = refusal {
-            self.statustext(
-                MavSeverity::MAV_SEVERITY_WARNING,
-                &format!("{} refused: {why}", spec.name),
-            );
+        match o.change {
+            Change::None => {}
+            Change::Vehicle(next) => self.tell(Request::Params(next)),
+            Change::ArduPilot => {
+                self.apply_failsafe();
+                let ap = &self.table.ap;
+                let r = Request::Guidance(ap.limits, ap.rtl_alt_m, ap.fence, ap.safety);
+                self.tell(r);
+            }
         }
     }
 

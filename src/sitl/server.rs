@@ -120,6 +120,7 @@ pub fn serve_with(
     let mut blocking = true;
     let mut buf = [0u8; 2048];
     let (mut first, mut published) = (None::<(Instant, f64)>, Instant::now());
+    let mut told = Instant::now();
     let mut busy = Duration::ZERO; // block until the first packet
     while !stop() {
         loop {
@@ -161,10 +162,21 @@ pub fn serve_with(
             let wall = now.duration_since(t0).as_secs_f64();
             let rtf = if wall > 0.0 { (t - sim0) / wall } else { 0.0 };
             let _ = status.send(std::sync::Arc::new(vec![status_of(&ls, rtf)]));
+            if now.duration_since(told) >= REPORT_EVERY {
+                told = now;
+                let c = &ls.stats;
+                tracing::info!(
+                    "lock-step: {} packets, {} steps, {} repeated, {} restarts, {} frames skipped by SITL, {} malformed; {rtf:.1}x real time",
+                    c.packets, c.steps, c.duplicates, c.resets, c.missed, c.malformed
+                );
+            }
         }
     }
     ls.stats
 }
+
+/// How often the lock-step counters are logged.
+const REPORT_EVERY: Duration = Duration::from_secs(10);
 
 fn refuse(r: Request, ls: &mut Lockstep) {
     let no = Err(Refusal::Denied);
