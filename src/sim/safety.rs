@@ -115,8 +115,9 @@ impl Monitor {
     /// Checks one step of `dt` s of an armed vehicle; at most one alarm per step, each
     /// battery alarm once per flight (reset by [`Monitor::disarmed`]).
     pub fn check(&mut self, s: &Safety, v: &Vehicle, dt: f64) -> Option<Alarm> {
-        let tilt = tilt_rad(v);
-        self.tipped_s = if tilt > CRASH_TILT_RAD {
+        // cos(tilt) from the attitude quaternion directly (no acos, no square root: it runs
+        // every step of every vehicle).
+        self.tipped_s = if cos_tilt(v) < CRASH_TILT_RAD.cos() {
             self.tipped_s + dt
         } else {
             0.0
@@ -146,10 +147,17 @@ impl Monitor {
     }
 }
 
+/// The cosine of the angle between the body's z axis and the vertical: the (3,3) element of
+/// the body→NED rotation, `w² − x² − y² + z²` over the squared norm.
+pub fn cos_tilt(v: &Vehicle) -> f64 {
+    let q = &v.state.q_nb;
+    let n2 = q.w * q.w + q.i * q.i + q.j * q.j + q.k * q.k;
+    (q.w * q.w - q.i * q.i - q.j * q.j + q.k * q.k) / n2
+}
+
 /// The angle between the body's z axis and the vertical, rad.
 pub fn tilt_rad(v: &Vehicle) -> f64 {
-    let z_b = nalgebra::UnitQuaternion::new_normalize(v.state.q_nb) * nalgebra::Vector3::z();
-    z_b.z.clamp(-1.0, 1.0).acos()
+    cos_tilt(v).clamp(-1.0, 1.0).acos()
 }
 
 /// The mode a battery action switches to from `mode`, if any (never out of a landing).
