@@ -52,8 +52,9 @@ pub struct ApValues {
 }
 
 impl ApValues {
-    /// The defaults, with the failsafe timeout `failsafe_s` (0 = off: enable 0, timeout 5).
-    pub fn new(sysid: u8, failsafe_s: f64) -> Self {
+    /// The defaults, with the failsafe timeout `failsafe_s` (0 = off: enable 0, timeout 5) and
+    /// battery thresholds for a battery of `capacity_mah`.
+    pub fn new(sysid: u8, failsafe_s: f64, capacity_mah: f64) -> Self {
         let on = failsafe_s > 0.0;
         ApValues {
             sysid,
@@ -62,7 +63,7 @@ impl ApValues {
             limits: Limits::default(),
             rtl_alt_m: crate::sim::flight::RTL_ALT_M,
             fence: Fence::default(),
-            safety: Safety::default(),
+            safety: Safety::for_capacity(capacity_mah),
         }
     }
 
@@ -174,11 +175,11 @@ mod tests {
                 a.name
             );
         }
-        let v = ApValues::new(3, 5.0);
+        let v = ApValues::new(3, 5.0, 2200.0);
         assert_eq!((AP_SPECS[0].get)(&v), 3.0);
         assert_eq!((AP_SPECS[find("WPNAV_SPEED").unwrap()].get)(&v), 300.0);
         assert!(check(&AP_SPECS[find("FRAME_CLASS").unwrap()], 9.0).is_err());
         assert!(check(&AP_SPECS[find("FS_GCS_TIMEOUT").unwrap()], 1.0).is_err());
-        assert_eq!(ApValues::new(1, 0.0).failsafe_s(), 0.0);
+        assert_eq!(ApValues::new(1, 0.0, 2200.0).failsafe_s(), 0.0);
     }
 }

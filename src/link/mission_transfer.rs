@@ -266,6 +266,16 @@ mod tests {
         }
     }
 
+    fn count_of(count: u16) -> MISSION_COUNT_DATA {
+        MISSION_COUNT_DATA {
+            count,
+            target_system: 1,
+            target_component: 1,
+            mission_type: MISSION,
+            opaque_id: 0,
+        }
+    }
+
     fn requested(o: &Outcome) -> Vec<(To, u16)> {
         o.send
             .iter()
@@ -287,13 +297,7 @@ mod tests {
         let fence = Fence::default();
         let gcs = (255, 190);
         let t0 = Instant::now();
-        let count = MISSION_COUNT_DATA {
-            count: 3,
-            target_system: 1,
-            target_component: 1,
-            mission_type: MISSION,
-            opaque_id: 0,
-        };
+        let count = count_of(3);
         assert_eq!(requested(&m.count(&count, gcs, t0)), [(To::Requester, 0)]);
         let o = m.item(item(0), gcs, t0 + Duration::from_millis(10), &fence);
         assert_eq!(requested(&o), [(To::Requester, 1)]);
@@ -332,13 +336,7 @@ mod tests {
         };
         let mut m = MissionTransfer::new(home, AutopilotKind::Generic);
         let t0 = Instant::now();
-        let count = MISSION_COUNT_DATA {
-            count: 2,
-            target_system: 1,
-            target_component: 1,
-            mission_type: MISSION,
-            opaque_id: 0,
-        };
+        let count = count_of(2);
         m.count(&count, (255, 190), t0);
         let mut t = t0;
         for _ in 1..mission::MAX_RETRIES {

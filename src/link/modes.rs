@@ -40,7 +40,7 @@ pub fn standard_mode(m: Mode) -> MavStandardMode {
 /// HEARTBEAT for the current status (flags written explicitly, never defaulted).
 pub fn heartbeat(id: &Identity, s: &Status) -> MavMessage {
     if s.external {
-        return external_heartbeat(id, s);
+        return external_heartbeat(s);
     }
     let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
@@ -79,7 +79,7 @@ pub fn heartbeat(id: &Identity, s: &Status) -> MavMessage {
 /// The heartbeat of a vehicle an external autopilot flies (the SITL true-state link): no
 /// custom mode (the custom-mode flag clear, number 0), the armed flag from the rotors turning,
 /// autopilot "invalid" (this link is not the flight controller: ArduPilot's own link is).
-fn external_heartbeat(_id: &Identity, s: &Status) -> MavMessage {
+fn external_heartbeat(s: &Status) -> MavMessage {
     let mut base = MavModeFlag::empty();
     if s.armed {
         base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;

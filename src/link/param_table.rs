@@ -178,7 +178,7 @@ mod tests {
     fn sets_are_applied_refused_or_announced() {
         let mut t = ParamTable {
             params: Params::default(),
-            ap: ApValues::new(1, 5.0),
+            ap: ApValues::new(1, 5.0, 2200.0),
         };
         assert_eq!(t.list().len(), param_count());
         let o = t.set(&set("VEH_MASS", 1.2));

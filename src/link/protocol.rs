@@ -27,7 +27,6 @@ use crate::model::Params;
 use crate::sim::flight::{FlightEvent, ManualInput, Refusal};
 use crate::sim::geo::Home;
 use crate::sim::port::{Addressed, Fleet, Reply, Request, Status};
-use crate::sim::safety::Safety;
 use std::net::SocketAddr;
 
 /// A frame waiting to be encoded: a message of the dialect, or raw parts (for answers that the
@@ -179,10 +178,7 @@ impl Protocol {
             seq: 0,
             table: ParamTable {
                 params,
-                ap: ApValues {
-                    safety: Safety::for_capacity(capacity_mah),
-                    ..ApValues::new(id.sysid, 0.0)
-                },
+                ap: ApValues::new(id.sysid, 0.0, capacity_mah),
             },
             home,
             index,

@@ -66,7 +66,7 @@ impl Routes {
         }
     }
 
-    /// Queues a reply for `peer`; false (and counted) if it has no link or its queue is full.
+    /// Queues a reply for `peer`; false if it has no link, or (counted) if its queue is full.
     pub fn to_peer(&self, peer: SocketAddr, frame: Arc<Vec<u8>>) -> bool {
         let t = self.tables();
         let Some(tx) = t.peers.get(&peer).and_then(|l| t.links.get(l)) else {
@@ -75,7 +75,7 @@ impl Routes {
         self.queued(tx.try_send((Some(peer), frame)).is_ok())
     }
 
-    /// Queues a frame for every peer of link `id`; false (and counted) if closed or full.
+    /// Queues a frame for every peer of link `id`; false if closed, or (counted) if full.
     pub fn to_link(&self, id: LinkId, frame: Arc<Vec<u8>>) -> bool {
         let t = self.tables();
         let Some(tx) = t.links.get(&id) else {

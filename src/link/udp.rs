@@ -27,6 +27,8 @@ pub const UDP_ADMISSIONS_PER_S: u32 = 20;
 #[derive(Debug)]
 struct UdpPeers {
     seen: HashMap<SocketAddr, Instant>,
+    /// When idle peers were last looked for.
+    swept: Option<Instant>,
     window: Option<Instant>,
     admitted: u32,
     max: usize,
@@ -38,6 +40,7 @@ impl UdpPeers {
     fn new(max: usize, routes: Arc<Routes>, link: LinkId) -> UdpPeers {
         UdpPeers {
             seen: HashMap::new(),
+            swept: None,
             window: None,
             admitted: 0,
             max: max.max(1),
@@ -74,6 +77,17 @@ impl UdpPeers {
         true
     }
 
+    /// [`UdpPeers::expire`] at most once a second (it runs for every frame sent).
+    fn sweep(&mut self, now: Instant) {
+        if self
+            .swept
+            .is_none_or(|t| now.duration_since(t) >= Duration::from_secs(1))
+        {
+            self.swept = Some(now);
+            self.expire(now);
+        }
+    }
+
     /// Drops the peers not heard from for [`PEER_TIMEOUT`].
     fn expire(&mut self, now: Instant) {
         let old: Vec<SocketAddr> = self
@@ -107,7 +121,7 @@ async fn send_all(
     table: &mut UdpPeers,
     w: &Wiring,
 ) {
-    table.expire(Instant::now());
+    table.sweep(Instant::now());
     if let Some(t) = target.filter(|t| !table.seen.contains_key(t)) {
         send(sock, frame, t, w).await;
     }

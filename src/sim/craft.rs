@@ -20,8 +20,8 @@ pub struct Craft {
 impl Craft {
     /// A craft at rest at its home.
     pub fn new(params: Params) -> Craft {
-        let mut flight = Flight::new(controller_for(&params));
-        flight.safety = Safety::for_capacity(params.battery.capacity_mah);
+        let safety = Safety::for_capacity(params.battery.capacity_mah);
+        let flight = Flight::new(controller_for(&params), safety);
         Craft {
             flight,
             vehicle: Vehicle::new(params),

@@ -223,8 +223,9 @@ pub struct Flight {
 }
 
 impl Flight {
-    /// Disarmed in STABILIZE, holding nothing.
-    pub fn new(controller: Controller6) -> Self {
+    /// Disarmed in STABILIZE, holding nothing, with the crash check and battery failsafe
+    /// `safety`.
+    pub fn new(controller: Controller6, safety: Safety) -> Self {
         Flight {
             mode: Mode::Stabilize,
             armed: false,
@@ -236,7 +237,7 @@ impl Flight {
             limits: Limits::default(),
             rtl_alt_m: RTL_ALT_M,
             fence: Fence::default(),
-            safety: Safety::default(),
+            safety,
             monitor: Monitor::default(),
             mission: Vec::new(),
             current: 0,

@@ -73,12 +73,6 @@ impl Safety {
     }
 }
 
-impl Default for Safety {
-    fn default() -> Safety {
-        Safety::for_capacity(crate::model::Params::default().battery.capacity_mah)
-    }
-}
-
 /// What the monitor found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Alarm {
@@ -179,7 +173,7 @@ mod tests {
     #[test]
     fn a_vehicle_on_its_side_for_two_seconds_is_a_crash() {
         let mut v = Vehicle::new(Params::default());
-        let s = Safety::default();
+        let s = Safety::for_capacity(v.params.battery.capacity_mah);
         let mut m = Monitor::default();
         assert!(tilt_rad(&v).abs() < 1e-12);
         v.state.q_nb = nalgebra::UnitQuaternion::from_euler_angles(1.6, 0.0, 0.0).into_inner();
@@ -200,7 +194,7 @@ mod tests {
     #[test]
     fn battery_alarms_fire_once_each_in_order() {
         let mut v = Vehicle::new(Params::default());
-        let s = Safety::default();
+        let s = Safety::for_capacity(v.params.battery.capacity_mah);
         let cap = v.params.battery.capacity_mah;
         let mut m = Monitor::default();
         v.battery.consumed_mah = 0.79 * cap;
