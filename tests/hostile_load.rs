@@ -35,6 +35,34 @@ fn ack_times(c: &common::Client, n: usize) -> Vec<Option<Duration>> {
         .collect()
 }
 
+/// Sends one REQUEST_MESSAGE the way a ground station does over UDP, resending after 1 s up to
+/// three times (a datagram can be lost in the kernel's receive buffer during a flood): the time
+/// to the ACK of the first attempt (`None` if that attempt went unanswered) and whether any
+/// attempt was answered.
+fn ack_with_retries(c: &common::Client) -> (Option<Duration>, bool) {
+    let msg = common::command_long(
+        1,
+        MavCmd::MAV_CMD_REQUEST_MESSAGE,
+        [148.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    );
+    for attempt in 0..3 {
+        let t = Instant::now();
+        c.send(&msg);
+        let got = c.wait(Duration::from_secs(1), |h, m| match m {
+            MavMessage::COMMAND_ACK(a)
+                if a.command == MavCmd::MAV_CMD_REQUEST_MESSAGE && h.system_id == 1 =>
+            {
+                Some(())
+            }
+            _ => None,
+        });
+        if got.is_some() {
+            return ((attempt == 0).then(|| t.elapsed()), true);
+        }
+    }
+    (None, false)
+}
+
 /// The largest of answered times, ms, and how many were answered.
 fn worst(t: &[Option<Duration>]) -> (f64, usize) {
     let ok: Vec<f64> = t.iter().flatten().map(|d| d.as_secs_f64() * 1e3).collect();
@@ -180,7 +208,7 @@ fn twenty_thousand_junk_sources_leave_a_udp_ground_station_served() {
     });
     // The ground station's view meanwhile: heartbeat gaps and ACK times.
     let (mut last_hb, mut gap) = (Instant::now(), Duration::ZERO);
-    let mut acks = Vec::new();
+    let (mut acks, mut unanswered) = (Vec::new(), 0);
     let end = Instant::now() + Duration::from_secs(6);
     while Instant::now() < end {
         gcs.wait(Duration::from_millis(100), |h, m| {
@@ -190,19 +218,29 @@ fn twenty_thousand_junk_sources_leave_a_udp_ground_station_served() {
             }
             None::<()>
         });
-        acks.extend(ack_times(&gcs, 1));
+        let (first, answered) = ack_with_retries(&gcs);
+        acks.push(first);
+        unanswered += usize::from(!answered);
     }
     let junk_s = junk.join().unwrap();
     let r = d.stop();
     let (max_ms, answered) = worst(&acks);
     eprintln!(
-        "20,000 junk sources in {:.1} s: GCS heartbeat gap {:.3} s, {answered}/{} ACKs, slowest {max_ms:.2} ms",
+        "20,000 junk sources in {:.1} s: GCS heartbeat gap {:.3} s, {answered}/{} commands answered at the first attempt (slowest {max_ms:.2} ms), {unanswered} after three, link queue drops {}, dropped_in {}",
         junk_s.as_secs_f64(),
         gap.as_secs_f64(),
-        acks.len()
+        acks.len(),
+        r.link_queue_drops,
+        r.dropped_in
     );
     assert!(gap < Duration::from_millis(1200), "heartbeat gap {gap:?}");
-    assert_eq!(answered, acks.len(), "every ACK");
+    assert_eq!(unanswered, 0, "every command answered");
+    assert!(
+        answered + 1 >= acks.len(),
+        "at most one resend: {answered}/{}",
+        acks.len()
+    );
     assert!(max_ms < 50.0, "slowest ACK {max_ms:.1} ms");
+    assert_eq!(r.link_queue_drops, 0);
     assert_eq!(r.overruns, 0);
 }

@@ -169,17 +169,25 @@ pub async fn bind(e: Endpoint) -> Result<Bound, EndpointError> {
     };
     match e {
         Endpoint::TcpIn(a) => Ok(Bound::Tcp(TcpListener::bind(a).await.map_err(err)?)),
-        Endpoint::UdpIn(a) => Ok(Bound::Udp(UdpSocket::bind(a).await.map_err(err)?, None)),
+        Endpoint::UdpIn(a) => Ok(Bound::Udp(udp(a).await.map_err(err)?, None)),
         Endpoint::UdpOut(a) => {
             let local: SocketAddr = if a.is_ipv4() { "0.0.0.0:0" } else { "[::]:0" }
                 .parse()
                 .expect("literal");
-            Ok(Bound::Udp(
-                UdpSocket::bind(local).await.map_err(err)?,
-                Some(a),
-            ))
+            Ok(Bound::Udp(udp(local).await.map_err(err)?, Some(a)))
         }
     }
+}
+
+/// Receive buffer asked for on UDP sockets, bytes: a burst of a few thousand small datagrams
+/// (a flood from many sources) waits in it instead of pushing a ground station's command out.
+/// The kernel caps it at `net.core.rmem_max`; a smaller grant is kept without complaint.
+pub const UDP_RECV_BUFFER: usize = 2 << 20;
+
+async fn udp(addr: SocketAddr) -> std::io::Result<UdpSocket> {
+    let s = UdpSocket::bind(addr).await?;
+    let _ = socket2::SockRef::from(&s).set_recv_buffer_size(UDP_RECV_BUFFER);
+    Ok(s)
 }
 
 #[cfg(test)]
