@@ -19,6 +19,7 @@ use crate::link::clock::TickClock;
 use crate::link::driver::Driver;
 use crate::link::endpoint::Bound;
 use crate::link::modes::Identity;
+use crate::link::physics::Physics;
 use crate::link::protocol::Protocol;
 use crate::link::routes::Routes;
 use crate::link::signing::{Signer, SigningSetup};
@@ -215,7 +216,7 @@ fn send_frames(
     tlog: &mut Option<Recorder>,
 ) {
     for (i, p) in protos.iter_mut().enumerate() {
-        for f in p.take_frames() {
+        for f in p.out.take_frames() {
             record(tlog, &f.frame);
             match f.to {
                 Dest::All { .. } => {
@@ -237,13 +238,7 @@ fn send_frames(
 pub fn fleet_params(p: &Params, i: usize) -> Params {
     let mut q = p.clone();
     if i > 0 {
-        let s = &p.simulation;
-        let home = Home {
-            lat_deg: s.home_lat_deg,
-            lon_deg: s.home_lon_deg,
-            alt_m: s.home_alt_m,
-        };
-        let (lat, lon, _) = home.to_global(p.swarm.offset(i));
+        let (lat, lon, _) = Home::of(p).to_global(p.swarm.offset(i));
         q.simulation.home_lat_deg = lat;
         q.simulation.home_lon_deg = lon;
     }
@@ -366,10 +361,11 @@ pub async fn run_grouped(
                 sysid: cfg.identity.sysid + (i % per) as u8,
                 ..cfg.identity
             };
-            let mut proto = Protocol::new(id, p.clone(), i, req_tx.clone(), status_rx.clone());
+            let physics = Physics::new(i, req_tx.clone(), status_rx.clone());
+            let mut proto = Protocol::new(id, p.clone(), physics, Instant::now());
             proto.set_failsafe(cfg.failsafe_s);
             if let Some(s) = &signer {
-                proto.set_signer(s.clone());
+                proto.out.set_signer(s.clone());
             }
             proto
         })
@@ -414,11 +410,8 @@ pub async fn run_grouped(
     flush.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let mut clock = TickClock::start().map_err(|e| DaemonError::Thread(e.to_string()))?;
     loop {
-        let due = protos
-            .iter()
-            .map(Protocol::next_due)
-            .min()
-            .unwrap_or_else(Instant::now);
+        let now = Instant::now();
+        let due = protos.iter().map(|p| p.next_due(now)).min().unwrap_or(now);
         clock.arm(due);
         let mut run_tick = false;
         tokio::select! {
@@ -440,10 +433,10 @@ pub async fn run_grouped(
                 let target = inc.target_system();
                 if target == 0 {
                     for p in members.iter_mut() {
-                        p.handle(inc.clone()).await;
+                        p.handle(inc.clone(), Instant::now()).await;
                     }
                 } else if let Some(p) = (target as usize).checked_sub(base_sysid as usize).and_then(|i| members.get_mut(i)) {
-                    p.handle(inc).await;
+                    p.handle(inc, Instant::now()).await;
                 }
             }
             Some((i, ev)) = ev_rx.recv() => {
@@ -546,8 +539,8 @@ pub async fn run_grouped(
         refused_bad_signature: ld(&stats.refused_bad_signature),
         refused_replayed: ld(&stats.refused_replayed),
         refused_future: ld(&stats.refused_future),
-        telemetry_lateness_p50_ms: quantile(&mut proto.lateness_us, 0.5) as f64 / 1000.0,
-        telemetry_lateness_p99_ms: quantile(&mut proto.lateness_us, 0.99) as f64 / 1000.0,
+        telemetry_lateness_p50_ms: quantile(&mut proto.emitter.lateness_us, 0.5) as f64 / 1000.0,
+        telemetry_lateness_p99_ms: quantile(&mut proto.emitter.lateness_us, 0.99) as f64 / 1000.0,
         sitl: sitl_stats,
     })
 }

@@ -183,12 +183,7 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     if specs.is_empty() {
         bail!("no endpoints: give --endpoint or drop --no-default-endpoints");
     }
-    let s = &params.simulation;
-    let home = Home {
-        lat_deg: s.home_lat_deg,
-        lon_deg: s.home_lon_deg,
-        alt_m: s.home_alt_m,
-    };
+    let home = Home::of(&params);
     let mission = match &args.mission {
         None => None,
         Some(path) => {

@@ -75,6 +75,22 @@ impl ApValues {
             0.0
         }
     }
+
+    /// Sets the ground-station failsafe (`--failsafe`): `secs` > 0 enables it with that
+    /// timeout (`FS_GCS_ENABLE` 1, `FS_GCS_TIMEOUT`); 0 (or non-finite) turns it off.
+    pub fn set_failsafe(&mut self, secs: f64) {
+        let on = secs > 0.0 && secs.is_finite();
+        self.fs_gcs_enable = f64::from(u8::from(on));
+        if on {
+            self.fs_gcs_timeout = secs;
+        }
+    }
+
+    /// The failsafe timeout in force (`None` = off): the one place it is derived.
+    pub fn gcs_timeout(&self) -> Option<std::time::Duration> {
+        let fs = self.failsafe_s();
+        (fs > 0.0).then(|| std::time::Duration::from_secs_f64(fs))
+    }
 }
 
 /// One ArduPilot-named parameter.

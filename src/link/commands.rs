@@ -1,14 +1,20 @@
-//! COMMAND_LONG / COMMAND_INT and position targets. Every command addressed to us gets exactly
-//! one COMMAND_ACK: unknown → UNSUPPORTED; NaN in an unused field means "not set" (as MAVSDK sends
-//! it); NaN or out-of-range in a used field → DENIED, state unchanged.
+//! COMMAND_LONG / COMMAND_INT. Every command addressed to us gets exactly one COMMAND_ACK:
+//! unknown → UNSUPPORTED; NaN in an unused field means "not set" (as MAVSDK sends it); NaN or
+//! out-of-range in a used field → DENIED, state unchanged. The handler returns the ACK and the
+//! messages that follow it, all for the command's sender.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::*;
 
-use super::modes;
-use super::protocol::Protocol;
+use super::modes::{self, Identity};
+use super::physics::Physics;
+use super::routes::LinkId;
+use super::streams::Schedules;
+use super::telemetry::{self, Context};
+use crate::model::Params;
 use crate::sim::flight::ManualInput;
+use crate::sim::geo::Home;
 use crate::sim::port::Request;
 use crate::sim::Mode;
 
@@ -39,9 +45,40 @@ fn is_meaningful(v: f32) -> bool {
     v.is_finite()
 }
 
-impl Protocol {
-    /// Handles COMMAND_LONG.
-    pub async fn command_long(&mut self, c: COMMAND_LONG_DATA, peer: (u8, u8)) {
+/// What commands act on: the vehicle, its home and parameters, and the stream schedules of the
+/// link the command came on.
+pub struct Commands<'a> {
+    /// Who we are.
+    pub id: &'a Identity,
+    /// The vehicle.
+    pub physics: &'a Physics,
+    /// Home.
+    pub home: Home,
+    /// Parameters in force.
+    pub params: &'a Params,
+    /// Stream schedules (SET_MESSAGE_INTERVAL changes the command's link's).
+    pub streams: &'a mut Schedules,
+    /// The link the command arrived on.
+    pub link: Option<LinkId>,
+    /// When it arrived.
+    pub now: Instant,
+}
+
+/// A COMMAND_ACK for `command` with `result`, to `peer`.
+pub fn ack(command: MavCmd, result: MavResult, peer: (u8, u8)) -> MavMessage {
+    MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+        command,
+        result,
+        progress: 0,
+        result_param2: 0,
+        target_system: peer.0,
+        target_component: peer.1,
+    })
+}
+
+impl Commands<'_> {
+    /// COMMAND_LONG: its ACK, then what follows it.
+    pub async fn long(&mut self, c: COMMAND_LONG_DATA, peer: (u8, u8)) -> Vec<MavMessage> {
         let cmd = Cmd {
             command: c.command,
             p: [c.param1, c.param2, c.param3, c.param4],
@@ -52,13 +89,11 @@ impl Protocol {
             xy_zero: !(c.param5.is_finite() && c.param6.is_finite())
                 || (c.param5 == 0.0 && c.param6 == 0.0),
         };
-        let r = self.command(cmd, peer).await;
-        self.ack(c.command, r, peer);
-        self.after_ack(cmd);
+        self.answer(cmd, peer).await
     }
 
-    /// Handles COMMAND_INT.
-    pub async fn command_int(&mut self, c: COMMAND_INT_DATA, peer: (u8, u8)) {
+    /// COMMAND_INT: its ACK, then what follows it.
+    pub async fn int(&mut self, c: COMMAND_INT_DATA, peer: (u8, u8)) -> Vec<MavMessage> {
         let amsl = matches!(
             c.frame,
             MavFrame::MAV_FRAME_GLOBAL | MavFrame::MAV_FRAME_GLOBAL_INT
@@ -72,39 +107,49 @@ impl Protocol {
             amsl,
             xy_zero: c.x == 0 && c.y == 0,
         };
+        self.answer(cmd, peer).await
+    }
+
+    async fn answer(&mut self, cmd: Cmd, peer: (u8, u8)) -> Vec<MavMessage> {
         let r = self.command(cmd, peer).await;
-        self.ack(c.command, r, peer);
-        self.after_ack(cmd);
+        let mut out = vec![ack(cmd.command, r, peer)];
+        out.extend(self.after_ack(cmd));
+        out
     }
 
     /// Messages that follow the ACK (REQUEST_MESSAGE and friends).
-    fn after_ack(&mut self, c: Cmd) {
+    fn after_ack(&self, c: Cmd) -> Vec<MavMessage> {
         match c.command {
-            MavCmd::MAV_CMD_REQUEST_MESSAGE => {
-                let id = c.p[0] as u32;
-                for m in self.requested(id, c.p[1]) {
-                    self.send(m);
-                }
-            }
+            MavCmd::MAV_CMD_REQUEST_MESSAGE => self.requested(c.p[0] as u32, c.p[1]),
             MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES => {
-                self.send(modes::autopilot_version(&self.id))
+                vec![modes::autopilot_version(self.id)]
             }
             MavCmd::MAV_CMD_GET_MESSAGE_INTERVAL => {
                 let id = c.p[0] as u32;
-                let interval_us = self.interval_us(id);
-                self.send(MavMessage::MESSAGE_INTERVAL(MESSAGE_INTERVAL_DATA {
+                let interval_us = self.streams.interval_us(self.link, id);
+                vec![MavMessage::MESSAGE_INTERVAL(MESSAGE_INTERVAL_DATA {
                     interval_us,
                     message_id: id as u16,
-                }));
+                })]
             }
-            _ => {}
+            _ => Vec::new(),
         }
+    }
+
+    /// The messages of stream `id` now.
+    fn build(&self, id: u32) -> Vec<MavMessage> {
+        let c = Context {
+            id: self.id,
+            params: self.params,
+            home: &self.home,
+        };
+        telemetry::build(id, &c, &self.physics.status())
     }
 
     /// The messages REQUEST_MESSAGE(id, param2) answers with (empty when unsupported).
     fn requested(&self, id: u32, p2: f32) -> Vec<MavMessage> {
         match id {
-            148 => vec![modes::autopilot_version(&self.id)],
+            148 => vec![modes::autopilot_version(self.id)],
             435 => {
                 let idx = if p2.is_finite() { p2 as usize } else { 0 };
                 if idx == 0 {
@@ -133,19 +178,20 @@ impl Protocol {
                     return MAV_RESULT_DENIED;
                 };
                 let force = p2 == FORCE_DISARM;
-                self.ask(|r| Request::Arm {
-                    arm,
-                    force,
-                    reply: r,
-                })
-                .await
+                self.physics
+                    .ask(|r| Request::Arm {
+                        arm,
+                        force,
+                        reply: r,
+                    })
+                    .await
             }
             MAV_CMD_DO_SET_MODE => match modes::mode_from_do_set_mode(p1, p2, p3) {
-                Some(m) => self.ask(|r| Request::SetMode(m, r)).await,
+                Some(m) => self.physics.ask(|r| Request::SetMode(m, r)).await,
                 None => MAV_RESULT_DENIED,
             },
             MAV_CMD_DO_SET_STANDARD_MODE => match modes::mode_from_standard(p1) {
-                Some(m) => self.ask(|r| Request::SetMode(m, r)).await,
+                Some(m) => self.physics.ask(|r| Request::SetMode(m, r)).await,
                 None => MAV_RESULT_DENIED,
             },
             MAV_CMD_NAV_TAKEOFF => {
@@ -153,20 +199,22 @@ impl Protocol {
                 if !alt.is_finite() || alt <= 0.0 || alt > MAX_TAKEOFF_ALT {
                     return MAV_RESULT_DENIED;
                 }
-                self.ask(|r| Request::Takeoff(alt as f64, r)).await
+                self.physics.ask(|r| Request::Takeoff(alt as f64, r)).await
             }
-            MAV_CMD_NAV_LAND => self.ask(|r| Request::SetMode(Mode::Land, r)).await,
-            MAV_CMD_NAV_RETURN_TO_LAUNCH => self.ask(|r| Request::SetMode(Mode::Rtl, r)).await,
+            MAV_CMD_NAV_LAND => self.physics.ask(|r| Request::SetMode(Mode::Land, r)).await,
+            MAV_CMD_NAV_RETURN_TO_LAUNCH => {
+                self.physics.ask(|r| Request::SetMode(Mode::Rtl, r)).await
+            }
             MAV_CMD_MISSION_START => {
                 let first = (p1.is_finite() && p1 >= 1.0).then_some(p1 as u16);
-                self.ask(|r| Request::MissionStart(first, r)).await
+                self.physics.ask(|r| Request::MissionStart(first, r)).await
             }
             MAV_CMD_DO_SET_MISSION_CURRENT => {
                 if !is_meaningful(p1) || p1 < 0.0 {
                     return MAV_RESULT_DENIED;
                 }
                 let seq = p1 as u16;
-                self.ask(|r| Request::SetCurrent(seq, r)).await
+                self.physics.ask(|r| Request::SetCurrent(seq, r)).await
             }
             MAV_CMD_DO_REPOSITION => self.reposition(c).await,
             MAV_CMD_SET_MESSAGE_INTERVAL => {
@@ -187,7 +235,7 @@ impl Protocol {
                 if id == 0 && (iv.is_none() || too_slow) {
                     return MAV_RESULT_DENIED; // the heartbeat stays at 1 Hz or faster
                 }
-                if self.set_interval(id, iv) {
+                if self.streams.set(self.link, id, iv, self.now) {
                     MAV_RESULT_ACCEPTED
                 } else {
                     MAV_RESULT_UNSUPPORTED
@@ -220,7 +268,7 @@ impl Protocol {
                     return MAV_RESULT_DENIED;
                 }
                 let f = |v: f32| v.is_finite().then_some(v as f64);
-                self.tell(Request::Manual(ManualInput {
+                self.physics.tell(Request::Manual(ManualInput {
                     roll: f(p1),
                     pitch: f(p2),
                     thrust: f(p3),
@@ -236,8 +284,8 @@ impl Protocol {
     }
 
     async fn reposition(&mut self, c: Cmd) -> MavResult {
-        let s = self.status().snap;
-        let home = self.home();
+        let s = self.physics.status().snap;
+        let home = self.home;
         let mut pos = s.pos_n;
         if !c.xy_zero {
             if !(c.lat.is_finite()
@@ -262,76 +310,6 @@ impl Protocol {
             return MavResult::MAV_RESULT_DENIED;
         }
         let yaw = c.p[3].is_finite().then(|| (c.p[3] as f64).to_radians());
-        self.ask(|r| Request::Goto(pos, yaw, r)).await
+        self.physics.ask(|r| Request::Goto(pos, yaw, r)).await
     }
-
-    /// SET_POSITION_TARGET_LOCAL_NED: position targets in LOCAL_NED, LOCAL_OFFSET_NED or
-    /// BODY_OFFSET_NED, in GUIDED only; velocity-only targets are ignored.
-    pub async fn position_target_local(&mut self, t: &SET_POSITION_TARGET_LOCAL_NED_DATA) {
-        let st = self.status();
-        if st.mode != Mode::Guided || !st.armed || !position_used(t.type_mask) {
-            return;
-        }
-        let v = [t.x as f64, t.y as f64, t.z as f64];
-        if !v.iter().all(|x| x.is_finite()) {
-            return;
-        }
-        let cur = st.snap.pos_n;
-        let yaw_now = st.snap.euler[2];
-        let pos = match t.coordinate_frame {
-            MavFrame::MAV_FRAME_LOCAL_NED => v,
-            MavFrame::MAV_FRAME_LOCAL_OFFSET_NED => [cur[0] + v[0], cur[1] + v[1], cur[2] + v[2]],
-            MavFrame::MAV_FRAME_BODY_OFFSET_NED | MavFrame::MAV_FRAME_BODY_FRD => {
-                let (s, c) = yaw_now.sin_cos();
-                [
-                    cur[0] + c * v[0] - s * v[1],
-                    cur[1] + s * v[0] + c * v[1],
-                    cur[2] + v[2],
-                ]
-            }
-            _ => return,
-        };
-        let yaw = yaw_of(t.type_mask, t.yaw);
-        if pos[2] <= 0.0 {
-            let _ = self.ask(|r| Request::Goto(pos, yaw, r)).await;
-        }
-    }
-
-    /// SET_POSITION_TARGET_GLOBAL_INT: position targets in GLOBAL_INT (AMSL) or
-    /// GLOBAL_RELATIVE_ALT_INT, in GUIDED only.
-    pub async fn position_target_global(&mut self, t: &SET_POSITION_TARGET_GLOBAL_INT_DATA) {
-        let st = self.status();
-        if st.mode != Mode::Guided || !st.armed || !position_used(t.type_mask) || !t.alt.is_finite()
-        {
-            return;
-        }
-        let home = self.home();
-        let (lat, lon) = (t.lat_int as f64 * 1e-7, t.lon_int as f64 * 1e-7);
-        if lat.abs() > 90.0 || lon.abs() > 180.0 {
-            return;
-        }
-        let amsl = match t.coordinate_frame {
-            MavFrame::MAV_FRAME_GLOBAL | MavFrame::MAV_FRAME_GLOBAL_INT => t.alt as f64,
-            MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT
-            | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT => home.alt_m + t.alt as f64,
-            _ => return,
-        };
-        let pos = home.to_ned(lat, lon, amsl);
-        let yaw = yaw_of(t.type_mask, t.yaw);
-        if pos[2] <= 0.0 {
-            let _ = self.ask(|r| Request::Goto(pos, yaw, r)).await;
-        }
-    }
-}
-
-fn position_used(mask: PositionTargetTypemask) -> bool {
-    let pos = PositionTargetTypemask::POSITION_TARGET_TYPEMASK_X_IGNORE
-        | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_Y_IGNORE
-        | PositionTargetTypemask::POSITION_TARGET_TYPEMASK_Z_IGNORE;
-    !mask.intersects(pos)
-}
-
-fn yaw_of(mask: PositionTargetTypemask, yaw: f32) -> Option<f64> {
-    (!mask.contains(PositionTargetTypemask::POSITION_TARGET_TYPEMASK_YAW_IGNORE) && yaw.is_finite())
-        .then_some(yaw as f64)
 }

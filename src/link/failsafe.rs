@@ -16,6 +16,8 @@
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
+use mavlink::dialects::ardupilotmega::MavSeverity;
+
 use crate::sim::Mode;
 
 /// A peer: (system id, component id).
@@ -126,6 +128,48 @@ impl GcsFailsafe {
                 Some(Action::Regained)
             }
             _ => None,
+        }
+    }
+}
+
+/// Whether a message commands the vehicle (its sender takes control).
+pub fn takes_control(msg: &mavlink::dialects::ardupilotmega::MavMessage) -> bool {
+    use mavlink::dialects::ardupilotmega::MavMessage as M;
+    matches!(
+        msg,
+        M::COMMAND_LONG(_)
+            | M::COMMAND_INT(_)
+            | M::SET_MODE(_)
+            | M::SET_POSITION_TARGET_LOCAL_NED(_)
+            | M::SET_POSITION_TARGET_GLOBAL_INT(_)
+            | M::MANUAL_CONTROL(_)
+            | M::RC_CHANNELS_OVERRIDE(_)
+            | M::SET_ACTUATOR_CONTROL_TARGET(_)
+            | M::MISSION_SET_CURRENT(_)
+    )
+}
+
+impl Action {
+    /// What the vehicle says about the action (a STATUSTEXT severity and text) and the mode it
+    /// asks the physics for; logged for system `sysid`.
+    pub fn notice(self, sysid: u8) -> (MavSeverity, &'static str, Option<Mode>) {
+        use MavSeverity::*;
+        match self {
+            Action::Hold => {
+                tracing::warn!("system {sysid}: ground-station link lost, holding (LOITER)");
+                let t = "Failsafe: GCS link lost, LOITER";
+                (MAV_SEVERITY_CRITICAL, t, Some(Mode::Loiter))
+            }
+            Action::Land => {
+                tracing::warn!("system {sysid}: ground-station link still lost, landing");
+                let t = "Failsafe: GCS link lost, LAND";
+                (MAV_SEVERITY_CRITICAL, t, Some(Mode::Land))
+            }
+            Action::Regained => {
+                tracing::info!("system {sysid}: ground-station link regained");
+                let t = "GCS link regained: ground station in control";
+                (MAV_SEVERITY_INFO, t, None)
+            }
         }
     }
 }

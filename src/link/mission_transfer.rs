@@ -12,14 +12,8 @@ use crate::sim::flight::Fence;
 use crate::sim::geo::Home;
 use crate::sim::MissionEntry;
 
-/// Who a message is for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum To {
-    /// The peer whose message is being answered.
-    Requester,
-    /// Everyone (a request the vehicle repeats on its own, when nobody is being answered).
-    All,
-}
+use super::outbox::Say;
+pub use super::outbox::To;
 
 /// What handling one message (or one tick) produced.
 #[derive(Debug, Default)]
@@ -33,6 +27,22 @@ pub struct Outcome {
 }
 
 impl Outcome {
+    /// What to say (messages, then warnings to the requester) and the mission for the physics.
+    pub fn say(self) -> (Vec<(To, Say)>, Option<Vec<MissionEntry>>) {
+        let warn = MavSeverity::MAV_SEVERITY_WARNING;
+        let mut out: Vec<(To, Say)> = self
+            .send
+            .into_iter()
+            .map(|(to, m)| (to, Say::Msg(m)))
+            .collect();
+        out.extend(
+            self.warnings
+                .into_iter()
+                .map(|w| (To::Requester, Say::Text(warn, w))),
+        );
+        (out, self.mission)
+    }
+
     fn reply(m: MavMessage) -> Outcome {
         Outcome {
             send: vec![(To::Requester, m)],
@@ -64,6 +74,32 @@ impl MissionTransfer {
             home,
             autopilot,
         }
+    }
+
+    /// The outcome of a mission-protocol message from `peer` at `now` (`None` for other
+    /// messages); `current` gives the item in flight (for MISSION_REQUEST answers).
+    pub fn on_message(
+        &mut self,
+        msg: &MavMessage,
+        peer: (u8, u8),
+        now: Instant,
+        fence: &Fence,
+        current: impl FnOnce() -> u16,
+    ) -> Option<Outcome> {
+        Some(match msg {
+            MavMessage::MISSION_COUNT(c) => self.count(c, peer, now),
+            MavMessage::MISSION_ITEM_INT(it) => self.item(it.clone(), peer, now, fence),
+            MavMessage::MISSION_ITEM(it) => self.item(mission::from_float(it), peer, now, fence),
+            MavMessage::MISSION_REQUEST_LIST(r) => self.request_list(r.mission_type, peer),
+            MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+                seq, mission_type, ..
+            })
+            | MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA {
+                seq, mission_type, ..
+            }) => self.request(*seq, *mission_type, peer, current()),
+            MavMessage::MISSION_CLEAR_ALL(c) => self.clear(c.mission_type, peer),
+            _ => return None,
+        })
     }
 
     /// MISSION_COUNT from `peer` at `now`: starts an upload (or refuses it).

@@ -12,8 +12,13 @@ pub mod codec;
 #[allow(deprecated)]
 pub mod commands;
 pub mod driver;
+pub mod emitter;
 pub mod endpoint;
+pub mod events;
+#[allow(deprecated)]
 pub mod failsafe;
+pub mod ftp;
+pub mod manual;
 #[allow(deprecated)]
 pub mod mission;
 #[allow(deprecated)]
@@ -21,13 +26,18 @@ pub mod mission_transfer;
 pub mod missionfile;
 #[allow(deprecated)]
 pub mod modes;
+pub mod outbox;
 pub mod param_table;
+pub mod physics;
 #[allow(deprecated)]
 pub mod protocol;
 pub mod routes;
 #[allow(deprecated)]
 pub mod signing;
+#[allow(deprecated)]
 pub mod streams;
+#[allow(deprecated)]
+pub mod targets;
 pub mod tcp;
 #[allow(deprecated)]
 pub mod telemetry;

@@ -6,8 +6,10 @@
 use mavlink::dialects::ardupilotmega::*;
 
 use super::ap_params::{self, ApValues, AP_SPECS};
+use super::outbox::{Say, To};
 use crate::model::params::{find_spec, SPECS};
 use crate::model::Params;
+use crate::sim::port::Request;
 
 /// Parameters that cannot change while the daemon runs.
 const READ_ONLY: &[&str] = &["SIM_DT", "SIM_HOME_LAT", "SIM_HOME_LON", "SIM_HOME_ALT"];
@@ -39,6 +41,47 @@ pub struct SetOutcome {
     pub announce: Option<String>,
     /// What changed.
     pub change: Change,
+}
+
+impl SetOutcome {
+    /// What to say: the echo first (what a parameter client waits for), then the refusal, both
+    /// to the requester; the notice to everyone (logged too).
+    pub fn say(&mut self, sysid: u8) -> Vec<(To, Say)> {
+        let warn = MavSeverity::MAV_SEVERITY_WARNING;
+        let mut out: Vec<(To, Say)> = self
+            .echo
+            .take()
+            .map(|m| (To::Requester, Say::Msg(m)))
+            .into_iter()
+            .collect();
+        out.extend(
+            self.refused
+                .take()
+                .map(|w| (To::Requester, Say::Text(warn, w))),
+        );
+        if let Some(text) = self.announce.take() {
+            tracing::warn!("system {sysid}: {text}");
+            out.push((To::All, Say::Text(warn, text)));
+        }
+        out
+    }
+}
+
+impl ParamTable {
+    /// What the physics must be told after `change` (`None`: nothing).
+    pub fn request_for(&self, change: Change) -> Option<Request> {
+        let ap = &self.ap;
+        match change {
+            Change::None => None,
+            Change::Vehicle(next) => Some(Request::Params(next)),
+            Change::ArduPilot => Some(Request::Guidance(
+                ap.limits,
+                ap.rtl_alt_m,
+                ap.fence,
+                ap.safety,
+            )),
+        }
+    }
 }
 
 /// The values in force.

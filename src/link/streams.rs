@@ -5,6 +5,8 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use mavlink::dialects::ardupilotmega::REQUEST_DATA_STREAM_DATA;
+
 use super::routes::LinkId;
 use super::telemetry::{interval_of, STREAMS};
 use super::transport::Dest;
@@ -95,10 +97,32 @@ impl Schedules {
             .min()
     }
 
+    /// REQUEST_DATA_STREAM (the legacy way, still sent by MAVProxy and QGroundControl): every
+    /// stream of the group at the requested rate for `link`, or off.
+    pub fn request_data_stream(
+        &mut self,
+        link: LinkId,
+        r: &REQUEST_DATA_STREAM_DATA,
+        now: Instant,
+    ) {
+        let iv = (r.start_stop != 0 && r.req_message_rate != 0)
+            .then(|| Some(Duration::from_secs_f64(1.0 / r.req_message_rate as f64)));
+        for id in super::telemetry::stream_group(r.req_stream_id) {
+            self.set(Some(link), *id, iv, now);
+        }
+    }
+
     /// Sets the interval of stream `id` for `link` (the default schedule for `None`): `None` =
     /// off, `Some(None)` = its default, `Some(Some(d))` = `d`, no shorter than
-    /// [`MIN_INTERVAL`] ([`MIN_HEARTBEAT_INTERVAL`] for HEARTBEAT). False if unknown.
-    pub fn set(&mut self, link: Option<LinkId>, id: u32, iv: Option<Option<Duration>>) -> bool {
+    /// [`MIN_INTERVAL`] ([`MIN_HEARTBEAT_INTERVAL`] for HEARTBEAT), first due one interval after
+    /// `now`. False if unknown.
+    pub fn set(
+        &mut self,
+        link: Option<LinkId>,
+        id: u32,
+        iv: Option<Option<Duration>>,
+        now: Instant,
+    ) -> bool {
         if !self.default.iter().any(|s| s.id == id) {
             return false;
         }
@@ -119,9 +143,9 @@ impl Schedules {
             Some(None) => st.default,
             Some(Some(d)) => Some(d.max(floor)),
         };
-        st.next = Instant::now()
+        st.next = now
             .checked_add(st.interval.unwrap_or_default())
-            .unwrap_or_else(Instant::now);
+            .unwrap_or(now);
         st.emitted = false;
         true
     }
@@ -202,13 +226,13 @@ mod tests {
     fn a_link_s_rates_are_its_own_and_floored() {
         let t0 = Instant::now();
         let mut s = Schedules::new(t0);
-        assert!(s.set(Some(7), 30, Some(Some(Duration::from_micros(1)))));
+        assert!(s.set(Some(7), 30, Some(Some(Duration::from_micros(1))), t0));
         assert_eq!(s.interval_us(Some(7), 30), 2000, "floored at 2 ms");
         assert_eq!(s.interval_us(None, 30), 100_000, "the default is untouched");
         assert_eq!(s.interval_us(Some(8), 30), 100_000, "so is another link's");
-        assert!(s.set(Some(7), 0, Some(Some(Duration::from_millis(1)))));
+        assert!(s.set(Some(7), 0, Some(Some(Duration::from_millis(1))), t0));
         assert_eq!(s.interval_us(Some(7), 0), 100_000, "heartbeat floor");
-        assert!(!s.set(Some(7), 9999, None), "unknown stream");
+        assert!(!s.set(Some(7), 9999, None, t0), "unknown stream");
         // Over one second link 7 gets ~500 ATTITUDE and the others the default 10.
         let (mut mine, mut all) = (0, 0);
         let everyone = Dest::All {

@@ -56,6 +56,18 @@ pub fn interval_of(hz: f64) -> Option<Duration> {
     (hz > 0.0 && hz.is_finite()).then(|| Duration::from_secs_f64(1.0 / hz))
 }
 
+/// The answer to a TIMESYNC request (`tc1` = 0) from `peer`: our simulated time, ns, never 0
+/// (a TIMESYNC with `tc1` = 0 is a request, and the physics may not have stepped yet).
+pub fn timesync_answer(t: &TIMESYNC_DATA, s: &Status, peer: (u8, u8)) -> MavMessage {
+    let now_ns = (s.snap.t * 1e9).max(1.0);
+    MavMessage::TIMESYNC(TIMESYNC_DATA {
+        tc1: now_ns as i64,
+        ts1: t.ts1,
+        target_system: peer.0,
+        target_component: peer.1,
+    })
+}
+
 /// Everything the builders need besides the status.
 pub struct Context<'a> {
     /// System identity.

@@ -118,6 +118,29 @@ pub fn mission_ack_payload(
     vec![target.0, target.1, result as u8, mission_type, 0, 0, 0, 0]
 }
 
+/// Whether an owed answer's target (system, component) is us (0 = any).
+pub fn for_us(o: &Owed, sysid: u8, compid: u8) -> bool {
+    let (sys, comp) = o.target;
+    (sys == 0 || sys == sysid) && (comp == 0 || comp == compid)
+}
+
+/// The frame answering `r` to `peer`: message id and extra CRC, and payload.
+pub fn answer(r: OwedReply, peer: (u8, u8)) -> ((u32, u8), Vec<u8>) {
+    match r {
+        OwedReply::CommandAck { command } => {
+            let unsupported = mavlink::dialects::ardupilotmega::MavResult::MAV_RESULT_UNSUPPORTED;
+            (
+                COMMAND_ACK,
+                command_ack_payload(command, unsupported as u8, peer),
+            )
+        }
+        OwedReply::MissionAck {
+            result,
+            mission_type,
+        } => (MISSION_ACK, mission_ack_payload(result, mission_type, peer)),
+    }
+}
+
 /// Message id and extra CRC of COMMAND_ACK.
 pub const COMMAND_ACK: (u32, u8) = (77, 143);
 /// Message id and extra CRC of MISSION_ACK.

@@ -214,12 +214,7 @@ impl Scenario {
                     path: path.display().to_string(),
                     reason: e.to_string(),
                 })?;
-                let s = &params.simulation;
-                let home = crate::sim::geo::Home {
-                    lat_deg: s.home_lat_deg,
-                    lon_deg: s.home_lon_deg,
-                    alt_m: s.home_alt_m,
-                };
+                let home = crate::sim::geo::Home::of(&params);
                 let kind = crate::link::modes::AutopilotKind::ArduPilot;
                 let items = crate::link::missionfile::parse(
                     &mtext,

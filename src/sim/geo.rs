@@ -16,6 +16,17 @@ pub struct Home {
 }
 
 impl Home {
+    /// The home point set in `params` (`[simulation] home_lat_deg`, `home_lon_deg`,
+    /// `home_alt_m`): the one place it is read from them.
+    pub fn of(params: &crate::model::Params) -> Home {
+        let s = &params.simulation;
+        Home {
+            lat_deg: s.home_lat_deg,
+            lon_deg: s.home_lon_deg,
+            alt_m: s.home_alt_m,
+        }
+    }
+
     /// Latitude, longitude (degrees) and AMSL altitude (m) of a NED offset from home (m).
     pub fn to_global(&self, ned: [f64; 3]) -> (f64, f64, f64) {
         let lat = self.lat_deg + (ned[0] / R_EARTH).to_degrees();
