@@ -778,3 +778,35 @@ fn command_and_parameter_flood_from_several_clients_while_flying() {
     assert!(r.realtime_factor > 0.95);
     assert!(sent > 10_000);
 }
+
+#[test]
+fn the_report_counts_each_transport_on_its_own() {
+    let d = Daemon::start(1.0);
+    let tcp = d.tcp_client();
+    tcp.vehicle_heartbeat().expect("vehicle heard over TCP");
+    for _ in 0..3 {
+        assert_eq!(
+            tcp.command(
+                MavCmd::MAV_CMD_REQUEST_MESSAGE,
+                [148.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+            ),
+            Some(MavResult::MAV_RESULT_ACCEPTED)
+        );
+    }
+    let r = d.stop();
+    let tcp_in = r
+        .drivers
+        .iter()
+        .find(|x| x.endpoint.starts_with("tcpin"))
+        .expect("a TCP driver");
+    let udp_in = r
+        .drivers
+        .iter()
+        .find(|x| x.endpoint.starts_with("udp"))
+        .expect("a UDP driver");
+    assert!(tcp_in.counts.rx_frames >= 3, "{:?}", tcp_in);
+    assert_eq!(udp_in.counts.rx_frames, 0, "nobody spoke UDP: {:?}", udp_in);
+    assert!(tcp_in.counts.tx_packets > 0);
+    let sum: u64 = r.drivers.iter().map(|x| x.counts.rx_frames).sum();
+    assert_eq!(sum, r.rx_frames, "the total is the drivers' sum");
+}

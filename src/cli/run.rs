@@ -33,8 +33,8 @@ pub struct RunArgs {
     #[arg(long, default_value = "1")]
     pub speedup: String,
     /// Autopilot presented to ground stations: ardupilot (ArduCopter modes) or generic.
-    #[arg(long, default_value = "ardupilot")]
-    pub autopilot: String,
+    #[arg(long, value_enum, default_value_t = AutopilotArg::Ardupilot)]
+    pub autopilot: AutopilotArg,
     /// Preload a mission: a QGroundControl .plan or a `QGC WPL 110` waypoint file.
     #[arg(long, value_name = "FILE")]
     pub mission: Option<PathBuf>,
@@ -75,8 +75,8 @@ pub struct RunArgs {
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1000))]
     pub vehicles: Option<u16>,
     /// Be the physics engine of ArduPilot SITL (`ardupilot`: the JSON backend, CoaxCopter frame).
-    #[arg(long, value_name = "KIND")]
-    pub sitl: Option<String>,
+    #[arg(long, value_enum, value_name = "KIND")]
+    pub sitl: Option<SitlKind>,
     /// SITL physics UDP port (default 9002 + 10·instance).
     #[arg(long)]
     pub sitl_port: Option<u16>,
@@ -94,6 +94,32 @@ pub struct RunArgs {
     pub sitl_reverse_pitch: bool,
 }
 
+/// `--autopilot`: the autopilot presented to ground stations.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AutopilotArg {
+    /// ArduCopter's modes and parameters (MAV_AUTOPILOT_ARDUPILOTMEGA).
+    #[value(alias = "ardupilotmega")]
+    Ardupilot,
+    /// MAV_AUTOPILOT_GENERIC with standard modes.
+    Generic,
+}
+
+impl From<AutopilotArg> for AutopilotKind {
+    fn from(a: AutopilotArg) -> AutopilotKind {
+        match a {
+            AutopilotArg::Ardupilot => AutopilotKind::ArduPilot,
+            AutopilotArg::Generic => AutopilotKind::Generic,
+        }
+    }
+}
+
+/// `--sitl`: the autopilot whose SITL drives the physics.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SitlKind {
+    /// ArduPilot's JSON physics backend.
+    Ardupilot,
+}
+
 fn pacing(s: &str) -> Result<Pacing> {
     if s == "fast" {
         return Ok(Pacing::Fast);
@@ -106,97 +132,22 @@ fn pacing(s: &str) -> Result<Pacing> {
 
 /// Runs the daemon until SIGINT or SIGTERM.
 pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
-    let autopilot = match args.autopilot.as_str() {
-        "ardupilot" | "ardupilotmega" => AutopilotKind::ArduPilot,
-        "generic" => AutopilotKind::Generic,
-        other => bail!("--autopilot `{other}`: expected ardupilot or generic"),
-    };
-    let sitl_mode = match args.sitl.as_deref() {
-        None => false,
-        Some("ardupilot") => true,
-        Some(other) => bail!("--sitl `{other}`: expected ardupilot"),
-    };
-    if !sitl_mode {
-        let given = [
-            ("--sitl-port", args.sitl_port.is_some()),
-            ("--dt", args.dt.is_some()),
-            ("--sitl-channels", args.sitl_channels != [1, 2, 5, 6]),
-            ("--sitl-reverse-roll", args.sitl_reverse_roll),
-            ("--sitl-reverse-pitch", args.sitl_reverse_pitch),
-        ];
-        if let Some((flag, _)) = given.iter().find(|(_, g)| *g) {
-            bail!("{flag} is for SITL pairing: add --sitl ardupilot");
-        }
-    }
-    let base_sysid = if sitl_mode { 101 } else { 1 };
-    let sysid = match args.sysid {
-        Some(s) if s == 0 || s == 255 => bail!("--sysid must be 1..254"),
-        Some(s) => s,
-        None => u8::try_from(args.instance + base_sysid)
-            .ok()
-            .filter(|s| *s < 255)
-            .context("--instance too large")?,
-    };
+    let autopilot = AutopilotKind::from(args.autopilot);
+    let sitl_mode = args.sitl.is_some();
+    refuse_sitl_flags_without_sitl(args)?;
+    let sysid = system_id(args)?;
     let pacing = pacing(&args.speedup)?;
     if !(args.gcs_failsafe.is_finite() && (0.0..=3600.0).contains(&args.gcs_failsafe)) {
         bail!("--gcs-failsafe: 0 (off) to 3600 s");
     }
-    let key = match (
-        &args.signing_key,
-        &args.signing_key_file,
-        &args.signing_passphrase,
-    ) {
-        (Some(hex), _, _) => Some(SigningKey::from_hex(hex).context("--signing-key")?),
-        (_, Some(path), _) => Some(SigningKey::from_file(path).context("--signing-key-file")?),
-        (_, _, Some(p)) => Some(SigningKey::from_passphrase(p)),
-        _ => None,
-    };
-    if key.is_none() && args.signing_allow_unsigned_read {
-        bail!("--signing-allow-unsigned-read needs a key (--signing-key, --signing-key-file or --signing-passphrase)");
-    }
-    if key.is_some() {
-        tracing::info!(
-            "MAVLink 2 signing on: unsigned, wrongly signed and replayed frames are refused"
-        );
-    }
-    let signing = key.map(|key| SigningSetup {
-        key,
-        allow_unsigned_read: args.signing_allow_unsigned_read,
-    });
+    let signing = signing(args)?;
     let shift = args
         .instance
         .checked_mul(10)
         .context("--instance too large")?;
-    let mut specs: Vec<Endpoint> = Vec::new();
-    if !args.no_default_endpoints {
-        if sitl_mode {
-            // ArduPilot SITL owns 5760/5762/5763 (+10·N) and MAVProxy 14550: the truth goes elsewhere.
-            specs.push("tcpin:0.0.0.0:6760".parse::<Endpoint>()?.shifted(shift));
-        } else {
-            specs.push("tcpin:0.0.0.0:5760".parse::<Endpoint>()?.shifted(shift));
-            specs.push("udpout:127.0.0.1:14550".parse::<Endpoint>()?.shifted(shift));
-        }
-    }
-    for e in &args.endpoints {
-        specs.push(e.parse()?);
-    }
-    if specs.is_empty() {
-        bail!("no endpoints: give --endpoint or drop --no-default-endpoints");
-    }
+    let specs = endpoint_specs(args, shift)?;
     let home = Home::of(&params);
-    let mission = match &args.mission {
-        None => None,
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?;
-            Some(missionfile::parse(
-                &text,
-                &path.display().to_string(),
-                &home,
-                autopilot,
-            )?)
-        }
-    };
+    let mission = load_mission(args, &home, autopilot)?;
     let vehicles = args
         .vehicles
         .map(usize::from)
@@ -215,24 +166,9 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         })?;
         groups.push(bind_group(&shifted, g).await?);
     }
-    let sitl = if sitl_mode {
-        let (port, step, map) = sitl_options(args, &params, shift)?;
-        let socket = std::net::UdpSocket::bind(("0.0.0.0", port)).map_err(|e| {
-            anyhow::anyhow!(
-                "cannot bind the SITL physics port udp:0.0.0.0:{port}: {e} (is another physics backend running?)"
-            )
-        })?;
-        tracing::info!(
-            "SITL physics on udp:0.0.0.0:{port}: start ArduCopter with --model JSON:127.0.0.1 and FRAME_CLASS 9"
-        );
-        Some(SitlSetup {
-            socket,
-            map,
-            step,
-            no_time_sync: pacing == Pacing::Fast,
-        })
-    } else {
-        None
+    let sitl = match sitl_mode {
+        true => Some(sitl_setup(args, &params, shift, pacing)?),
+        false => None,
     };
     let identity = Identity {
         sysid,
@@ -240,13 +176,8 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         autopilot,
     };
     tracing::info!(
-        "coaxsim vehicle: system id {sysid}, autopilot {:?}, dt {} s, pacing {:?}, home {:.6},{:.6} {:.1} m",
-        autopilot,
-        params.simulation.dt,
-        pacing,
-        home.lat_deg,
-        home.lon_deg,
-        home.alt_m
+        "coaxsim vehicle: system id {sysid}, autopilot {autopilot:?}, dt {} s, pacing {pacing:?}, home {:.6},{:.6} {:.1} m",
+        params.simulation.dt, home.lat_deg, home.lon_deg, home.alt_m
     );
     if vehicles > 1 {
         let per = daemon::group_size(sysid);
@@ -272,6 +203,124 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         },
     };
     let report = daemon::run_grouped(cfg, groups, shutdown_signal()).await?;
+    log_report(&report);
+    outln!("{}", serde_json::to_string(&report)?);
+    Ok(())
+}
+
+/// The `--mission` file, parsed (none without the flag).
+fn load_mission(
+    args: &RunArgs,
+    home: &Home,
+    autopilot: AutopilotKind,
+) -> Result<Option<Vec<mavlink::dialects::ardupilotmega::MISSION_ITEM_INT_DATA>>> {
+    let Some(path) = &args.mission else {
+        return Ok(None);
+    };
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let name = path.display().to_string();
+    Ok(Some(missionfile::parse(&text, &name, home, autopilot)?))
+}
+
+/// Refuses the flags only SITL pairing reads when `--sitl` is not given.
+fn refuse_sitl_flags_without_sitl(args: &RunArgs) -> Result<()> {
+    if args.sitl.is_some() {
+        return Ok(());
+    }
+    let given = [
+        ("--sitl-port", args.sitl_port.is_some()),
+        ("--dt", args.dt.is_some()),
+        ("--sitl-channels", args.sitl_channels != [1, 2, 5, 6]),
+        ("--sitl-reverse-roll", args.sitl_reverse_roll),
+        ("--sitl-reverse-pitch", args.sitl_reverse_pitch),
+    ];
+    match given.iter().find(|(_, g)| *g) {
+        Some((flag, _)) => bail!("{flag} is for SITL pairing: add --sitl ardupilot"),
+        None => Ok(()),
+    }
+}
+
+/// The system id: `--sysid`, or instance + 1 (+ 101 with SITL pairing).
+fn system_id(args: &RunArgs) -> Result<u8> {
+    let base_sysid = if args.sitl.is_some() { 101 } else { 1 };
+    match args.sysid {
+        Some(s) if s == 0 || s == 255 => bail!("--sysid must be 1..254"),
+        Some(s) => Ok(s),
+        None => u8::try_from(args.instance + base_sysid)
+            .ok()
+            .filter(|s| *s < 255)
+            .context("--instance too large"),
+    }
+}
+
+/// MAVLink 2 signing from the key options (none without a key).
+fn signing(args: &RunArgs) -> Result<Option<SigningSetup>> {
+    let key = match (
+        &args.signing_key,
+        &args.signing_key_file,
+        &args.signing_passphrase,
+    ) {
+        (Some(hex), _, _) => Some(SigningKey::from_hex(hex).context("--signing-key")?),
+        (_, Some(path), _) => Some(SigningKey::from_file(path).context("--signing-key-file")?),
+        (_, _, Some(p)) => Some(SigningKey::from_passphrase(p)),
+        _ => None,
+    };
+    if key.is_none() && args.signing_allow_unsigned_read {
+        bail!("--signing-allow-unsigned-read needs a key (--signing-key, --signing-key-file or --signing-passphrase)");
+    }
+    if key.is_some() {
+        tracing::info!(
+            "MAVLink 2 signing on: unsigned, wrongly signed and replayed frames are refused"
+        );
+    }
+    Ok(key.map(|key| SigningSetup {
+        key,
+        allow_unsigned_read: args.signing_allow_unsigned_read,
+    }))
+}
+
+/// The endpoints: the defaults shifted by `shift` (unless turned off), then `--endpoint`s.
+fn endpoint_specs(args: &RunArgs, shift: u16) -> Result<Vec<Endpoint>> {
+    let mut specs: Vec<Endpoint> = Vec::new();
+    if !args.no_default_endpoints {
+        if args.sitl.is_some() {
+            // ArduPilot SITL owns 5760/5762/5763 (+10·N) and MAVProxy 14550: the truth goes elsewhere.
+            specs.push("tcpin:0.0.0.0:6760".parse::<Endpoint>()?.shifted(shift));
+        } else {
+            specs.push("tcpin:0.0.0.0:5760".parse::<Endpoint>()?.shifted(shift));
+            specs.push("udpout:127.0.0.1:14550".parse::<Endpoint>()?.shifted(shift));
+        }
+    }
+    for e in &args.endpoints {
+        specs.push(e.parse()?);
+    }
+    if specs.is_empty() {
+        bail!("no endpoints: give --endpoint or drop --no-default-endpoints");
+    }
+    Ok(specs)
+}
+
+/// The SITL physics socket, bound, with the options checked.
+fn sitl_setup(args: &RunArgs, params: &Params, shift: u16, pacing: Pacing) -> Result<SitlSetup> {
+    let (port, step, map) = sitl_options(args, params, shift)?;
+    let socket = std::net::UdpSocket::bind(("0.0.0.0", port)).map_err(|e| {
+        anyhow::anyhow!(
+            "cannot bind the SITL physics port udp:0.0.0.0:{port}: {e} (is another physics backend running?)"
+        )
+    })?;
+    tracing::info!(
+        "SITL physics on udp:0.0.0.0:{port}: start ArduCopter with --model JSON:127.0.0.1 and FRAME_CLASS 9"
+    );
+    Ok(SitlSetup {
+        socket,
+        map,
+        step,
+        no_time_sync: pacing == Pacing::Fast,
+    })
+}
+
+fn log_report(report: &daemon::Report) {
     tracing::info!(
         "stopped: simulated {:.3} s in {:.3} s, real-time factor {:.4}, {} steps, {} overruns, {} frames in ({} bad, {} refused by signing), {} commands acked",
         report.sim_time_s,
@@ -287,8 +336,6 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
             + report.refused_future,
         report.commands_acked
     );
-    outln!("{}", serde_json::to_string(&report)?);
-    Ok(())
 }
 
 /// The SITL port, step size and channel map from the options, checked.

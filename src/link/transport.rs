@@ -142,12 +142,57 @@ impl LinkStats {
         c.fetch_add(1, Ordering::Relaxed);
     }
 
+    /// The counters now, as plain numbers.
+    pub fn counts(&self) -> LinkCounts {
+        let ld = |a: &AtomicU64| a.load(Ordering::Relaxed);
+        LinkCounts {
+            rx_frames: ld(&self.rx_frames),
+            bad_frames: ld(&self.bad_frames),
+            unparsed_frames: ld(&self.unparsed_frames),
+            dropped_in: ld(&self.dropped_in),
+            lagged_out: ld(&self.lagged_out),
+            tx_packets: ld(&self.tx_packets),
+            stalled_clients: ld(&self.stalled_clients),
+        }
+    }
+
     /// Frames refused by signing so far.
     pub fn refused(&self) -> u64 {
         self.refused_unsigned.load(Ordering::Relaxed)
             + self.refused_bad_signature.load(Ordering::Relaxed)
             + self.refused_replayed.load(Ordering::Relaxed)
             + self.refused_future.load(Ordering::Relaxed)
+    }
+}
+
+/// One transport's counters at a moment (what [`LinkStats::counts`] reads).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct LinkCounts {
+    /// Frames decoded.
+    pub rx_frames: u64,
+    /// Frames that failed their CRC.
+    pub bad_frames: u64,
+    /// Frames with a valid CRC that the dialect cannot represent.
+    pub unparsed_frames: u64,
+    /// Inbound frames dropped because the protocol task had stopped.
+    pub dropped_in: u64,
+    /// Outbound frames a slow peer skipped.
+    pub lagged_out: u64,
+    /// Datagrams or segments sent.
+    pub tx_packets: u64,
+    /// TCP clients disconnected for not reading.
+    pub stalled_clients: u64,
+}
+
+impl std::ops::AddAssign for LinkCounts {
+    fn add_assign(&mut self, o: LinkCounts) {
+        self.rx_frames += o.rx_frames;
+        self.bad_frames += o.bad_frames;
+        self.unparsed_frames += o.unparsed_frames;
+        self.dropped_in += o.dropped_in;
+        self.lagged_out += o.lagged_out;
+        self.tx_packets += o.tx_packets;
+        self.stalled_clients += o.stalled_clients;
     }
 }
 

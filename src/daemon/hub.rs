@@ -1,0 +1,227 @@
+//! The daemon's event loop state: every vehicle's protocol, where their frames go, the record,
+//! and the periodic notices. Each method is one kind of event; the loop in [`super`] only
+//! waits for the next one.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use mavlink::dialects::ardupilotmega::MavSeverity;
+use tokio::sync::broadcast;
+
+use super::report::behind_real_time;
+use crate::link::protocol::Protocol;
+use crate::link::routes::Routes;
+use crate::link::signing::Signer;
+use crate::link::transport::{self, Dest, Incoming, LinkStats, Outgoing};
+use crate::record::recorder::Recorder;
+use crate::sim::flight::FlightEvent;
+use crate::sim::port::Pacing;
+
+/// How often signing refusals are told to the ground stations, at most.
+const REFUSAL_NOTICE_EVERY: Duration = Duration::from_secs(5);
+/// How often progress is logged.
+const PROGRESS_EVERY: Duration = Duration::from_secs(10);
+
+/// The event loop's state.
+pub struct Hub {
+    /// One protocol per vehicle.
+    pub protos: Vec<Protocol>,
+    /// Each endpoint group's outbound channel.
+    pub outs: Vec<broadcast::Sender<Arc<Outgoing>>>,
+    /// Every link's own queue.
+    pub routes: Arc<Routes>,
+    /// The `.tlog`, if recording.
+    pub tlog: Option<Recorder>,
+    /// Vehicles per endpoint group.
+    pub per: usize,
+    /// The first vehicle's system id.
+    pub base_sysid: u8,
+    /// Checks signatures, when a key is set.
+    pub signer: Option<Arc<Signer>>,
+    /// Signing refusals.
+    pub refusals: Arc<LinkStats>,
+    /// The pace progress is measured against (fast for SITL: the autopilot's clock rules).
+    pub pacing: Pacing,
+    refused_told: u64,
+    last_refusal_notice: Instant,
+    last_progress: Instant,
+    progress_sim_t: f64,
+}
+
+impl Hub {
+    /// The state for `protos`; the rest as the fields say.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        protos: Vec<Protocol>,
+        outs: Vec<broadcast::Sender<Arc<Outgoing>>>,
+        routes: Arc<Routes>,
+        tlog: Option<Recorder>,
+        per: usize,
+        base_sysid: u8,
+        signer: Option<Arc<Signer>>,
+        pacing: Pacing,
+    ) -> Hub {
+        let now = Instant::now();
+        let progress_sim_t = protos.first().map_or(0.0, |p| p.status().snap.t);
+        Hub {
+            protos,
+            outs,
+            routes,
+            tlog,
+            per,
+            base_sysid,
+            signer,
+            refusals: Arc::new(LinkStats::default()),
+            pacing,
+            refused_told: 0,
+            last_refusal_notice: now.checked_sub(REFUSAL_NOTICE_EVERY).unwrap_or(now),
+            last_progress: now,
+            progress_sim_t,
+        }
+    }
+
+    /// When the next telemetry tick is due.
+    pub fn next_due(&self) -> Instant {
+        let now = Instant::now();
+        self.protos
+            .iter()
+            .map(|p| p.next_due(now))
+            .min()
+            .unwrap_or(now)
+    }
+
+    /// A frame from a transport: refused (counted, not recorded: an unauthenticated flood
+    /// cannot fill the disk) or recorded and handled by the vehicle it is for — one, or all of
+    /// its group's for broadcasts and heartbeats.
+    pub async fn on_incoming(&mut self, inc: Incoming) {
+        if let Some(s) = &self.signer {
+            if !transport::admitted(s, inc.auth, &inc.body) {
+                self.refusals.refuse(inc.auth);
+                return;
+            }
+        }
+        if let Some(t) = self.tlog.as_mut() {
+            t.record(&inc.raw);
+        }
+        let n = self.protos.len();
+        let first = inc.group * self.per;
+        let members = &mut self.protos[first.min(n)..(first + self.per).min(n)];
+        let target = inc.target_system();
+        let now = Instant::now();
+        if target == 0 {
+            for p in members.iter_mut() {
+                p.handle(inc.clone(), now).await;
+            }
+        } else if let Some(p) = (target as usize)
+            .checked_sub(self.base_sysid as usize)
+            .and_then(|i| members.get_mut(i))
+        {
+            p.handle(inc, now).await;
+        }
+    }
+
+    /// A flight event of vehicle `i`.
+    pub fn on_event(&mut self, i: usize, ev: FlightEvent) {
+        if let Some(p) = self.protos.get_mut(i) {
+            p.on_event(ev);
+        }
+    }
+
+    /// The record's own clock: flush, and tell every vehicle's links about write trouble.
+    pub fn on_record_timer(&mut self) {
+        let Some(t) = self.tlog.as_mut() else {
+            return;
+        };
+        t.tick(Instant::now());
+        for text in t.take_notices() {
+            self.tell_all(MavSeverity::MAV_SEVERITY_ERROR, &text);
+        }
+    }
+
+    /// A telemetry tick: due streams, then the periodic notices and progress.
+    pub fn on_tick(&mut self) {
+        let now = Instant::now();
+        for p in self.protos.iter_mut() {
+            p.tick(now);
+        }
+        self.refusal_notice(now);
+        if now.duration_since(self.last_progress) >= PROGRESS_EVERY {
+            self.progress(now);
+        }
+    }
+
+    fn tell_all(&mut self, severity: MavSeverity, text: &str) {
+        for p in self.protos.iter_mut() {
+            p.statustext(severity, text);
+        }
+    }
+
+    /// Signing refusals since the last notice, told at most every 5 s.
+    fn refusal_notice(&mut self, now: Instant) {
+        let s = &self.refusals;
+        let refused = s.refused();
+        if refused <= self.refused_told
+            || now.duration_since(self.last_refusal_notice) < REFUSAL_NOTICE_EVERY
+        {
+            return;
+        }
+        let ld = |a: &AtomicU64| a.load(Ordering::Relaxed);
+        let text = format!("Signing: refused {} frame(s) (unsigned {}, bad signature {}, replayed {}, future {} in all)", refused - self.refused_told, ld(&s.refused_unsigned), ld(&s.refused_bad_signature), ld(&s.refused_replayed), ld(&s.refused_future));
+        self.last_refusal_notice = now;
+        self.refused_told = refused;
+        tracing::warn!("{text}");
+        self.tell_all(MavSeverity::MAV_SEVERITY_WARNING, &text);
+    }
+
+    /// Logs progress (and a fall behind the pace); forgets the stream rates of closed links.
+    fn progress(&mut self, now: Instant) {
+        let wall = now.duration_since(self.last_progress).as_secs_f64();
+        self.last_progress = now;
+        let s = self.protos[0].status();
+        if let Some(w) = behind_real_time(&self.pacing, s.snap.t - self.progress_sim_t, wall) {
+            tracing::warn!("fell behind real time: {w:.3} of the requested pace over the last {wall:.1} s ({} overrun(s) so far)", s.overruns);
+        }
+        self.progress_sim_t = s.snap.t;
+        let routes = &self.routes;
+        for p in self.protos.iter_mut() {
+            p.forget_closed_links(|l| routes.is_open(l));
+        }
+        let mode = if s.external {
+            "external (ArduPilot flies it)"
+        } else {
+            s.mode.name()
+        };
+        tracing::info!(
+            "t = {:.1} s, real-time factor {:.3}, {} vehicle(s); system {}: mode {mode}, armed {}",
+            s.snap.t,
+            s.realtime_factor,
+            self.protos.len(),
+            self.base_sysid,
+            s.armed
+        );
+    }
+
+    /// Sends (and records) what every vehicle has queued: telemetry for every link through
+    /// its group's channel, replies and per-link telemetry through their link's own queue.
+    pub fn send_frames(&mut self) {
+        for (i, p) in self.protos.iter_mut().enumerate() {
+            for f in p.out.take_frames() {
+                if let Some(t) = self.tlog.as_mut() {
+                    t.record(&f.frame);
+                }
+                match f.to {
+                    Dest::All { .. } => {
+                        let _ = self.outs[i / self.per].send(Arc::new(f));
+                    }
+                    Dest::Peer(a) => {
+                        self.routes.to_peer(a, Arc::new(f.frame));
+                    }
+                    Dest::Link(l) => {
+                        self.routes.to_link(l, Arc::new(f.frame));
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,355 @@
+//! The daemon: assembles the physics thread, one protocol per vehicle and the transports, runs
+//! the event loop ([`hub::Hub`]) and owns shutdown. Sockets are bound by the caller and
+//! injected, so tests bind port 0.
+//!
+//! ```text
+//! transports ──Incoming──▶ event loop (protocols) ──Request──▶ physics thread (Stepper)
+//!      ▲                        │  ▲                          │
+//!      └──── frames (broadcast) ┘  └── Status (watch), FlightEvent (mpsc) ──┘
+//! ```
+
+pub mod fleet;
+pub mod hub;
+pub mod physics;
+pub mod report;
+
+use std::future::Future;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use mavlink::dialects::ardupilotmega::MISSION_ITEM_INT_DATA;
+use tokio::sync::{broadcast, mpsc, watch};
+
+pub use fleet::{fleet_params, group_size, groups_needed};
+pub use report::{quantile, DriverReport, Report};
+
+use crate::link::clock::TickClock;
+use crate::link::driver::Driver;
+use crate::link::endpoint::Bound;
+use crate::link::modes::Identity;
+use crate::link::routes::Routes;
+use crate::link::signing::{Signer, SigningSetup};
+use crate::link::transport::{LinkStats, Outgoing, Wiring};
+use crate::model::Params;
+use crate::record::recorder::Recorder;
+use crate::sim::port::Pacing;
+use crate::sitl::{ChannelMap, StepSize};
+use hub::Hub;
+
+/// Why the daemon could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    /// The preloaded mission cannot be flown.
+    #[error("mission for system {sysid}: {source}")]
+    Mission {
+        /// The vehicle.
+        sysid: u8,
+        /// Why.
+        source: crate::link::mission::ItemError,
+    },
+    /// A thread (physics, telemetry clock) could not be started.
+    #[error("cannot start a thread: {0}")]
+    Thread(#[source] std::io::Error),
+    /// The fleet does not fit the endpoint groups given.
+    #[error("fleet: {vehicles} vehicles from system id {sysid} need {need} endpoint groups of {per} (MAVLink system ids are 8 bits), but {given} were given")]
+    Fleet {
+        /// Vehicles asked for.
+        vehicles: usize,
+        /// The first system id.
+        sysid: u8,
+        /// Groups needed.
+        need: usize,
+        /// Vehicles per group.
+        per: usize,
+        /// Groups given.
+        given: usize,
+    },
+    /// The record file could not be created.
+    #[error("record {path}: {source}")]
+    Record {
+        /// File.
+        path: String,
+        /// OS error.
+        source: std::io::Error,
+    },
+}
+
+/// ArduPilot SITL drives the physics instead of the internal stepper.
+#[derive(Debug)]
+pub struct SitlSetup {
+    /// The bound physics socket (UDP 9002 + 10·instance by default).
+    pub socket: std::net::UdpSocket,
+    /// PWM channel map.
+    pub map: ChannelMap,
+    /// Step-size policy.
+    pub step: StepSize,
+    /// Send `no_time_sync: 1` (SITL then runs as fast as we answer).
+    pub no_time_sync: bool,
+}
+
+/// What the daemon flies and how.
+#[derive(Debug)]
+pub struct DaemonConfig {
+    /// Vehicle parameters.
+    pub params: Params,
+    /// Identity on the link.
+    pub identity: Identity,
+    /// Pacing of the internal stepper (ignored with `sitl`).
+    pub pacing: Pacing,
+    /// Mission to preload.
+    pub mission: Option<Vec<MISSION_ITEM_INT_DATA>>,
+    /// Pair with ArduPilot SITL: its servo packets drive the physics.
+    pub sitl: Option<SitlSetup>,
+    /// Vehicles in the fleet (system ids `identity.sysid` onward; 1 with SITL).
+    pub vehicles: usize,
+    /// Record every sent and received frame to this `.tlog`.
+    pub record: Option<std::path::PathBuf>,
+    /// Ground-station link-loss failsafe time, s (0 = off); see [`Protocol::set_failsafe`].
+    pub failsafe_s: f64,
+    /// MAVLink 2 signing (off when `None`).
+    pub signing: Option<SigningSetup>,
+    /// Bounds on what peers and records may take.
+    pub limits: Limits,
+}
+
+/// Bounds on what peers and records may take.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Most peers one UDP socket serves (`--max-udp-peers`).
+    pub max_udp_peers: usize,
+    /// Largest `.tlog` file, bytes (`--record-max-mb`); recording stops there, said once.
+    pub record_max_bytes: u64,
+}
+
+impl Default for Limits {
+    fn default() -> Limits {
+        Limits {
+            max_udp_peers: crate::link::udp::MAX_UDP_PEERS,
+            record_max_bytes: DEFAULT_RECORD_MAX_MB * 1_000_000,
+        }
+    }
+}
+
+/// The default cap on a `.tlog`, MB (about 8 hours of one vehicle's default telemetry).
+pub const DEFAULT_RECORD_MAX_MB: u64 = 1000;
+
+/// The `.tlog` `cfg` asks for, created (or none).
+fn open_record(cfg: &DaemonConfig) -> Result<Option<Recorder>, DaemonError> {
+    let Some(path) = &cfg.record else {
+        return Ok(None);
+    };
+    let r = Recorder::create(path, cfg.limits.record_max_bytes).map_err(|source| {
+        DaemonError::Record {
+            path: path.display().to_string(),
+            source,
+        }
+    })?;
+    Ok(Some(r))
+}
+
+/// Transports of every endpoint group: their tasks, each group's outbound channel, and each
+/// transport's description, group and own counters.
+struct Transports {
+    tasks: Vec<tokio::task::JoinHandle<()>>,
+    outs: Vec<broadcast::Sender<Arc<Outgoing>>>,
+    drivers: Vec<(String, usize, Arc<LinkStats>)>,
+}
+
+/// Starts the transports of every endpoint group, each group with its own outbound channel
+/// (sized for its `per` or fewer of the fleet's `n` vehicles) and group number in place of
+/// `template`'s, each transport with counters of its own.
+fn spawn_transports(
+    groups: impl Iterator<Item = Vec<Bound>>,
+    n: usize,
+    per: usize,
+    template: Wiring,
+) -> Transports {
+    let mut t = Transports {
+        tasks: Vec::new(),
+        outs: Vec::new(),
+        drivers: Vec::new(),
+    };
+    for (group, endpoints) in groups.enumerate() {
+        let members = per.min(n - group * per);
+        let (out_tx, _) = broadcast::channel(4096 * members.min(16));
+        for b in endpoints {
+            let stats = Arc::new(LinkStats::default());
+            let wiring = Wiring {
+                outbound: out_tx.clone(),
+                group,
+                stats: stats.clone(),
+                ..template.clone()
+            };
+            let what = b.describe();
+            tracing::debug!("group {group}: serving {what}");
+            t.drivers.push((what, group, stats));
+            t.tasks.push(tokio::spawn(b.serve(wiring)));
+        }
+        t.outs.push(out_tx);
+    }
+    t
+}
+
+/// Runs the daemon on already-bound endpoints until `shutdown` resolves; returns a report.
+/// Every vehicle is on these endpoints, so the fleet must fit one group (see [`run_grouped`]).
+pub async fn run(
+    cfg: DaemonConfig,
+    endpoints: Vec<Bound>,
+    shutdown: impl Future<Output = ()>,
+) -> Result<Report, DaemonError> {
+    run_grouped(cfg, vec![endpoints], shutdown).await
+}
+
+/// Runs the daemon with one set of bound endpoints per group of up to 250 vehicles (see
+/// [`groups_needed`]); group `g`'s vehicles are reached, and heard, only through `groups[g]`.
+pub async fn run_grouped(
+    mut cfg: DaemonConfig,
+    groups: Vec<Vec<Bound>>,
+    shutdown: impl Future<Output = ()>,
+) -> Result<Report, DaemonError> {
+    let shape = fleet::Shape::of(&cfg, groups.len())?;
+    let params: Vec<Params> = (0..shape.vehicles)
+        .map(|i| fleet_params(&cfg.params, i))
+        .collect();
+    let tlog = open_record(&cfg)?;
+    let (req_tx, req_rx) = std::sync::mpsc::channel();
+    let (ev_tx, mut ev_rx) = mpsc::unbounded_channel();
+    let stop = Arc::new(AtomicBool::new(false));
+    // Lock-step SITL follows the autopilot's clock: no real-time pace to warn about.
+    let pacing = if cfg.sitl.is_some() {
+        Pacing::Fast
+    } else {
+        cfg.pacing
+    };
+    let sitl = cfg.sitl.take();
+    let (physics, status_rx) = physics::spawn(
+        params.clone(),
+        cfg.pacing,
+        sitl,
+        req_rx,
+        ev_tx,
+        stop.clone(),
+    )?;
+    let signer = cfg
+        .signing
+        .as_ref()
+        .map(|s| Arc::new(Signer::new(&s.key, 0, s.allow_unsigned_read)));
+    let protos = fleet::protocols(
+        &cfg,
+        &params,
+        shape.per,
+        &req_tx,
+        &status_rx,
+        signer.as_ref(),
+    )?;
+    drop(req_tx);
+
+    let (in_tx, mut in_rx) = mpsc::channel(4096);
+    let (sd_tx, sd_rx) = watch::channel(false);
+    let routes = Arc::new(Routes::default());
+    let template = Wiring {
+        inbound: in_tx,
+        outbound: broadcast::channel(1).0, // replaced per group
+        shutdown: sd_rx,
+        stats: Arc::new(LinkStats::default()), // replaced per transport
+        signer: signer.clone(),
+        group: 0,
+        routes: routes.clone(),
+        max_udp_peers: cfg.limits.max_udp_peers,
+    };
+    let groups = groups.into_iter().take(shape.groups);
+    let transports = spawn_transports(groups, shape.vehicles, shape.per, template);
+    let mut hub = Hub::new(
+        protos,
+        transports.outs.clone(),
+        routes,
+        tlog,
+        shape.per,
+        cfg.identity.sysid,
+        signer,
+        pacing,
+    );
+
+    let start = Instant::now();
+    event_loop(&mut hub, &mut in_rx, &mut ev_rx, shutdown).await?;
+    shut_down(hub, physics, ev_rx, stop, sd_tx, transports, start).await
+}
+
+/// Waits for the next event and hands it to the hub, until `shutdown` resolves.
+async fn event_loop(
+    hub: &mut Hub,
+    in_rx: &mut mpsc::Receiver<crate::link::transport::Incoming>,
+    ev_rx: &mut mpsc::UnboundedReceiver<(usize, crate::sim::flight::FlightEvent)>,
+    shutdown: impl Future<Output = ()>,
+) -> Result<(), DaemonError> {
+    tokio::pin!(shutdown);
+    let mut flush = tokio::time::interval(crate::record::tlog::FLUSH_EVERY);
+    flush.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let mut clock = TickClock::start().map_err(DaemonError::Thread)?;
+    loop {
+        let due = hub.next_due();
+        clock.arm(due);
+        tokio::select! {
+            _ = &mut shutdown => return Ok(()),
+            Some(inc) = in_rx.recv() => hub.on_incoming(inc).await,
+            Some((i, ev)) = ev_rx.recv() => hub.on_event(i, ev),
+            _ = clock.ticked() => {
+                clock.consumed();
+                hub.on_tick();
+            }
+            // The tlog is flushed on a clock of its own, whatever the traffic.
+            _ = flush.tick(), if hub.tlog.is_some() => hub.on_record_timer(),
+            // A fallback should a wake-up from the clock thread ever be missed.
+            _ = tokio::time::sleep_until((due + Duration::from_millis(20)).into()) => {
+                clock.consumed();
+                hub.on_tick();
+            }
+        }
+        hub.send_frames();
+    }
+}
+
+/// Stops the physics, sends the last events and queued frames, closes the record, stops the
+/// transports, and reports.
+async fn shut_down(
+    mut hub: Hub,
+    physics: physics::PhysicsThread,
+    mut ev_rx: mpsc::UnboundedReceiver<(usize, crate::sim::flight::FlightEvent)>,
+    stop: Arc<AtomicBool>,
+    sd_tx: watch::Sender<bool>,
+    transports: Transports,
+    start: Instant,
+) -> Result<Report, DaemonError> {
+    stop.store(true, Ordering::Relaxed);
+    let sitl = tokio::task::spawn_blocking(move || physics.join().ok().flatten())
+        .await
+        .ok()
+        .flatten();
+    while let Ok((i, ev)) = ev_rx.try_recv() {
+        hub.on_event(i, ev);
+    }
+    hub.send_frames();
+    if let Some(t) = hub.tlog.as_mut() {
+        if let Err(e) = t.finish() {
+            tracing::error!("tlog: {e}");
+        }
+    }
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    let _ = sd_tx.send(true);
+    for t in transports.tasks {
+        let _ = tokio::time::timeout(Duration::from_secs(2), t).await;
+    }
+    let link_queue_drops = hub.routes.dropped.load(Ordering::Relaxed);
+    let proto = &mut hub.protos[0];
+    Ok(Report::collect(report::Inputs {
+        status: proto.status(),
+        wall_s: start.elapsed().as_secs_f64(),
+        drivers: &transports.drivers,
+        refusals: &hub.refusals,
+        link_queue_drops,
+        commands_acked: proto.commands_acked,
+        lateness_us: &mut proto.emitter.lateness_us,
+        sitl,
+    }))
+}
