@@ -10,16 +10,19 @@
 //! - [`control`]: controllability, pole placement (KNV, block design), LQR, state feedback. Pure.
 //! - [`sim`]: plants behind one NED/FRD interface, the craft (a vehicle with its flight logic),
 //!   flight modes, guidance and safety checks, the geodetic frame, the physics port (requests in,
-//!   status out) and the real-time physics thread.
-//! - [`link`]: MAVLink: framing, endpoints, transports and per-link queues, the protocol
-//!   (parameters, telemetry streams, missions, commands, modes, failsafe), signing, the
+//!   status out), and the one stepping loop with its pacing policies (real time, as fast as
+//!   possible; lock-step lives with `sitl`).
+//! - [`link`]: MAVLink: framing, endpoints, transports behind one driver interface and per-link
+//!   queues, the protocol as a dispatcher over handlers (parameters, telemetry streams,
+//!   missions, commands, position targets, manual input, events, failsafe), signing, the
 //!   telemetry clock.
-//! - [`sitl`]: ArduPilot SITL's JSON physics backend (lock-step, channel mapping, replies) and
-//!   the ArduCopter parameters derived from the vehicle.
+//! - [`sitl`]: ArduPilot SITL's JSON physics backend (lock-step as a pacer of the stepping
+//!   loop, channel mapping, replies) and the ArduCopter parameters derived from the vehicle.
 //! - [`record`]: telemetry CSV, tlogs, figures.
 //! - [`scenario`]: scenario files, deterministic replay, metrics, swarms.
 //! - [`sweep`]: disturbance-recovery envelopes.
-//! - [`daemon`]: assembles the physics thread, protocols and transports of `coaxsim run`.
+//! - [`daemon`]: assembles the fleet, the physics thread, protocols and transports of
+//!   `coaxsim run`, runs its event loop and reports.
 
 #![forbid(unsafe_code)]
 

@@ -418,7 +418,10 @@ fn user_errors_are_one_line_without_a_backtrace() {
     assert!(e.contains("--sysid"), "{e}");
     // Errors clap finds are one line too, with the values that would do.
     let e = one_line_error(&["run", "--autopilot", "px4"]);
-    assert!(e.contains("--autopilot") && e.contains("ardupilot, generic"), "{e}");
+    assert!(
+        e.contains("--autopilot") && e.contains("ardupilot, generic"),
+        "{e}"
+    );
     let e = one_line_error(&["run", "--vehicles", "0"]);
     assert!(e.contains("--vehicles") && e.contains("1..=1000"), "{e}");
     let e = one_line_error(&["replay"]);

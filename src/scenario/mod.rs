@@ -7,7 +7,9 @@ pub mod format;
 pub mod load;
 pub mod metrics;
 pub mod run;
+pub mod subject;
 pub mod swarm;
+pub mod timeline;
 
 pub use format::ScenarioError;
 pub use load::Scenario;

@@ -5,10 +5,12 @@ pub mod craft;
 pub mod flight;
 pub mod geo;
 pub mod mode;
+pub mod pacing;
 pub mod plant;
 pub mod port;
 pub mod safety;
 pub mod stepper;
+pub mod stepping;
 pub mod trajectory;
 
 pub use flight::{Flight, FlightEvent, ManualInput, MissionEntry, MissionState, NavItem, Refusal};

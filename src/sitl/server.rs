@@ -1,8 +1,10 @@
-//! The SITL physics server: a thread that answers every servo datagram on the bound UDP socket to
-//! its source address, by the lockstep rules, and publishes the true state for MAVLink observers.
+//! The SITL physics server: the stepping loop paced by an external clock. Every servo datagram
+//! on the bound UDP socket is answered to its source address by the lockstep rules, and the true
+//! state is published for MAVLink observers.
 
-use std::net::UdpSocket;
-use std::sync::mpsc::{Receiver, TryRecvError};
+use std::cell::Cell;
+use std::net::{SocketAddr, UdpSocket};
+use std::sync::mpsc::Receiver;
 use std::time::{Duration, Instant};
 
 use tokio::sync::watch;
@@ -10,6 +12,7 @@ use tokio::sync::watch;
 use super::lockstep::{Lockstep, LockstepStats};
 use crate::sim::flight::Refusal;
 use crate::sim::port::{Addressed, Fleet, Request, Status};
+use crate::sim::stepping::{self, Measured, Pacer, Publish, Rate, Tick, World};
 use crate::sim::{MissionState, Mode, Plant};
 
 fn status_of(ls: &Lockstep, realtime_factor: f64) -> Status {
@@ -107,72 +110,151 @@ fn next_datagram(
     sock.recv_from(buf).ok()
 }
 
-/// [`serve`], waiting as `waiting` says.
+/// [`serve`], waiting as `waiting` says: the stepping loop over the paired vehicle, paced by
+/// the autopilot's packets.
 pub fn serve_with(
     sock: UdpSocket,
-    mut ls: Lockstep,
+    ls: Lockstep,
     requests: Receiver<Addressed>,
     status: watch::Sender<Fleet>,
     stop: impl Fn() -> bool,
     waiting: Waiting,
 ) -> LockstepStats {
     let _ = sock.set_read_timeout(Some(Duration::from_millis(100)));
-    let mut blocking = true;
-    let mut buf = [0u8; 2048];
-    let (mut first, mut published) = (None::<(Instant, f64)>, Instant::now());
-    let mut told = Instant::now();
-    let mut busy = Duration::ZERO; // block until the first packet
-    while !stop() {
-        loop {
-            match requests.try_recv() {
-                Ok((_, r)) => refuse(r, &mut ls),
-                Err(TryRecvError::Empty) => break,
-                Err(TryRecvError::Disconnected) => return ls.stats,
-            }
+    let reply_to = match sock.try_clone() {
+        Ok(s) => s,
+        Err(e) => {
+            tracing::error!("SITL: cannot share the physics socket: {e}");
+            return ls.stats;
         }
-        let Some((n, from)) = next_datagram(&sock, &mut buf, busy, &mut blocking) else {
-            busy = Duration::ZERO; // idle: block
-            continue;
+    };
+    let mut world = Paired {
+        ls,
+        sock: reply_to,
+        told: Instant::now(),
+        rtf: Cell::new(0.0),
+    };
+    let mut pacer = Packets {
+        sock,
+        waiting,
+        blocking: true,
+        busy: Duration::ZERO, // block until the first packet
+        buf: [0u8; 2048],
+    };
+    let publish = Publish {
+        every_steps: 0,
+        min_interval: PUBLISH_EVERY,
+    };
+    stepping::run(
+        &mut world,
+        &mut pacer,
+        &requests,
+        Some(&status),
+        publish,
+        Rate::SinceStart,
+        stop,
+    );
+    world.ls.stats
+}
+
+/// One servo datagram, the newest of those waiting, and where to answer it.
+pub struct Datagram {
+    data: Vec<u8>,
+    from: SocketAddr,
+    /// Older datagrams skipped that did not parse.
+    malformed: u64,
+}
+
+/// The external clock: the autopilot's servo packets.
+struct Packets {
+    sock: UdpSocket,
+    waiting: Waiting,
+    blocking: bool,
+    busy: Duration,
+    buf: [u8; 2048],
+}
+
+impl Pacer<Datagram> for Packets {
+    fn tick(&mut self, _: u64, _: f64, _: &Receiver<Addressed>) -> Tick<Datagram> {
+        let Some((n, from)) =
+            next_datagram(&self.sock, &mut self.buf, self.busy, &mut self.blocking)
+        else {
+            self.busy = Duration::ZERO; // idle: block
+            return Tick::Idle;
         };
-        busy = waiting.busy_poll;
+        self.busy = self.waiting.busy_poll;
         // Act on the newest datagram only (a backlog after a stall is stale).
-        let (mut len, mut src) = (n, from);
-        let mut newest = [0u8; 2048];
-        newest[..n].copy_from_slice(&buf[..n]);
-        if blocking {
-            let _ = sock.set_nonblocking(true);
-            blocking = false;
+        let mut d = Datagram {
+            data: self.buf[..n].to_vec(),
+            from,
+            malformed: 0,
+        };
+        if self.blocking {
+            let _ = self.sock.set_nonblocking(true);
+            self.blocking = false;
         }
-        while let Ok((n, f)) = sock.recv_from(&mut buf) {
-            if super::packet::ServoPacket::parse(&buf[..n]).is_ok() {
-                newest[..n].copy_from_slice(&buf[..n]);
-                (len, src) = (n, f);
+        while let Ok((n, f)) = self.sock.recv_from(&mut self.buf) {
+            if super::packet::ServoPacket::parse(&self.buf[..n]).is_ok() {
+                d.data.clear();
+                d.data.extend_from_slice(&self.buf[..n]);
+                d.from = f;
             } else {
-                ls.stats.malformed += 1;
+                d.malformed += 1;
             }
         }
-        if let Some(reply) = ls.handle(&newest[..len]) {
-            let _ = sock.send_to(reply.as_bytes(), src);
+        Tick::External(d)
+    }
+}
+
+/// The vehicle ArduPilot flies, as the stepping loop sees it.
+struct Paired {
+    ls: Lockstep,
+    sock: UdpSocket,
+    told: Instant,
+    rtf: Cell<f64>,
+}
+
+impl World for Paired {
+    type Input = Datagram;
+
+    fn handle(&mut self, _: usize, r: Request) {
+        refuse(r, &mut self.ls);
+    }
+
+    /// Steps come only with the autopilot's packets ([`World::external`]).
+    fn step(&mut self) {}
+
+    fn external(&mut self, d: Datagram) {
+        self.ls.stats.malformed += d.malformed;
+        if let Some(reply) = self.ls.handle(&d.data) {
+            let _ = self.sock.send_to(reply.as_bytes(), d.from);
         }
-        let now = Instant::now();
-        let t = ls.vehicle.time_s;
-        let (t0, sim0) = *first.get_or_insert((now, t));
-        if now.duration_since(published) >= PUBLISH_EVERY {
-            published = now;
-            let wall = now.duration_since(t0).as_secs_f64();
-            let rtf = if wall > 0.0 { (t - sim0) / wall } else { 0.0 };
-            let _ = status.send(std::sync::Arc::new(vec![status_of(&ls, rtf)]));
-            if now.duration_since(told) >= REPORT_EVERY {
-                told = now;
-                let c = &ls.stats;
-                tracing::info!(
-                    "lock-step: {} packets, {} steps, {} repeated, {} restarts, {} frames skipped by SITL, {} malformed; {rtf:.1}x real time",
-                    c.packets, c.steps, c.duplicates, c.resets, c.missed, c.malformed
-                );
-            }
+        if self.told.elapsed() >= REPORT_EVERY {
+            self.told = Instant::now();
+            let c = &self.ls.stats;
+            tracing::info!(
+                "lock-step: {} packets, {} steps, {} repeated, {} restarts, {} frames skipped by SITL, {} malformed; {:.1}x real time",
+                c.packets, c.steps, c.duplicates, c.resets, c.missed, c.malformed, self.rtf.get()
+            );
         }
     }
-    ls.stats
+
+    fn steps(&self) -> u64 {
+        self.ls.vehicle.steps
+    }
+
+    fn sim_time(&self) -> f64 {
+        self.ls.vehicle.time_s
+    }
+
+    fn dt(&self) -> f64 {
+        self.ls.vehicle.dt()
+    }
+
+    fn fleet(&self, m: &Measured) -> Fleet {
+        self.rtf.set(m.realtime_factor);
+        std::sync::Arc::new(vec![status_of(&self.ls, m.realtime_factor)])
+    }
 }
 
 /// How often the lock-step counters are logged.

@@ -1,0 +1,112 @@
+//! What a scenario steps: a plant under the thesis's state feedback (or manual input), or a
+//! craft flying a mission with the daemon's flight logic. One loop ([`super::run`]) drives
+//! either through this interface.
+
+use super::format::ControlTiming;
+use super::timeline::Timeline;
+use crate::model::{Disturbance, Params};
+use crate::sim::craft::Craft;
+use crate::sim::{Feedback, Plant, Snapshot};
+
+/// A vehicle a scenario steps.
+pub trait Subject: Clone {
+    /// Takes new parameters (from a `set` event).
+    fn set_params(&mut self, p: Params);
+    /// Altitude above home, m (for ground contact).
+    fn altitude(&self) -> f64;
+    /// Whether the state is finite.
+    fn is_finite(&self) -> bool;
+    /// The state now, with the inputs of the last step.
+    fn snapshot(&self) -> Snapshot;
+    /// Applies the inputs of the last step to `s`.
+    fn inputs_to(&self, s: &mut Snapshot);
+    /// The mode label of a row taken now.
+    fn mode(&self, tl: &Timeline) -> &'static str;
+    /// One step of dt under `dist`, driven as the timeline says.
+    fn advance(&mut self, tl: &Timeline, dist: &Disturbance);
+    /// The plant it ends as.
+    fn into_plant(self) -> Plant;
+}
+
+/// A plant (planar or 6-DOF) under state feedback toward the timeline's setpoint, or its manual
+/// command; the feedback held over a step or re-evaluated in every stage.
+#[derive(Debug, Clone)]
+pub struct Controlled {
+    /// The plant.
+    pub plant: Plant,
+    /// Its state feedback.
+    pub fb: Feedback,
+    /// When the feedback is evaluated.
+    pub timing: ControlTiming,
+}
+
+impl Subject for Controlled {
+    fn set_params(&mut self, p: Params) {
+        self.plant.set_params(p);
+    }
+    fn altitude(&self) -> f64 {
+        self.plant.altitude()
+    }
+    fn is_finite(&self) -> bool {
+        self.plant.is_finite()
+    }
+    fn snapshot(&self) -> Snapshot {
+        self.plant.snapshot()
+    }
+    fn inputs_to(&self, s: &mut Snapshot) {
+        self.plant.inputs().apply_to(s);
+    }
+    fn mode(&self, tl: &Timeline) -> &'static str {
+        if tl.feedback_on {
+            "feedback"
+        } else {
+            "manual"
+        }
+    }
+    fn advance(&mut self, tl: &Timeline, dist: &Disturbance) {
+        if !tl.feedback_on {
+            self.plant.step(&tl.manual, dist);
+        } else if self.timing == ControlTiming::Continuous {
+            self.plant.step_continuous(&self.fb, &tl.sp, dist);
+        } else {
+            let cmd = self.plant.feedback_command(&self.fb, &tl.sp);
+            self.plant.step(&cmd, dist);
+        }
+    }
+    fn into_plant(self) -> Plant {
+        self.plant
+    }
+}
+
+/// A craft flying its mission in AUTO; the timeline's disturbances act on it.
+impl Subject for Craft {
+    fn set_params(&mut self, p: Params) {
+        self.vehicle.set_params(p);
+    }
+    fn altitude(&self) -> f64 {
+        -self.vehicle.state.p_n.z
+    }
+    fn is_finite(&self) -> bool {
+        self.vehicle.is_finite()
+    }
+    fn snapshot(&self) -> Snapshot {
+        Plant::snapshot_of(&self.vehicle)
+    }
+    fn inputs_to(&self, s: &mut Snapshot) {
+        Plant::inputs_of(&self.vehicle).apply_to(s);
+    }
+    fn mode(&self, _: &Timeline) -> &'static str {
+        if self.flight.armed {
+            self.flight.mode.name()
+        } else {
+            "DISARMED"
+        }
+    }
+    fn advance(&mut self, _: &Timeline, dist: &Disturbance) {
+        self.step_with(dist);
+        self.flight.events.clear();
+    }
+    fn into_plant(self) -> Plant {
+        Plant::SixDof(Box::new(self.vehicle))
+    }
+}
