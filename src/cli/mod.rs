@@ -9,5 +9,6 @@ pub mod out;
 pub mod replay;
 pub mod replay_swarm;
 pub mod run;
+pub mod run_sitl;
 pub mod sweep;
 pub mod thrust;

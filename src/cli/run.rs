@@ -1,10 +1,11 @@
 //! `coaxsim run`: the daemon, flying the vehicle in real time as a MAVLink vehicle.
 
 use super::out::outln;
+use super::run_sitl::{refuse_sitl_flags_without_sitl, sitl_options, sitl_setup};
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
-use coaxsim::daemon::{self, DaemonConfig, SitlSetup};
+use coaxsim::daemon::{self, DaemonConfig};
 use coaxsim::link::endpoint::{bind, group_endpoints, Bound, Endpoint};
 use coaxsim::link::missionfile;
 use coaxsim::link::modes::{AutopilotKind, Identity};
@@ -12,7 +13,6 @@ use coaxsim::link::signing::{SigningKey, SigningSetup};
 use coaxsim::model::Params;
 use coaxsim::sim::geo::Home;
 use coaxsim::sim::port::Pacing;
-use coaxsim::sitl::{ChannelMap, StepSize};
 
 /// Options of `coaxsim run`.
 #[derive(clap::Args, Debug)]
@@ -223,24 +223,6 @@ fn load_mission(
     Ok(Some(missionfile::parse(&text, &name, home, autopilot)?))
 }
 
-/// Refuses the flags only SITL pairing reads when `--sitl` is not given.
-fn refuse_sitl_flags_without_sitl(args: &RunArgs) -> Result<()> {
-    if args.sitl.is_some() {
-        return Ok(());
-    }
-    let given = [
-        ("--sitl-port", args.sitl_port.is_some()),
-        ("--dt", args.dt.is_some()),
-        ("--sitl-channels", args.sitl_channels != [1, 2, 5, 6]),
-        ("--sitl-reverse-roll", args.sitl_reverse_roll),
-        ("--sitl-reverse-pitch", args.sitl_reverse_pitch),
-    ];
-    match given.iter().find(|(_, g)| *g) {
-        Some((flag, _)) => bail!("{flag} is for SITL pairing: add --sitl ardupilot"),
-        None => Ok(()),
-    }
-}
-
 /// The system id: `--sysid`, or instance + 1 (+ 101 with SITL pairing).
 fn system_id(args: &RunArgs) -> Result<u8> {
     let base_sysid = if args.sitl.is_some() { 101 } else { 1 };
@@ -301,25 +283,6 @@ fn endpoint_specs(args: &RunArgs, shift: u16) -> Result<Vec<Endpoint>> {
     Ok(specs)
 }
 
-/// The SITL physics socket, bound, with the options checked.
-fn sitl_setup(args: &RunArgs, params: &Params, shift: u16, pacing: Pacing) -> Result<SitlSetup> {
-    let (port, step, map) = sitl_options(args, params, shift)?;
-    let socket = std::net::UdpSocket::bind(("0.0.0.0", port)).map_err(|e| {
-        anyhow::anyhow!(
-            "cannot bind the SITL physics port udp:0.0.0.0:{port}: {e} (is another physics backend running?)"
-        )
-    })?;
-    tracing::info!(
-        "SITL physics on udp:0.0.0.0:{port}: start ArduCopter with --model JSON:127.0.0.1 and FRAME_CLASS 9"
-    );
-    Ok(SitlSetup {
-        socket,
-        map,
-        step,
-        no_time_sync: pacing == Pacing::Fast,
-    })
-}
-
 fn log_report(report: &daemon::Report) {
     tracing::info!(
         "stopped: simulated {:.3} s in {:.3} s, real-time factor {:.4}, {} steps, {} overruns, {} frames in ({} bad, {} refused by signing), {} commands acked",
@@ -336,39 +299,6 @@ fn log_report(report: &daemon::Report) {
             + report.refused_future,
         report.commands_acked
     );
-}
-
-/// The SITL port, step size and channel map from the options, checked.
-fn sitl_options(
-    args: &RunArgs,
-    params: &Params,
-    shift: u16,
-) -> Result<(u16, StepSize, ChannelMap)> {
-    let port = match args.sitl_port {
-        Some(p) => p,
-        None => 9002u16.checked_add(shift).context("--instance too large")?,
-    };
-    let step = match args.dt {
-        None => StepSize::FrameRate,
-        Some(dt) if dt.is_finite() && (1e-5..=0.02).contains(&dt) => StepSize::Fixed(dt),
-        Some(dt) => bail!("--dt {dt}: expected 1e-5 to 0.02 s"),
-    };
-    let mut map = ChannelMap::coax(params);
-    match args.sitl_channels.as_slice() {
-        [r, p, u, l] if [r, p, u, l].iter().all(|c| (1..=32).contains(*c)) => {
-            (map.roll_ch, map.pitch_ch, map.upper_ch, map.lower_ch) = (*r, *p, *u, *l);
-        }
-        other => {
-            bail!("--sitl-channels {other:?}: four channels 1..32 (roll, pitch, upper, lower)")
-        }
-    }
-    if args.sitl_reverse_roll {
-        map.servo_sign[0] = -1.0;
-    }
-    if args.sitl_reverse_pitch {
-        map.servo_sign[1] = -1.0;
-    }
-    Ok((port, step, map))
 }
 
 /// Binds one group's endpoints, saying where each listens or sends.

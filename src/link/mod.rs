@@ -29,6 +29,7 @@ pub mod modes;
 pub mod outbox;
 pub mod param_table;
 pub mod physics;
+pub mod power;
 #[allow(deprecated)]
 pub mod protocol;
 pub mod routes;

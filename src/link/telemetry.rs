@@ -6,6 +6,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use mavlink::dialects::ardupilotmega::*;
 
 use super::modes::{self, Identity};
+use super::power::{battery_status, sys_status};
 use crate::model::Params;
 use crate::sim::geo::Home;
 use crate::sim::port::Status;
@@ -304,83 +305,6 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Vec<MavMessage> {
         _ => return Vec::new(),
     };
     vec![m]
-}
-
-/// SYS_STATUS; injected faults clear the health of what they affect (rotor or servo faults:
-/// motor outputs; battery sag: battery).
-fn sys_status(s: &Status, faults: &crate::model::params::Faults) -> SYS_STATUS_DATA {
-    type F = MavSysStatusSensor;
-    let sensors = F::MAV_SYS_STATUS_SENSOR_3D_GYRO
-        | F::MAV_SYS_STATUS_SENSOR_3D_ACCEL
-        | F::MAV_SYS_STATUS_SENSOR_3D_MAG
-        | F::MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
-        | F::MAV_SYS_STATUS_SENSOR_GPS
-        | F::MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
-        | F::MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
-        | F::MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
-        | F::MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
-        | F::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
-        | F::MAV_SYS_STATUS_SENSOR_BATTERY
-        | F::MAV_SYS_STATUS_AHRS
-        | F::MAV_SYS_STATUS_PREARM_CHECK;
-    let mut health = if s.finite {
-        sensors | F::MAV_SYS_STATUS_GEOFENCE
-    } else {
-        F::empty()
-    };
-    if faults.rotor_upper_efficiency < 1.0
-        || faults.rotor_lower_efficiency < 1.0
-        || faults.servo_roll_stuck != 0
-        || faults.servo_pitch_stuck != 0
-    {
-        health.remove(F::MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS);
-    }
-    if faults.battery_sag_ohm > 0.0 {
-        health.remove(F::MAV_SYS_STATUS_SENSOR_BATTERY);
-    }
-    SYS_STATUS_DATA {
-        onboard_control_sensors_present: sensors,
-        onboard_control_sensors_enabled: sensors,
-        onboard_control_sensors_health: health,
-        load: 100,
-        voltage_battery: (s.snap.batt_voltage * 1000.0).round() as u16,
-        current_battery: (s.snap.batt_current * 100.0).round() as i16,
-        drop_rate_comm: 0,
-        errors_comm: 0,
-        errors_count1: 0,
-        errors_count2: 0,
-        errors_count3: 0,
-        errors_count4: 0,
-        battery_remaining: s.snap.batt_remaining.round() as i8,
-        onboard_control_sensors_present_extended: MavSysStatusSensorExtended::empty(),
-        onboard_control_sensors_enabled_extended: MavSysStatusSensorExtended::empty(),
-        onboard_control_sensors_health_extended: MavSysStatusSensorExtended::empty(),
-    }
-}
-
-fn battery_status(s: &Status, p: &Params) -> BATTERY_STATUS_DATA {
-    let cells = p.battery.cells.min(10) as usize;
-    let cell_mv = (s.snap.batt_voltage / p.battery.cells as f64 * 1000.0).round() as u16;
-    let mut voltages = [u16::MAX; 10];
-    for v in voltages.iter_mut().take(cells) {
-        *v = cell_mv;
-    }
-    BATTERY_STATUS_DATA {
-        current_consumed: s.snap.batt_consumed_mah.round() as i32,
-        energy_consumed: -1,
-        temperature: i16::MAX,
-        voltages,
-        current_battery: (s.snap.batt_current * 100.0).round() as i16,
-        id: 0,
-        battery_function: MavBatteryFunction::MAV_BATTERY_FUNCTION_ALL,
-        mavtype: MavBatteryType::MAV_BATTERY_TYPE_LIPO,
-        battery_remaining: s.snap.batt_remaining.round() as i8,
-        time_remaining: 0,
-        charge_state: MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_OK,
-        voltages_ext: [0; 4],
-        mode: MavBatteryMode::MAV_BATTERY_MODE_UNKNOWN,
-        fault_bitmask: MavBatteryFault::empty(),
-    }
 }
 
 fn highres_imu(s: &Status, rel: f64) -> HIGHRES_IMU_DATA {

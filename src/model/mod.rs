@@ -9,6 +9,7 @@ pub mod integrator;
 pub mod linearize;
 pub mod params;
 pub mod planar;
+pub mod quat;
 pub mod rigid;
 pub mod swarm;
 pub mod sysid;

@@ -10,174 +10,8 @@ use super::trajectory::{Limits, Trajectory, LAND_ALT_LOW_M};
 use crate::control::{Controller6, Setpoint};
 use crate::model::{Command, Vehicle};
 
-/// A mission item the vehicle can fly (converted from MAVLink by the link layer).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum NavItem {
-    /// Fly to a point (NED, m), hold `hold_s` s, accept within `radius_m`.
-    Waypoint {
-        /// Position, NED from home, m.
-        pos_n: [f64; 3],
-        /// Hold time, s.
-        hold_s: f64,
-        /// Acceptance radius, m.
-        radius_m: f64,
-    },
-    /// Climb to an altitude above home, m.
-    Takeoff {
-        /// Altitude, m.
-        alt_m: f64,
-    },
-    /// Fly to a point (NED) for `secs` s.
-    LoiterTime {
-        /// Position, NED, m.
-        pos_n: [f64; 3],
-        /// Time, s.
-        secs: f64,
-    },
-    /// Land at the horizontal position given (NED, m; down ignored), or here if `None`.
-    Land {
-        /// Where.
-        pos_n: Option<[f64; 2]>,
-    },
-    /// Return above home and land.
-    ReturnToLaunch,
-    /// Change the horizontal reference speed (MAV_CMD_DO_CHANGE_SPEED), m/s (`None`: no
-    /// change).
-    ChangeSpeed {
-        /// New speed, m/s.
-        speed_m_s: Option<f64>,
-    },
-    /// Jump to item `seq` (MAV_CMD_DO_JUMP) `repeat` more times (negative: for ever).
-    Jump {
-        /// Target sequence number.
-        seq: u16,
-        /// Times to jump.
-        repeat: i32,
-    },
-    /// An item the vehicle does not fly (skipped, reported).
-    Skip {
-        /// MAVLink command number.
-        command: u16,
-    },
-}
-
-/// The default lowest altitude of a return to launch, m.
-pub const RTL_ALT_M: f64 = 5.0;
-
-/// Bounds on every position target (GUIDED targets, take-off, mission items): how far from
-/// home and how high above it the vehicle may be sent. A sanity limit against absurd targets
-/// (1e9 m, 3.4e38 m), not ArduPilot's geofence with its breach actions.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Fence {
-    /// Horizontal distance from home, m.
-    pub radius_m: f64,
-    /// Altitude above home, m.
-    pub alt_max_m: f64,
-}
-
-impl Default for Fence {
-    /// 1000 m from home, 500 m above it.
-    fn default() -> Self {
-        Fence {
-            radius_m: 1000.0,
-            alt_max_m: 500.0,
-        }
-    }
-}
-
-impl Fence {
-    /// Whether a mission item's position (if it has one) lies inside.
-    pub fn admits(&self, item: &NavItem) -> bool {
-        match *item {
-            NavItem::Waypoint { pos_n, .. } | NavItem::LoiterTime { pos_n, .. } => {
-                self.contains(&pos_n)
-            }
-            NavItem::Takeoff { alt_m } => self.contains(&[0.0, 0.0, -alt_m]),
-            NavItem::Land { pos_n: Some(p) } => self.contains(&[p[0], p[1], 0.0]),
-            _ => true,
-        }
-    }
-
-    /// Whether the NED point (m from home) lies inside (finite, within radius and altitude).
-    pub fn contains(&self, p: &[f64; 3]) -> bool {
-        p.iter().all(|v| v.is_finite())
-            && (p[0] * p[0] + p[1] * p[1]).sqrt() <= self.radius_m
-            && -p[2] <= self.alt_max_m
-    }
-}
-
-/// One mission entry: its MAVLink sequence number and what to do.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MissionEntry {
-    /// Sequence number (1.. ; 0 is home).
-    pub seq: u16,
-    /// The item.
-    pub item: NavItem,
-}
-
-/// Mission progress, as MISSION_CURRENT reports it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum MissionState {
-    /// No mission.
-    #[default]
-    NoMission,
-    /// Loaded, not started.
-    NotStarted,
-    /// Running.
-    Active,
-    /// Paused (not in AUTO).
-    Paused,
-    /// Finished.
-    Complete,
-}
-
-/// Something worth telling the ground station.
-#[derive(Debug, Clone, PartialEq)]
-pub enum FlightEvent {
-    /// Armed.
-    Armed,
-    /// Disarmed, with the reason.
-    Disarmed(&'static str),
-    /// Mode changed.
-    ModeChanged(Mode),
-    /// Reached mission item `seq`.
-    ItemReached(u16),
-    /// Current mission item changed.
-    CurrentItem(u16),
-    /// Mission finished.
-    MissionComplete,
-    /// Touched down.
-    Landed,
-    /// A mission item was skipped.
-    Skipped(u16, u16),
-    /// A safety check acted (see [`super::safety`]).
-    Alarm(super::safety::Alarm),
-}
-
-/// Why a request was refused.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-pub enum Refusal {
-    /// Not allowed in the present state.
-    #[error("denied in the present state")]
-    Denied,
-    /// Not possible now, may be later.
-    #[error("temporarily rejected")]
-    Temporary,
-}
-
-/// Manual input in STABILIZE: thrust fraction 0..1, gimbal roll/pitch and yaw as fractions −1..1
-/// of their limits. `None` keeps the previous value of that axis.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct ManualInput {
-    /// Thrust, fraction of `limits.thrust_max`.
-    pub thrust: Option<f64>,
-    /// Gimbal roll, fraction of the gimbal limit (+ rolls right).
-    pub roll: Option<f64>,
-    /// Gimbal pitch, fraction of the gimbal limit (+ pitches nose up).
-    pub pitch: Option<f64>,
-    /// Yaw torque, fraction of `controller.yaw_torque_max` (+ yaws right).
-    pub yaw: Option<f64>,
-}
+pub use super::flight_io::{FlightEvent, ManualInput, Refusal};
+pub use super::nav::{Fence, MissionEntry, MissionState, NavItem, RTL_ALT_M};
 
 /// Flight logic state.
 #[derive(Debug, Clone)]
@@ -422,19 +256,7 @@ impl Flight {
 
     /// Applies manual input fields that are present, clamped to their ranges.
     pub fn set_manual(&mut self, m: &ManualInput) {
-        let fields = [
-            (m.thrust, 0.0),
-            (m.roll, -1.0),
-            (m.pitch, -1.0),
-            (m.yaw, -1.0),
-        ];
-        for (i, (v, lo)) in fields.iter().enumerate() {
-            if let Some(x) = v {
-                if x.is_finite() {
-                    self.manual[i] = x.clamp(*lo, 1.0);
-                }
-            }
-        }
+        m.merge_into(&mut self.manual);
     }
 
     /// One physics step: updates guidance and mission, returns the actuator command.
@@ -458,15 +280,7 @@ impl Flight {
             }
         }
         if !self.mode.uses_feedback() {
-            let p = &v.params;
-            let g = p.gimbal_max_rad();
-            return Command {
-                throttle: crate::model::Throttle::Thrust {
-                    thrust_n: self.manual[0] * p.limits.thrust_max,
-                    yaw_torque_nm: self.manual[3] * p.controller.yaw_torque_max,
-                },
-                gimbal_rad: [self.manual[1] * g, self.manual[2] * g],
-            };
+            return super::flight_io::manual_command(&self.manual, &v.params);
         }
         if self.mode == Mode::Auto {
             self.run_mission(v);
@@ -502,14 +316,7 @@ impl Flight {
 
     /// Every DO_JUMP item's repeat count, afresh.
     fn reset_jumps(&mut self) {
-        self.jumps_left = self
-            .mission
-            .iter()
-            .map(|e| match e.item {
-                NavItem::Jump { repeat, .. } => repeat,
-                _ => 0,
-            })
-            .collect();
+        self.jumps_left = super::nav::jump_counts(&self.mission);
     }
 
     fn check_touchdown(&mut self, v: &Vehicle, dt: f64) {
@@ -575,29 +382,18 @@ impl Flight {
             if !matches!(entry.item, NavItem::Skip { .. }) {
                 self.events.push(FlightEvent::ItemReached(entry.seq));
             }
-            if let NavItem::Jump { seq, .. } = entry.item {
-                let left = self.jumps_left.get(self.current).copied().unwrap_or(0);
-                let target = self.mission.iter().position(|e| e.seq == seq);
-                if let (true, Some(t)) = (left != 0, target) {
-                    if left > 0 {
-                        self.jumps_left[self.current] = left - 1;
-                    }
-                    self.current = t;
+            match super::nav::next_entry(&self.mission, self.current, &mut self.jumps_left) {
+                Some(next) => {
+                    self.current = next;
                     self.item_started = false;
                     self.events
                         .push(FlightEvent::CurrentItem(self.current_seq()));
-                    return;
                 }
-            }
-            if self.current + 1 < self.mission.len() {
-                self.current += 1;
-                self.item_started = false;
-                self.events
-                    .push(FlightEvent::CurrentItem(self.current_seq()));
-            } else {
-                // Like ArduPilot, hold at the last item's goal.
-                self.mission_state = MissionState::Complete;
-                self.events.push(FlightEvent::MissionComplete);
+                None => {
+                    // Like ArduPilot, hold at the last item's goal.
+                    self.mission_state = MissionState::Complete;
+                    self.events.push(FlightEvent::MissionComplete);
+                }
             }
         }
     }

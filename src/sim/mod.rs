@@ -3,8 +3,10 @@
 
 pub mod craft;
 pub mod flight;
+pub mod flight_io;
 pub mod geo;
 pub mod mode;
+pub mod nav;
 pub mod pacing;
 pub mod plant;
 pub mod port;
