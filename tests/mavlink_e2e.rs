@@ -702,8 +702,9 @@ fn command_and_parameter_flood_from_several_clients_while_flying() {
     let pilot = d.tcp_client();
     pilot.vehicle_heartbeat().unwrap();
     pilot.take_off(1, 3.0);
+    // Near the target (the last 0.3 m of a jerk-limited climb take a few tenths of a second).
     pilot
-        .wait_position(Duration::from_secs(10), |p| p.relative_alt > 2500)
+        .wait_position(Duration::from_secs(10), |p| p.relative_alt > 2850)
         .expect("airborne");
     let udp = d.udp;
     let flood_for = Duration::from_secs(3);
