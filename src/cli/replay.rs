@@ -36,7 +36,7 @@ pub fn run_replay(args: &ReplayArgs, base: Option<Params>) -> Result<u8> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     if sc.swarm.vehicles > 1 {
-        return super::replay_swarm::run_swarm_replay(&sc, args);
+        return super::replay_swarm::run_swarm_replay(&sc, &args.out, args.plot, args.json);
     }
     let csv_path = args.out.join("telemetry.csv");
     let file = std::fs::File::create(&csv_path)

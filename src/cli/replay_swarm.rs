@@ -12,8 +12,6 @@ use coaxsim::scenario::swarm::{member, min_separation, run_swarm};
 use coaxsim::scenario::{Row, Scenario};
 use serde_json::json;
 
-use super::replay::ReplayArgs;
-
 /// One vehicle's outputs while the swarm runs.
 struct Member {
     csv: CsvWriter<File>,
@@ -35,12 +33,17 @@ impl Member {
 }
 
 /// Runs the swarm; returns the process exit code (3 if any vehicle's state became non-finite).
-pub fn run_swarm_replay(sc: &Scenario, args: &ReplayArgs) -> Result<u8> {
-    if args.plot {
+pub fn run_swarm_replay(
+    sc: &Scenario,
+    out: &std::path::Path,
+    plot: bool,
+    json: bool,
+) -> Result<u8> {
+    if plot {
         bail!("--plot draws one vehicle; for a swarm, plot the vehicle_NNN.csv files");
     }
     let n = sc.swarm.vehicles;
-    let path = |i: usize| args.out.join(format!("vehicle_{i:03}.csv"));
+    let path = |i: usize| out.join(format!("vehicle_{i:03}.csv"));
     let mut members = (0..n)
         .map(|i| {
             let p = path(i);
@@ -122,8 +125,8 @@ pub fn run_swarm_replay(sc: &Scenario, args: &ReplayArgs) -> Result<u8> {
         "min_separation_pair": closest.map(|c| [c.2, c.3]),
         "per_vehicle": vehicles,
     });
-    std::fs::write(args.out.join("summary.json"), format!("{summary}\n"))?;
-    if args.json {
+    std::fs::write(out.join("summary.json"), format!("{summary}\n"))?;
+    if json {
         outln!("{summary}");
     } else {
         outln!(
@@ -135,7 +138,7 @@ pub fn run_swarm_replay(sc: &Scenario, args: &ReplayArgs) -> Result<u8> {
             n as f64 * sim_time / wall.max(1e-9),
             worst,
             closest.map_or("n/a".into(), |c| format!("{:.2} m at {:.2} s (vehicles {} and {})", c.0, c.1, c.2, c.3)),
-            args.out.display()
+            out.display()
         );
     }
     if !finite {

@@ -4,12 +4,31 @@
 
 use std::io::BufWriter;
 use std::path::Path;
+use std::sync::Once;
 
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::plot::{register_font, PlotError};
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+/// Error while drawing.
+#[derive(Debug, thiserror::Error)]
+#[error("plot {path}: {msg}")]
+pub struct PlotError {
+    /// Output file.
+    pub path: String,
+    /// What went wrong.
+    pub msg: String,
+}
+
+/// Registers the embedded font as `sans-serif` (once).
+pub fn register_font() {
+    REGISTER.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
 
 /// The colours of the figures' series, chosen to stay apart from each other at a glance
 /// (the Tableau 10 palette).

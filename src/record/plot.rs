@@ -3,33 +3,13 @@
 //! work on machines without system fonts). A planar run shows only its plane's series.
 
 use std::path::Path;
-use std::sync::Once;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::figure::{linear_chart, render, PALETTE};
+pub use super::figure::{register_font, PlotError};
 use crate::sim::Snapshot;
-
-static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-static REGISTER: Once = Once::new();
-
-/// Error while drawing.
-#[derive(Debug, thiserror::Error)]
-#[error("plot {path}: {msg}")]
-pub struct PlotError {
-    /// Output file.
-    pub path: String,
-    /// What went wrong.
-    pub msg: String,
-}
-
-/// Registers the embedded font as `sans-serif` (once).
-pub fn register_font() {
-    REGISTER.call_once(|| {
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    });
-}
 
 /// One curve of a panel.
 #[derive(Debug, Clone)]
