@@ -21,6 +21,7 @@
 //! - [`record`]: telemetry CSV, tlogs, figures.
 //! - [`scenario`]: scenario files, deterministic replay, metrics, swarms.
 //! - [`sweep`]: disturbance-recovery envelopes.
+//! - [`web`]: the view in the browser (live and replays), served by the daemon.
 //! - [`daemon`]: assembles the fleet, the physics thread, protocols and transports of
 //!   `coaxsim run`, runs its event loop and reports.
 
@@ -35,3 +36,4 @@ pub mod scenario;
 pub mod sim;
 pub mod sitl;
 pub mod sweep;
+pub mod web;

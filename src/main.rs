@@ -49,6 +49,8 @@ enum Command {
     Thrust(cli::thrust::ThrustArgs),
     /// The ArduCopter parameter file for flying this vehicle through SITL, derived from it.
     ArdupilotParams(cli::ardupilot_params::ArdupilotParamsArgs),
+    /// Watch a replay's telemetry in the browser: 3-D scene, strip charts, time slider.
+    View(cli::view::ViewArgs),
 }
 
 /// Reads and validates a parameter file: the embedded default when `path` is `None`.
@@ -169,6 +171,15 @@ fn dispatch(cli: Cli) -> Result<u8> {
                 |f| f.display().to_string(),
             );
             cli::ardupilot_params::run(&args, &p, &source)?;
+        }
+        Command::View(args) => {
+            if cli.params.is_some() {
+                anyhow::bail!("view shows recorded telemetry: --params is not used by it");
+            }
+            let rt = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()?;
+            rt.block_on(cli::view::run(&args))?;
         }
     }
     Ok(0)

@@ -572,3 +572,22 @@ fn udpout_to_a_host_name_sends_telemetry_there() {
     let e = one_line_error(&["run", "--endpoint", "udpout:no-such-host.invalid:1"]);
     assert!(e.contains("udpout:no-such-host.invalid:1"), "{e}");
 }
+
+#[test]
+fn a_web_port_in_use_fails_at_start_naming_it() {
+    let held = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let at = held.local_addr().unwrap().to_string();
+    let e = one_line_error(&[
+        "run",
+        "--no-default-endpoints",
+        "--endpoint",
+        "tcpin:127.0.0.1:0",
+        "--web",
+        &at,
+    ]);
+    assert!(e.contains("web view") && e.contains(&at), "{e}");
+    let e = one_line_error(&["run", "--web", "localhost"]);
+    assert!(e.contains("--web"), "{e}");
+    let e = one_line_error(&["view", "/nonexistent-coaxsim-dir"]);
+    assert!(e.contains("/nonexistent-coaxsim-dir"), "{e}");
+}

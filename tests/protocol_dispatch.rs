@@ -45,6 +45,7 @@ fn status(finite: bool) -> Status {
         overruns: 0,
         finite,
         external: false,
+        target_n: [0.0; 3],
     }
 }
 

@@ -57,6 +57,7 @@ impl Physics {
                     failsafe_s: 0.0,
                     signing: None,
                     limits: Default::default(),
+                    web: None,
                 };
                 daemon::run(cfg, vec![tcp], async move {
                     let _ = stop_rx.await;

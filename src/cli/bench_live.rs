@@ -98,6 +98,7 @@ impl LiveDaemon {
                     failsafe_s: 0.0,
                     signing: None,
                     limits: Default::default(),
+                    web: None,
                 };
                 Ok(daemon::run_grouped(cfg, groups, async move {
                     let _ = stop_rx.await;

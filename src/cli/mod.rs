@@ -12,3 +12,4 @@ pub mod run;
 pub mod run_sitl;
 pub mod sweep;
 pub mod thrust;
+pub mod view;

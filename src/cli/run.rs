@@ -1,7 +1,7 @@
 //! `coaxsim run`: the daemon, flying the vehicle in real time as a MAVLink vehicle.
 
 use super::out::outln;
-use super::run_sitl::{refuse_sitl_flags_without_sitl, sitl_options, sitl_setup};
+use super::run_sitl::{refuse_sitl_flags_without_sitl, sitl_options, sitl_setup, SitlArgs};
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
@@ -74,24 +74,14 @@ pub struct RunArgs {
     /// (group g, system ids restarting), as if they were --instance g. Default: `swarm.vehicles`.
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1000))]
     pub vehicles: Option<u16>,
-    /// Be the physics engine of ArduPilot SITL (`ardupilot`: the JSON backend, CoaxCopter frame).
-    #[arg(long, value_enum, value_name = "KIND")]
-    pub sitl: Option<SitlKind>,
-    /// SITL physics UDP port (default 9002 + 10·instance).
-    #[arg(long)]
-    pub sitl_port: Option<u16>,
-    /// Fixed SITL step, s (default: 1/frame_rate of each packet, clamped to 0.2–10 ms).
-    #[arg(long)]
-    pub dt: Option<f64>,
-    /// SITL channel map: roll servo, pitch servo, upper motor, lower motor (1-based).
-    #[arg(long, value_delimiter = ',', num_args = 1, default_value = "1,2,5,6")]
-    pub sitl_channels: Vec<usize>,
-    /// Reverse the roll servo channel in SITL mode.
-    #[arg(long)]
-    pub sitl_reverse_roll: bool,
-    /// Reverse the pitch servo channel in SITL mode.
-    #[arg(long)]
-    pub sitl_reverse_pitch: bool,
+    /// Serve the view in the browser (3-D scene, fleet, strip charts; read-only) on ADDR:PORT;
+    /// without a value 127.0.0.1:8080, shifted by 10·instance like the other ports. Port 0
+    /// picks a free one (the log says which).
+    #[arg(long, value_name = "ADDR:PORT", num_args = 0..=1, default_missing_value = "")]
+    pub web: Option<String>,
+    /// SITL pairing (`--sitl ardupilot` and the options only it reads).
+    #[command(flatten)]
+    pub pairing: SitlArgs,
 }
 
 /// `--autopilot`: the autopilot presented to ground stations.
@@ -113,13 +103,6 @@ impl From<AutopilotArg> for AutopilotKind {
     }
 }
 
-/// `--sitl`: the autopilot whose SITL drives the physics.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SitlKind {
-    /// ArduPilot's JSON physics backend.
-    Ardupilot,
-}
-
 fn pacing(s: &str) -> Result<Pacing> {
     if s == "fast" {
         return Ok(Pacing::Fast);
@@ -133,8 +116,8 @@ fn pacing(s: &str) -> Result<Pacing> {
 /// Runs the daemon until SIGINT or SIGTERM.
 pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     let autopilot = AutopilotKind::from(args.autopilot);
-    let sitl_mode = args.sitl.is_some();
-    refuse_sitl_flags_without_sitl(args)?;
+    let sitl_mode = args.pairing.sitl.is_some();
+    refuse_sitl_flags_without_sitl(&args.pairing)?;
     let sysid = system_id(args)?;
     let pacing = pacing(&args.speedup)?;
     if !(args.gcs_failsafe.is_finite() && (0.0..=3600.0).contains(&args.gcs_failsafe)) {
@@ -157,8 +140,13 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     }
     if sitl_mode {
         // Checked before anything binds, so that a bad option opens no port.
-        sitl_options(args, &params, shift)?;
+        sitl_options(&args.pairing, &params, shift)?;
     }
+    // Bound first: a port in use fails before any other opens.
+    let web = match &args.web {
+        None => None,
+        Some(spec) => Some(bind_web(spec, shift)?),
+    };
     let mut groups = Vec::new();
     for g in 0..daemon::groups_needed(vehicles, sysid) {
         let shifted = group_endpoints(&specs, g).with_context(|| {
@@ -167,7 +155,7 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         groups.push(bind_group(&shifted, g).await?);
     }
     let sitl = match sitl_mode {
-        true => Some(sitl_setup(args, &params, shift, pacing)?),
+        true => Some(sitl_setup(&args.pairing, &params, shift, pacing)?),
         false => None,
     };
     let identity = Identity {
@@ -201,6 +189,7 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
             max_udp_peers: usize::from(args.max_udp_peers),
             record_max_bytes: args.record_max_mb * 1_000_000,
         },
+        web,
     };
     let report = daemon::run_grouped(cfg, groups, shutdown_signal()).await?;
     log_report(&report);
@@ -225,7 +214,7 @@ fn load_mission(
 
 /// The system id: `--sysid`, or instance + 1 (+ 101 with SITL pairing).
 fn system_id(args: &RunArgs) -> Result<u8> {
-    let base_sysid = if args.sitl.is_some() { 101 } else { 1 };
+    let base_sysid = if args.pairing.sitl.is_some() { 101 } else { 1 };
     match args.sysid {
         Some(s) if s == 0 || s == 255 => bail!("--sysid must be 1..254"),
         Some(s) => Ok(s),
@@ -266,7 +255,7 @@ fn signing(args: &RunArgs) -> Result<Option<SigningSetup>> {
 fn endpoint_specs(args: &RunArgs, shift: u16) -> Result<Vec<Endpoint>> {
     let mut specs: Vec<Endpoint> = Vec::new();
     if !args.no_default_endpoints {
-        if args.sitl.is_some() {
+        if args.pairing.sitl.is_some() {
             // ArduPilot SITL owns 5760/5762/5763 (+10·N) and MAVProxy 14550: the truth goes elsewhere.
             specs.push("tcpin:0.0.0.0:6760".parse::<Endpoint>()?.shifted(shift));
         } else {
@@ -327,7 +316,25 @@ async fn bind_group(specs: &[Endpoint], g: usize) -> Result<Vec<Bound>> {
     Ok(bound)
 }
 
-async fn shutdown_signal() {
+/// The view's socket: `spec` (ADDR:PORT), or 127.0.0.1:8080 + `shift` when empty; bound, with
+/// the address logged.
+pub fn bind_web(spec: &str, shift: u16) -> Result<std::net::TcpListener> {
+    let addr: std::net::SocketAddr = if spec.is_empty() {
+        let port = 8080u16.checked_add(shift).context("--instance too large")?;
+        ([127, 0, 0, 1], port).into()
+    } else {
+        spec.parse()
+            .with_context(|| format!("--web `{spec}`: expected ADDR:PORT, e.g. 127.0.0.1:8080"))?
+    };
+    let l = std::net::TcpListener::bind(addr)
+        .with_context(|| format!("cannot bind the web view on {addr}"))?;
+    let at = l.local_addr()?;
+    tracing::info!("web view on http://{at}/");
+    Ok(l)
+}
+
+/// Resolves on SIGINT or SIGTERM.
+pub async fn shutdown_signal() {
     #[cfg(unix)]
     {
         use tokio::signal::unix::{signal, SignalKind};

@@ -7,10 +7,38 @@ use coaxsim::model::Params;
 use coaxsim::sim::port::Pacing;
 use coaxsim::sitl::{ChannelMap, StepSize};
 
-use super::run::RunArgs;
+/// The options of `coaxsim run` for SITL pairing.
+#[derive(clap::Args, Debug)]
+pub struct SitlArgs {
+    /// Be the physics engine of ArduPilot SITL (`ardupilot`: the JSON backend, CoaxCopter frame).
+    #[arg(long, value_enum, value_name = "KIND")]
+    pub sitl: Option<SitlKind>,
+    /// SITL physics UDP port (default 9002 + 10·instance).
+    #[arg(long)]
+    pub sitl_port: Option<u16>,
+    /// Fixed SITL step, s (default: 1/frame_rate of each packet, clamped to 0.2–10 ms).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// SITL channel map: roll servo, pitch servo, upper motor, lower motor (1-based).
+    #[arg(long, value_delimiter = ',', num_args = 1, default_value = "1,2,5,6")]
+    pub sitl_channels: Vec<usize>,
+    /// Reverse the roll servo channel in SITL mode.
+    #[arg(long)]
+    pub sitl_reverse_roll: bool,
+    /// Reverse the pitch servo channel in SITL mode.
+    #[arg(long)]
+    pub sitl_reverse_pitch: bool,
+}
+
+/// `--sitl`: the autopilot whose SITL drives the physics.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SitlKind {
+    /// ArduPilot's JSON physics backend.
+    Ardupilot,
+}
 
 /// Refuses the flags only SITL pairing reads when `--sitl` is not given.
-pub fn refuse_sitl_flags_without_sitl(args: &RunArgs) -> Result<()> {
+pub fn refuse_sitl_flags_without_sitl(args: &SitlArgs) -> Result<()> {
     if args.sitl.is_some() {
         return Ok(());
     }
@@ -29,7 +57,7 @@ pub fn refuse_sitl_flags_without_sitl(args: &RunArgs) -> Result<()> {
 
 /// The SITL physics socket, bound, with the options checked.
 pub fn sitl_setup(
-    args: &RunArgs,
+    args: &SitlArgs,
     params: &Params,
     shift: u16,
     pacing: Pacing,
@@ -53,7 +81,7 @@ pub fn sitl_setup(
 
 /// The SITL port, step size and channel map from the options, checked.
 pub fn sitl_options(
-    args: &RunArgs,
+    args: &SitlArgs,
     params: &Params,
     shift: u16,
 ) -> Result<(u16, StepSize, ChannelMap)> {

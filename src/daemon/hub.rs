@@ -23,6 +23,34 @@ const REFUSAL_NOTICE_EVERY: Duration = Duration::from_secs(5);
 /// How often progress is logged.
 const PROGRESS_EVERY: Duration = Duration::from_secs(10);
 
+/// Where the hub publishes every vehicle's mission waypoints for the view in the browser, and
+/// the mission generations it last published.
+pub struct Waypoints {
+    tx: tokio::sync::watch::Sender<Arc<Vec<Vec<[f64; 3]>>>>,
+    seen: Vec<u64>,
+}
+
+impl Waypoints {
+    /// Publishing on `tx`.
+    pub fn new(tx: tokio::sync::watch::Sender<Arc<Vec<Vec<[f64; 3]>>>>) -> Waypoints {
+        Waypoints {
+            tx,
+            seen: Vec::new(),
+        }
+    }
+
+    /// Publishes the waypoints if any vehicle's mission changed since the last time.
+    fn update(&mut self, protos: &[Protocol]) {
+        let now: Vec<u64> = protos.iter().map(|p| p.missions.generation).collect();
+        if now == self.seen {
+            return;
+        }
+        self.seen = now;
+        let all = protos.iter().map(|p| p.missions.waypoints()).collect();
+        self.tx.send_replace(Arc::new(all));
+    }
+}
+
 /// The event loop's state.
 pub struct Hub {
     /// One protocol per vehicle.
@@ -43,6 +71,8 @@ pub struct Hub {
     pub refusals: Arc<LinkStats>,
     /// The pace progress is measured against (fast for SITL: the autopilot's clock rules).
     pub pacing: Pacing,
+    /// The view's waypoints, when the view is on.
+    pub waypoints: Option<Waypoints>,
     refused_told: u64,
     last_refusal_notice: Instant,
     last_progress: Instant,
@@ -74,6 +104,7 @@ impl Hub {
             signer,
             refusals: Arc::new(LinkStats::default()),
             pacing,
+            waypoints: None,
             refused_told: 0,
             last_refusal_notice: now.checked_sub(REFUSAL_NOTICE_EVERY).unwrap_or(now),
             last_progress: now,
@@ -118,6 +149,13 @@ impl Hub {
             .and_then(|i| members.get_mut(i))
         {
             p.handle(inc, now).await;
+        }
+    }
+
+    /// Publishes mission waypoints to the view, if on and changed.
+    pub fn update_view(&mut self) {
+        if let Some(w) = self.waypoints.as_mut() {
+            w.update(&self.protos);
         }
     }
 

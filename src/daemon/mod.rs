@@ -111,6 +111,8 @@ pub struct DaemonConfig {
     pub signing: Option<SigningSetup>,
     /// Bounds on what peers and records may take.
     pub limits: Limits,
+    /// Serve the view in the browser on this bound socket (`--web`).
+    pub web: Option<std::net::TcpListener>,
 }
 
 /// Bounds on what peers and records may take.
@@ -251,7 +253,7 @@ pub async fn run_grouped(
     let template = Wiring {
         inbound: in_tx,
         outbound: broadcast::channel(1).0, // replaced per group
-        shutdown: sd_rx,
+        shutdown: sd_rx.clone(),
         stats: Arc::new(LinkStats::default()), // replaced per transport
         signer: signer.clone(),
         group: 0,
@@ -260,6 +262,10 @@ pub async fn run_grouped(
     };
     let groups = groups.into_iter().take(shape.groups);
     let transports = spawn_transports(groups, shape.vehicles, shape.per, template);
+    let web = cfg
+        .web
+        .take()
+        .map(|l| spawn_web(l, &params, &protos, &status_rx, sd_rx));
     let mut hub = Hub::new(
         protos,
         transports.outs.clone(),
@@ -270,10 +276,48 @@ pub async fn run_grouped(
         signer,
         pacing,
     );
+    hub.waypoints = web.map(|w| w.1);
+    hub.update_view();
 
     let start = Instant::now();
     event_loop(&mut hub, &mut in_rx, &mut ev_rx, shutdown).await?;
     shut_down(hub, physics, ev_rx, stop, sd_tx, transports, start).await
+}
+
+/// Starts the view in the browser on `listener` for the fleet of `params` (homes placed
+/// relative to the first vehicle's) until shutdown; returns its task and the channel the hub
+/// publishes mission waypoints on.
+fn spawn_web(
+    listener: std::net::TcpListener,
+    params: &[Params],
+    protos: &[crate::link::protocol::Protocol],
+    status: &watch::Receiver<crate::sim::port::Fleet>,
+    mut shutdown: watch::Receiver<bool>,
+) -> (tokio::task::JoinHandle<()>, hub::Waypoints) {
+    let origin = crate::sim::geo::Home::of(&params[0]);
+    let offsets = params
+        .iter()
+        .map(|p| {
+            let h = crate::sim::geo::Home::of(p);
+            origin.to_ned(h.lat_deg, h.lon_deg, origin.alt_m)
+        })
+        .collect();
+    let (tx, rx) = watch::channel(Arc::new(Vec::new()));
+    let live = crate::web::Live {
+        status: status.clone(),
+        sysids: protos.iter().map(|p| p.id.sysid).collect(),
+        offsets,
+        waypoints: rx,
+    };
+    let stop = async move {
+        let _ = shutdown.wait_for(|s| *s).await;
+    };
+    let task = tokio::spawn(async move {
+        if let Err(e) = crate::web::serve(listener, crate::web::Source::Live(live), stop).await {
+            tracing::error!("web view: {e}");
+        }
+    });
+    (task, hub::Waypoints::new(tx))
 }
 
 /// Waits for the next event and hands it to the hub, until `shutdown` resolves.
@@ -292,7 +336,10 @@ async fn event_loop(
         clock.arm(due);
         tokio::select! {
             _ = &mut shutdown => return Ok(()),
-            Some(inc) = in_rx.recv() => hub.on_incoming(inc).await,
+            Some(inc) = in_rx.recv() => {
+                hub.on_incoming(inc).await;
+                hub.update_view();
+            }
             Some((i, ev)) = ev_rx.recv() => hub.on_event(i, ev),
             _ = clock.ticked() => {
                 clock.consumed();

@@ -10,7 +10,7 @@ use super::mission::{self, MissionStore};
 use super::modes::AutopilotKind;
 use crate::sim::flight::Fence;
 use crate::sim::geo::Home;
-use crate::sim::MissionEntry;
+use crate::sim::{MissionEntry, NavItem};
 
 use super::outbox::Say;
 pub use super::outbox::To;
@@ -56,6 +56,8 @@ impl Outcome {
 pub struct MissionTransfer {
     /// Stored items and any upload in progress.
     pub store: MissionStore,
+    /// Counts changes of the stored mission (for views that redraw it).
+    pub generation: u64,
     home: Home,
     autopilot: AutopilotKind,
 }
@@ -71,6 +73,7 @@ impl MissionTransfer {
         }
         MissionTransfer {
             store,
+            generation: 0,
             home,
             autopilot,
         }
@@ -167,6 +170,7 @@ impl MissionTransfer {
                 },
                 None => {
                     self.store.items = up.items;
+                    self.generation += 1;
                     Outcome {
                         send: vec![ack(MavMissionResult::MAV_MISSION_ACCEPTED)],
                         warnings: Vec::new(),
@@ -256,6 +260,23 @@ impl MissionTransfer {
         Outcome::reply(MavMessage::MISSION_ITEM_INT(it))
     }
 
+    /// The stored mission's positions (waypoints, loiters, landings), NED from home, m.
+    pub fn waypoints(&self) -> Vec<[f64; 3]> {
+        let Ok(entries) = mission::to_entries(&self.store.items, &self.home, self.autopilot) else {
+            return Vec::new();
+        };
+        entries
+            .iter()
+            .filter_map(|e| match e.item {
+                NavItem::Waypoint { pos_n, .. } | NavItem::LoiterTime { pos_n, .. } => Some(pos_n),
+                NavItem::Land {
+                    pos_n: Some([n, e]),
+                } => Some([n, e, 0.0]),
+                _ => None,
+            })
+            .collect()
+    }
+
     /// MISSION_CLEAR_ALL (or a count of 0).
     pub fn clear(&mut self, t: MavMissionType, peer: (u8, u8)) -> Outcome {
         let mut out = Outcome::reply(mission::ack(
@@ -266,6 +287,7 @@ impl MissionTransfer {
         if t == MISSION || t == MavMissionType::MAV_MISSION_TYPE_ALL {
             let keep = usize::from(self.autopilot == AutopilotKind::ArduPilot);
             self.store.items.truncate(keep);
+            self.generation += 1;
             self.store.upload = None;
             out.mission = Some(Vec::new());
         }
@@ -279,6 +301,7 @@ impl MissionTransfer {
     ) -> Result<Vec<MissionEntry>, mission::ItemError> {
         let entries = mission::to_entries(&items, &self.home, self.autopilot)?;
         self.store.items = items;
+        self.generation += 1;
         Ok(entries)
     }
 }
@@ -361,6 +384,28 @@ mod tests {
             m.tick(t + Duration::from_secs(10)).send.is_empty(),
             "no upload left"
         );
+    }
+
+    #[test]
+    fn a_stored_mission_counts_its_changes_and_gives_its_waypoints() {
+        let home = Home {
+            lat_deg: 47.397742,
+            lon_deg: 8.545594,
+            alt_m: 488.0,
+        };
+        let mut m = MissionTransfer::new(home, AutopilotKind::ArduPilot);
+        assert_eq!((m.generation, m.waypoints().len()), (0, 0), "home only");
+        m.preload(vec![item(0), item(1), item(2)]).unwrap();
+        assert_eq!(m.generation, 1);
+        let w = m.waypoints();
+        assert_eq!(w.len(), 2, "the two waypoints, not home");
+        assert!(
+            w.iter()
+                .all(|p| p[0].abs() < 1.0 && (p[2] + 5.0).abs() < 1e-9),
+            "{w:?}"
+        );
+        m.clear(MISSION, (255, 190));
+        assert_eq!((m.generation, m.waypoints().len()), (2, 0));
     }
 
     #[test]

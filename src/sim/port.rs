@@ -110,6 +110,9 @@ pub struct Status {
     pub finite: bool,
     /// An external autopilot flies the vehicle (ArduPilot SITL): no mode of ours is in force.
     pub external: bool,
+    /// Where the guidance flies to (the goal), NED from home, m; the vehicle's own position
+    /// when nothing of ours flies it.
+    pub target_n: [f64; 3],
 }
 
 /// The statuses of every vehicle, published together.

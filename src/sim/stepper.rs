@@ -163,5 +163,6 @@ fn status_of(v: &Vehicle, f: &Flight, rtf: f64, overruns: u64) -> Status {
         overruns,
         finite: true,
         external: false,
+        target_n: [f.goal.pos_n.x, f.goal.pos_n.y, f.goal.pos_n.z],
     }
 }

@@ -235,6 +235,7 @@ mod tests {
                 overruns: m.overruns,
                 finite: true,
                 external: false,
+                target_n: [0.0; 3],
             };
             s.snap.t = self.sim_time();
             std::sync::Arc::new(vec![s])

@@ -17,8 +17,9 @@ use crate::sim::{MissionState, Mode, Plant};
 
 fn status_of(ls: &Lockstep, realtime_factor: f64) -> Status {
     let v = &ls.vehicle;
+    let snap = Plant::snapshot_of(v);
     Status {
-        snap: Plant::snapshot_of(v),
+        snap,
         // ArduPilot flies the vehicle: no mode of ours is in force (`external`).
         mode: Mode::Stabilize,
         armed: v.act.rpm.iter().any(|r| *r > 1.0),
@@ -31,6 +32,7 @@ fn status_of(ls: &Lockstep, realtime_factor: f64) -> Status {
         overruns: 0,
         finite: v.is_finite(),
         external: true,
+        target_n: snap.pos_n,
     }
 }
 

@@ -124,6 +124,7 @@ impl Daemon {
                     failsafe_s,
                     signing,
                     limits: Default::default(),
+                    web: None,
                 };
                 daemon::run_grouped(cfg, groups, async move {
                     let _ = stop_rx.await;

@@ -1,0 +1,209 @@
+//! The view in the browser, from outside: the page and its WebSocket over real loopback sockets,
+//! a stalled client against the physics' real-time factor, many clients at 30 Hz, bad input.
+
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::sync::mpsc;
+use std::thread;
+use std::time::{Duration, Instant};
+
+use coaxsim::daemon::{self, DaemonConfig, Report};
+use coaxsim::link::endpoint::{bind, Endpoint};
+use coaxsim::link::modes::{AutopilotKind, Identity};
+use coaxsim::model::Params;
+use coaxsim::sim::port::Pacing;
+use tungstenite::{connect, Message};
+
+/// A daemon of `vehicles` in real time with the view on a free port.
+struct Served {
+    web: SocketAddr,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    thread: Option<thread::JoinHandle<Report>>,
+}
+
+impl Served {
+    fn start(vehicles: usize) -> Served {
+        let web = TcpListener::bind("127.0.0.1:0").unwrap();
+        let addr = web.local_addr().unwrap();
+        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let (ready_tx, ready_rx) = mpsc::channel();
+        let thread = thread::spawn(move || {
+            let rt = tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .enable_all()
+                .build()
+                .unwrap();
+            rt.block_on(async move {
+                let tcp = bind(Endpoint::TcpIn("127.0.0.1:0".parse().unwrap()))
+                    .await
+                    .unwrap();
+                ready_tx.send(()).unwrap();
+                let cfg = DaemonConfig {
+                    params: Params::default(),
+                    identity: Identity {
+                        sysid: 1,
+                        compid: 1,
+                        autopilot: AutopilotKind::ArduPilot,
+                    },
+                    pacing: Pacing::Speedup(1.0),
+                    mission: None,
+                    sitl: None,
+                    vehicles,
+                    record: None,
+                    failsafe_s: 0.0,
+                    signing: None,
+                    limits: Default::default(),
+                    web: Some(web),
+                };
+                daemon::run(cfg, vec![tcp], async move {
+                    let _ = stop_rx.await;
+                })
+                .await
+                .unwrap()
+            })
+        });
+        ready_rx.recv_timeout(Duration::from_secs(10)).unwrap();
+        Served {
+            web: addr,
+            stop: Some(stop_tx),
+            thread: Some(thread),
+        }
+    }
+
+    fn stop(mut self) -> Report {
+        let _ = self.stop.take().unwrap().send(());
+        self.thread.take().unwrap().join().unwrap()
+    }
+}
+
+/// GET `path`: status code and body.
+fn get(addr: SocketAddr, path: &str) -> (u16, String) {
+    let mut s = TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut out = String::new();
+    s.read_to_string(&mut out).unwrap();
+    let code = out[9..12].parse().unwrap();
+    let body = out.split_once("\r\n\r\n").map_or("", |x| x.1).to_string();
+    (code, body)
+}
+
+type Ws = tungstenite::WebSocket<tungstenite::stream::MaybeTlsStream<TcpStream>>;
+
+fn ws(addr: SocketAddr) -> Ws {
+    let (mut w, _) = connect(format!("ws://{addr}/ws")).expect("WebSocket");
+    if let tungstenite::stream::MaybeTlsStream::Plain(s) = w.get_mut() {
+        s.set_read_timeout(Some(Duration::from_secs(3))).unwrap();
+    }
+    w
+}
+
+/// Frames received on `w` over `secs`, and the last one.
+fn frames(w: &mut Ws, secs: f64) -> (usize, serde_json::Value) {
+    let end = Instant::now() + Duration::from_secs_f64(secs);
+    let (mut n, mut last) = (0, serde_json::Value::Null);
+    while Instant::now() < end {
+        if let Ok(Message::Text(t)) = w.read() {
+            last = serde_json::from_str(&t).expect("frames are JSON");
+            n += 1;
+        }
+    }
+    (n, last)
+}
+
+#[test]
+fn the_page_and_its_state_stream_at_the_rate_asked() {
+    let d = Served::start(1);
+    let (code, page) = get(d.web, "/");
+    assert_eq!(code, 200);
+    assert!(page.contains("<canvas id=\"scene\">"), "the page");
+    let (code, cfg) = get(d.web, "/config.json");
+    assert_eq!(code, 200);
+    assert!(cfg.contains("\"mode\":\"live\""), "{cfg}");
+    let mut w = ws(d.web);
+    w.send(Message::Text(r#"{"rate_hz": 10}"#.into())).unwrap();
+    let _ = frames(&mut w, 0.3); // the change of rate takes effect
+    let (n, last) = frames(&mut w, 2.0);
+    assert!((15..=25).contains(&n), "{n} frames in 2 s at 10 Hz");
+    let v = &last["vehicles"][0];
+    assert_eq!(v["id"], 1);
+    assert_eq!(v["mode"], "STABILIZE");
+    assert_eq!(v["landed"], true);
+    assert!(v["t"].as_f64().unwrap() > 0.5, "{v}");
+    // A malformed message is ignored (logged); the stream goes on.
+    w.send(Message::Text("{not json".into())).unwrap();
+    w.send(Message::Text(r#"{"rate_hz": "fast"}"#.into()))
+        .unwrap();
+    let (n, _) = frames(&mut w, 1.0);
+    assert!(n >= 7, "still streaming after bad input: {n}");
+    let r = d.stop();
+    assert_eq!(r.overruns, 0);
+}
+
+#[test]
+fn a_stalled_client_costs_the_physics_nothing_and_twenty_pages_get_30_hz() {
+    let d = Served::start(4);
+    // A client that asks for 60 Hz and never reads again.
+    let mut stalled = ws(d.web);
+    stalled
+        .send(Message::Text(r#"{"rate_hz": 60}"#.into()))
+        .unwrap();
+    let mut pages: Vec<Ws> = (0..20).map(|_| ws(d.web)).collect();
+    for p in pages.iter_mut() {
+        p.send(Message::Text(r#"{"rate_hz": 30}"#.into())).unwrap();
+    }
+    thread::sleep(Duration::from_millis(500));
+    // Each page read in its own thread for 4 s.
+    let counts: Vec<(usize, serde_json::Value)> = thread::scope(|s| {
+        let hs: Vec<_> = pages
+            .iter_mut()
+            .map(|p| s.spawn(move || frames(p, 4.0)))
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let r = d.stop();
+    let least = counts.iter().map(|c| c.0).min().unwrap();
+    eprintln!(
+        "20 pages: at least {least} frames in 4 s each; daemon RTF {:.4}, {} overruns",
+        r.realtime_factor, r.overruns
+    );
+    assert!(
+        least >= 100,
+        "30 Hz for 4 s is 120 frames; the slowest page got {least}"
+    );
+    assert_eq!(counts[0].1["vehicles"].as_array().unwrap().len(), 4);
+    assert_eq!(r.overruns, 0);
+    // The physics' own real-time factor (over its last 1-s window), as the pages saw it.
+    let rtf = counts[0].1["vehicles"][0]["rtf"].as_f64().unwrap();
+    assert!(
+        (0.99..=1.01).contains(&rtf),
+        "physics at {rtf} of real time"
+    );
+    assert!(r.realtime_factor > 0.97, "RTF {}", r.realtime_factor);
+    drop(stalled);
+}
+
+#[test]
+fn a_recorded_replay_is_served_as_columns() {
+    let dir = std::env::temp_dir().join(format!("coaxsim-web-replay-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = "t,north,east,down,vn,ve,vd,roll,pitch,yaw,p,q,r,thrust,gimbal_roll,gimbal_pitch,\
+rpm_upper,rpm_lower,mode,landed,batt_voltage,batt_current,batt_remaining\n\
+0,0,0,0,0,0,0,0,0,0,0,0,0,9,0,0,3000,3000,feedback,1,12,0,100\n\
+0.5,0,0,-1.5,0,0,0,0,0,0,0,0,0,9,0,0,3000,3000,feedback,0,12,0,99\n";
+    std::fs::write(dir.join("telemetry.csv"), csv).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&coaxsim::web::replay::load(&dir).unwrap()).unwrap();
+    let v = &json["vehicles"][0];
+    assert_eq!(v["id"], 1);
+    assert_eq!(v["down"][1], -1.5);
+    assert_eq!(v["mode"][0], "feedback");
+    std::fs::write(dir.join("telemetry.csv"), "t,north\n0,0\n").unwrap();
+    let e = coaxsim::web::replay::load(&dir).unwrap_err().to_string();
+    assert!(e.contains("telemetry.csv line 1"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
