@@ -588,6 +588,21 @@ fn a_web_port_in_use_fails_at_start_naming_it() {
     assert!(e.contains("web view") && e.contains(&at), "{e}");
     let e = one_line_error(&["run", "--web", "localhost"]);
     assert!(e.contains("--web"), "{e}");
+    // Commands from the page are not signed: with signing, only on loopback.
+    let e = one_line_error(&[
+        "run",
+        "--no-default-endpoints",
+        "--endpoint",
+        "tcpin:127.0.0.1:0",
+        "--signing-passphrase",
+        "x",
+        "--web",
+        "0.0.0.0:0",
+        "--web-control",
+    ]);
+    assert!(e.contains("--web-control") && e.contains("loopback"), "{e}");
+    let e = one_line_error(&["run", "--web-control"]);
+    assert!(e.contains("--web"), "{e}");
     let e = one_line_error(&["view", "/nonexistent-coaxsim-dir"]);
     assert!(e.contains("/nonexistent-coaxsim-dir"), "{e}");
 }

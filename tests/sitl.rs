@@ -38,26 +38,18 @@ impl Physics {
                     .unwrap();
                 truth_tx.send(tcp.local_addr().unwrap()).unwrap();
                 let cfg = DaemonConfig {
-                    params: p,
                     identity: Identity {
                         sysid: 101,
                         compid: 1,
                         autopilot: AutopilotKind::ArduPilot,
                     },
-                    pacing: Pacing::Speedup(1.0),
-                    mission: None,
                     sitl: Some(SitlSetup {
                         socket: sock,
                         map,
                         step: StepSize::FrameRate,
                         no_time_sync: false,
                     }),
-                    vehicles: 1,
-                    record: None,
-                    failsafe_s: 0.0,
-                    signing: None,
-                    limits: Default::default(),
-                    web: None,
+                    ..DaemonConfig::new(p, Pacing::Speedup(1.0))
                 };
                 daemon::run(cfg, vec![tcp], async move {
                     let _ = stop_rx.await;

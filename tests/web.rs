@@ -9,7 +9,6 @@ use std::time::{Duration, Instant};
 
 use coaxsim::daemon::{self, DaemonConfig, Report};
 use coaxsim::link::endpoint::{bind, Endpoint};
-use coaxsim::link::modes::{AutopilotKind, Identity};
 use coaxsim::model::Params;
 use coaxsim::sim::port::Pacing;
 use tungstenite::{connect, Message};
@@ -23,6 +22,10 @@ struct Served {
 
 impl Served {
     fn start(vehicles: usize) -> Served {
+        Served::start_with(vehicles, false)
+    }
+
+    fn start_with(vehicles: usize, control: bool) -> Served {
         let web = TcpListener::bind("127.0.0.1:0").unwrap();
         let addr = web.local_addr().unwrap();
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
@@ -39,21 +42,12 @@ impl Served {
                     .unwrap();
                 ready_tx.send(()).unwrap();
                 let cfg = DaemonConfig {
-                    params: Params::default(),
-                    identity: Identity {
-                        sysid: 1,
-                        compid: 1,
-                        autopilot: AutopilotKind::ArduPilot,
-                    },
-                    pacing: Pacing::Speedup(1.0),
-                    mission: None,
-                    sitl: None,
                     vehicles,
-                    record: None,
-                    failsafe_s: 0.0,
-                    signing: None,
-                    limits: Default::default(),
-                    web: Some(web),
+                    web: Some(daemon::WebSetup {
+                        listener: web,
+                        control,
+                    }),
+                    ..DaemonConfig::new(Params::default(), Pacing::Speedup(1.0))
                 };
                 daemon::run(cfg, vec![tcp], async move {
                     let _ = stop_rx.await;
@@ -206,4 +200,66 @@ rpm_upper,rpm_lower,mode,landed,batt_voltage,batt_current,batt_remaining\n\
     let e = coaxsim::web::replay::load(&dir).unwrap_err().to_string();
     assert!(e.contains("telemetry.csv line 1"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Sends `cmd` and returns the answer's `result` (frames in between are skipped).
+fn command(w: &mut Ws, cmd: &str) -> String {
+    w.send(Message::Text(cmd.into())).unwrap();
+    let end = Instant::now() + Duration::from_secs(5);
+    while Instant::now() < end {
+        if let Ok(Message::Text(t)) = w.read() {
+            let v: serde_json::Value = serde_json::from_str(&t).unwrap();
+            if let Some(r) = v.get("result") {
+                return r.as_str().unwrap().to_string();
+            }
+        }
+    }
+    panic!("no answer to {cmd}");
+}
+
+#[test]
+fn with_web_control_the_page_commands_and_without_it_is_read_only() {
+    let d = Served::start_with(2, true);
+    let (_, cfg) = get(d.web, "/config.json");
+    assert!(cfg.contains("\"control\":true"), "{cfg}");
+    let mut w = ws(d.web);
+    assert_eq!(
+        command(&mut w, r#"{"command":"mode","id":2,"mode":"guided"}"#),
+        "ACCEPTED"
+    );
+    assert_eq!(command(&mut w, r#"{"command":"arm","id":2}"#), "ACCEPTED");
+    assert_eq!(
+        command(&mut w, r#"{"command":"takeoff","id":2,"alt":3}"#),
+        "ACCEPTED"
+    );
+    assert_eq!(
+        command(&mut w, r#"{"command":"takeoff","id":2,"alt":1e9}"#),
+        "DENIED"
+    );
+    assert_eq!(
+        command(&mut w, r#"{"command":"mode","id":2,"mode":"FLY"}"#),
+        "DENIED"
+    );
+    assert_eq!(
+        command(&mut w, r#"{"command":"arm","id":9}"#),
+        "NO_SUCH_VEHICLE"
+    );
+    thread::sleep(Duration::from_secs(2));
+    let (_, last) = frames(&mut w, 0.5);
+    let (one, two) = (&last["vehicles"][0], &last["vehicles"][1]);
+    assert_eq!(
+        (two["id"].as_u64(), two["armed"].as_bool()),
+        (Some(2), Some(true))
+    );
+    assert_eq!(two["mode"], "GUIDED");
+    assert!(-two["pos"][2].as_f64().unwrap() > 0.3, "climbing: {two}");
+    assert_eq!(one["armed"], false, "the other vehicle is untouched");
+    d.stop();
+
+    let d = Served::start(1);
+    let mut w = ws(d.web);
+    assert_eq!(command(&mut w, r#"{"command":"arm","id":1}"#), "READ_ONLY");
+    let (_, last) = frames(&mut w, 0.5);
+    assert_eq!(last["vehicles"][0]["armed"], false);
+    d.stop();
 }

@@ -9,7 +9,6 @@ use std::time::{Duration, Instant};
 use anyhow::Result;
 use coaxsim::daemon::{self, quantile, DaemonConfig, Report};
 use coaxsim::link::endpoint::{bind, Endpoint};
-use coaxsim::link::modes::{AutopilotKind, Identity};
 use coaxsim::model::Params;
 use coaxsim::sim::port::Pacing;
 use mavlink::dialects::ardupilotmega::*;
@@ -84,21 +83,8 @@ impl LiveDaemon {
                 }
                 addr_tx.send(addrs)?;
                 let cfg = DaemonConfig {
-                    params: Params::default(),
-                    identity: Identity {
-                        sysid: 1,
-                        compid: 1,
-                        autopilot: AutopilotKind::ArduPilot,
-                    },
-                    pacing: Pacing::Speedup(1.0),
-                    mission: None,
-                    sitl: None,
                     vehicles,
-                    record: None,
-                    failsafe_s: 0.0,
-                    signing: None,
-                    limits: Default::default(),
-                    web: None,
+                    ..DaemonConfig::new(Params::default(), Pacing::Speedup(1.0))
                 };
                 Ok(daemon::run_grouped(cfg, groups, async move {
                     let _ = stop_rx.await;

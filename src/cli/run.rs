@@ -79,6 +79,10 @@ pub struct RunArgs {
     /// picks a free one (the log says which).
     #[arg(long, value_name = "ADDR:PORT", num_args = 0..=1, default_missing_value = "")]
     pub web: Option<String>,
+    /// Let the page command the vehicles (arm, disarm, mode, take-off). With signing on, only
+    /// with --web on a loopback address: the page's commands are not signed.
+    #[arg(long, requires = "web")]
+    pub web_control: bool,
     /// SITL pairing (`--sitl ardupilot` and the options only it reads).
     #[command(flatten)]
     pub pairing: SitlArgs,
@@ -123,6 +127,14 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     if !(args.gcs_failsafe.is_finite() && (0.0..=3600.0).contains(&args.gcs_failsafe)) {
         bail!("--gcs-failsafe: 0 (off) to 3600 s");
     }
+    let keyed = args.signing_key.is_some()
+        || args.signing_key_file.is_some()
+        || args.signing_passphrase.is_some();
+    if let (Some(spec), true, true) = (&args.web, args.web_control, keyed) {
+        if !web_addr(spec, 0)?.ip().is_loopback() {
+            bail!("--web-control with signing needs --web on a loopback address: commands from the page are not signed, so anyone who can reach the page could command the vehicle");
+        }
+    }
     let signing = signing(args)?;
     let shift = args
         .instance
@@ -145,7 +157,13 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     // Bound first: a port in use fails before any other opens.
     let web = match &args.web {
         None => None,
-        Some(spec) => Some(bind_web(spec, shift)?),
+        Some(spec) => {
+            let listener = bind_web(spec, shift)?;
+            Some(daemon::WebSetup {
+                listener,
+                control: args.web_control,
+            })
+        }
     };
     let mut groups = Vec::new();
     for g in 0..daemon::groups_needed(vehicles, sysid) {
@@ -316,16 +334,20 @@ async fn bind_group(specs: &[Endpoint], g: usize) -> Result<Vec<Bound>> {
     Ok(bound)
 }
 
+/// The view's address: `spec` (ADDR:PORT), or 127.0.0.1:8080 + `shift` when empty.
+fn web_addr(spec: &str, shift: u16) -> Result<std::net::SocketAddr> {
+    if spec.is_empty() {
+        let port = 8080u16.checked_add(shift).context("--instance too large")?;
+        return Ok(([127, 0, 0, 1], port).into());
+    }
+    spec.parse()
+        .with_context(|| format!("--web `{spec}`: expected ADDR:PORT, e.g. 127.0.0.1:8080"))
+}
+
 /// The view's socket: `spec` (ADDR:PORT), or 127.0.0.1:8080 + `shift` when empty; bound, with
 /// the address logged.
 pub fn bind_web(spec: &str, shift: u16) -> Result<std::net::TcpListener> {
-    let addr: std::net::SocketAddr = if spec.is_empty() {
-        let port = 8080u16.checked_add(shift).context("--instance too large")?;
-        ([127, 0, 0, 1], port).into()
-    } else {
-        spec.parse()
-            .with_context(|| format!("--web `{spec}`: expected ADDR:PORT, e.g. 127.0.0.1:8080"))?
-    };
+    let addr = web_addr(spec, shift)?;
     let l = std::net::TcpListener::bind(addr)
         .with_context(|| format!("cannot bind the web view on {addr}"))?;
     let at = l.local_addr()?;

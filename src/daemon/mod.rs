@@ -12,6 +12,7 @@ pub mod fleet;
 pub mod hub;
 pub mod physics;
 pub mod report;
+pub mod view;
 
 use std::future::Future;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -111,8 +112,42 @@ pub struct DaemonConfig {
     pub signing: Option<SigningSetup>,
     /// Bounds on what peers and records may take.
     pub limits: Limits,
-    /// Serve the view in the browser on this bound socket (`--web`).
-    pub web: Option<std::net::TcpListener>,
+    /// Serve the view in the browser (`--web`).
+    pub web: Option<WebSetup>,
+}
+
+impl DaemonConfig {
+    /// One vehicle with `params` at `pacing`, the ArduPilot personality with system id 1, no
+    /// mission, SITL, record, failsafe, signing or view, default limits: change what you need
+    /// with struct update syntax.
+    pub fn new(params: Params, pacing: Pacing) -> DaemonConfig {
+        DaemonConfig {
+            params,
+            identity: Identity {
+                sysid: 1,
+                compid: 1,
+                autopilot: crate::link::modes::AutopilotKind::ArduPilot,
+            },
+            pacing,
+            mission: None,
+            sitl: None,
+            vehicles: 1,
+            record: None,
+            failsafe_s: 0.0,
+            signing: None,
+            limits: Limits::default(),
+            web: None,
+        }
+    }
+}
+
+/// The view in the browser.
+#[derive(Debug)]
+pub struct WebSetup {
+    /// The bound socket.
+    pub listener: std::net::TcpListener,
+    /// The page may arm, disarm, change mode and take off (`--web-control`).
+    pub control: bool,
 }
 
 /// Bounds on what peers and records may take.
@@ -245,7 +280,6 @@ pub async fn run_grouped(
         &status_rx,
         signer.as_ref(),
     )?;
-    drop(req_tx);
 
     let (in_tx, mut in_rx) = mpsc::channel(4096);
     let (sd_tx, sd_rx) = watch::channel(false);
@@ -265,7 +299,8 @@ pub async fn run_grouped(
     let web = cfg
         .web
         .take()
-        .map(|l| spawn_web(l, &params, &protos, &status_rx, sd_rx));
+        .map(|w| view::spawn(w, &params, &protos, &req_tx, &status_rx, sd_rx));
+    drop(req_tx);
     let mut hub = Hub::new(
         protos,
         transports.outs.clone(),
@@ -282,42 +317,6 @@ pub async fn run_grouped(
     let start = Instant::now();
     event_loop(&mut hub, &mut in_rx, &mut ev_rx, shutdown).await?;
     shut_down(hub, physics, ev_rx, stop, sd_tx, transports, start).await
-}
-
-/// Starts the view in the browser on `listener` for the fleet of `params` (homes placed
-/// relative to the first vehicle's) until shutdown; returns its task and the channel the hub
-/// publishes mission waypoints on.
-fn spawn_web(
-    listener: std::net::TcpListener,
-    params: &[Params],
-    protos: &[crate::link::protocol::Protocol],
-    status: &watch::Receiver<crate::sim::port::Fleet>,
-    mut shutdown: watch::Receiver<bool>,
-) -> (tokio::task::JoinHandle<()>, hub::Waypoints) {
-    let origin = crate::sim::geo::Home::of(&params[0]);
-    let offsets = params
-        .iter()
-        .map(|p| {
-            let h = crate::sim::geo::Home::of(p);
-            origin.to_ned(h.lat_deg, h.lon_deg, origin.alt_m)
-        })
-        .collect();
-    let (tx, rx) = watch::channel(Arc::new(Vec::new()));
-    let live = crate::web::Live {
-        status: status.clone(),
-        sysids: protos.iter().map(|p| p.id.sysid).collect(),
-        offsets,
-        waypoints: rx,
-    };
-    let stop = async move {
-        let _ = shutdown.wait_for(|s| *s).await;
-    };
-    let task = tokio::spawn(async move {
-        if let Err(e) = crate::web::serve(listener, crate::web::Source::Live(live), stop).await {
-            tracing::error!("web view: {e}");
-        }
-    });
-    (task, hub::Waypoints::new(tx))
 }
 
 /// Waits for the next event and hands it to the hub, until `shutdown` resolves.

@@ -72,25 +72,16 @@ mod tests {
     use super::*;
     use crate::model::rigid::RigidState;
 
-    fn spin_state() -> RigidState {
-        RigidState {
-            p_n: Vector3::new(0.0, 0.0, -10.0),
-            v_n: Vector3::new(1.0, -0.5, 0.2),
-            q_nb: RigidState::quat_from_euler(0.3, -0.2, 1.0),
-            w_b: Vector3::new(2.0, -1.5, 3.0),
-        }
-    }
-
     #[test]
     fn pure_quaternion_rate_is_the_general_product() {
-        let s = spin_state();
+        let s = RigidState::tumbling();
         let omega = Quaternion::new(0.0, s.w_b.x, s.w_b.y, s.w_b.z);
         assert_eq!(quat_rate(&s.q_nb, &s.w_b), (s.q_nb * omega) * 0.5);
     }
 
     #[test]
     fn rotate_unit_is_the_rotation_matrix_on_unit_quaternions() {
-        let s = spin_state();
+        let s = RigidState::tumbling();
         let v = Vector3::new(0.3, -1.2, 8.8);
         let e = rotate_unit(&s.q_nb, &v) - rotation(&s.q_nb) * v;
         assert!(e.norm() < 1e-14, "{e}");
@@ -99,7 +90,7 @@ mod tests {
     #[test]
     fn renormalise_matches_the_exact_norm_near_and_far_from_unit() {
         for scale in [1.0 + 3e-7, 1.0 - 5e-7, 1.0 + 1e-12, 1.3, 0.2] {
-            let q = spin_state().q_nb * scale;
+            let q = RigidState::tumbling().q_nb * scale;
             let fast = renormalise(q);
             let exact = q / q.norm();
             assert!((fast.coords - exact.coords).norm() < 1e-15, "scale {scale}");

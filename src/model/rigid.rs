@@ -297,10 +297,9 @@ impl RigidModel {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn spin_state() -> RigidState {
+impl RigidState {
+    /// A fast-tumbling state 10 m up, for tests.
+    pub(crate) fn tumbling() -> RigidState {
         RigidState {
             p_n: Vector3::new(0.0, 0.0, -10.0),
             v_n: Vector3::new(1.0, -0.5, 0.2),
@@ -308,6 +307,11 @@ mod tests {
             w_b: Vector3::new(2.0, -1.5, 3.0),
         }
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
 
     #[test]
     fn unnormalised_stage_rotation_keeps_rk4_fourth_order() {
@@ -324,7 +328,7 @@ mod tests {
             rotor_torque_nm: 0.01,
         };
         let run = |dt: f64| {
-            let mut s = spin_state();
+            let mut s = RigidState::tumbling();
             for _ in 0..(0.5 / dt).round() as usize {
                 s = m.step(&s, &u, &Disturbance::default(), dt);
             }

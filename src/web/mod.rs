@@ -5,10 +5,12 @@
 //! The state comes from the same `watch` snapshots the MAVLink side reads: the physics never
 //! waits for a browser. Each connection has its own task; a send that takes longer than
 //! [`SEND_DEADLINE`] (a browser that does not read) ends that connection, and a slow one only
-//! skips frames. The view is read-only.
+//! skips frames. The view is read-only unless the daemon runs with `--web-control`: then the
+//! page may arm, disarm, change mode and take off ([`control`]).
 //!
 //! `coaxsim view DIR` serves the same page for recorded telemetry CSVs ([`replay`]).
 
+pub mod control;
 pub mod frame;
 pub mod replay;
 
@@ -49,6 +51,8 @@ pub struct Live {
     pub offsets: Vec<[f64; 3]>,
     /// Each vehicle's mission waypoints (NED from its home, m), republished when one changes.
     pub waypoints: watch::Receiver<Arc<Vec<Vec<[f64; 3]>>>>,
+    /// Each vehicle's physics, when the page may command it (`--web-control`).
+    pub control: Option<Arc<Vec<crate::link::physics::Physics>>>,
 }
 
 /// What the server serves: the live daemon, or a recorded replay.
@@ -84,7 +88,11 @@ pub async fn serve(
 
 async fn config(State(s): State<Source>) -> Response {
     let body = match &s {
-        Source::Live(l) => serde_json::json!({"mode": "live", "vehicles": l.sysids.len()}),
+        Source::Live(l) => serde_json::json!({
+            "mode": "live",
+            "vehicles": l.sysids.len(),
+            "control": l.control.is_some(),
+        }),
         Source::Replay(_) => serde_json::json!({"mode": "replay"}),
     };
     (
@@ -116,11 +124,17 @@ async fn upgrade(
     }
 }
 
-/// What a page may send: the frame rate it wants.
+/// What a page may send: the frame rate it wants, or (with `--web-control`) a command.
 #[derive(Debug, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Ask {
-    rate_hz: f64,
+#[serde(untagged, deny_unknown_fields)]
+enum Ask {
+    /// `{"rate_hz": 30}`.
+    Rate {
+        /// Frames per second.
+        rate_hz: f64,
+    },
+    /// A command for one vehicle (see [`control::Command`]).
+    Command(control::Command),
 }
 
 /// Streams frames to one page until it goes away, stops reading, or the daemon stops.
@@ -129,17 +143,35 @@ async fn stream(mut socket: WebSocket, mut live: Live, peer: SocketAddr) {
     let mut every = tokio::time::interval(Duration::from_secs_f64(1.0 / DEFAULT_RATE_HZ));
     every.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     let mut sent_waypoints = false;
+    // Bad messages are logged once per connection, then counted (a page cannot flood the log).
+    let mut bad = 0u64;
     loop {
         tokio::select! {
             msg = socket.recv() => match msg {
                 Some(Ok(Message::Text(t))) => match serde_json::from_str::<Ask>(&t) {
-                    Ok(a) if a.rate_hz.is_finite() => {
-                        let hz = a.rate_hz.clamp(*RATES_HZ.start(), *RATES_HZ.end());
+                    Ok(Ask::Rate { rate_hz }) if rate_hz.is_finite() => {
+                        let hz = rate_hz.clamp(*RATES_HZ.start(), *RATES_HZ.end());
                         every = tokio::time::interval(Duration::from_secs_f64(1.0 / hz));
                         every.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
                     }
-                    Ok(_) => tracing::warn!("web view: {peer} asked for a rate that is not finite; ignored"),
-                    Err(e) => tracing::warn!("web view: ignored a malformed message from {peer}: {e}"),
+                    Ok(Ask::Rate { .. }) => {
+                        bad += 1;
+                        if bad == 1 {
+                            tracing::warn!("web view: {peer} asked for a rate that is not finite; ignored");
+                        }
+                    }
+                    Ok(Ask::Command(c)) => {
+                        let answer = control::answer(&live, &c, peer).await;
+                        if socket.send(Message::Text(answer.into())).await.is_err() {
+                            break;
+                        }
+                    }
+                    Err(e) => {
+                        bad += 1;
+                        if bad == 1 {
+                            tracing::warn!("web view: ignored a malformed message from {peer}: {e} (further ones are counted)");
+                        }
+                    }
                 },
                 Some(Ok(Message::Close(_))) | None | Some(Err(_)) => break,
                 Some(Ok(_)) => {} // binary, ping, pong
@@ -162,6 +194,9 @@ async fn stream(mut socket: WebSocket, mut live: Live, peer: SocketAddr) {
                 }
             }
         }
+    }
+    if bad > 1 {
+        tracing::warn!("web view: {peer} sent {bad} malformed messages in all");
     }
     tracing::debug!("web view: {peer} gone");
 }
