@@ -274,5 +274,22 @@ fn bench_sitl_measures_both_ways_of_waiting() {
             5
         );
         assert!(v[format!("sitl_rtt_p99_us_{way}")].as_u64().unwrap() > 0);
+        let ours = v[format!("sitl_exchanges_per_s_{way}")].as_f64().unwrap();
+        let none = v[format!("sitl_exchanges_per_s_do_nothing_{way}")]
+            .as_f64()
+            .unwrap();
+        let ratio = v[format!("sitl_exchanges_ratio_{way}")].as_f64().unwrap();
+        assert!(
+            ours > 100.0 && none > 100.0,
+            "{way}: {ours} and {none} exchanges/s"
+        );
+        assert!(
+            (ratio - ours / none).abs() < 1e-9,
+            "{way}: the ratio is of the two rates"
+        );
     }
+    assert_eq!(
+        v["sitl_exchanges_ratio"],
+        v["sitl_exchanges_ratio_busy_poll"]
+    );
 }

@@ -79,7 +79,7 @@ pub fn serve(
 /// Receives the next datagram: polled for `busy` after the last reply, then blocking with a
 /// 100 ms timeout (so that `stop` and requests are looked at). `blocking` tracks the socket's
 /// mode, so a mode change costs a system call only when the poll window runs out.
-fn next_datagram(
+pub fn next_datagram(
     sock: &UdpSocket,
     buf: &mut [u8],
     busy: Duration,
@@ -147,6 +147,9 @@ pub fn serve_with(
         every_steps: 0,
         min_interval: PUBLISH_EVERY,
     };
+    // The autopilot needs its answers whether or not anyone watches the true state: the loop
+    // must not end when the last status reader goes.
+    let _watching = status.subscribe();
     stepping::run(
         &mut world,
         &mut pacer,
@@ -159,9 +162,11 @@ pub fn serve_with(
     world.ls.stats
 }
 
-/// One servo datagram, the newest of those waiting, and where to answer it.
+/// One servo datagram, the newest of those waiting, and where to answer it (held in place: no
+/// allocation per packet).
 pub struct Datagram {
-    data: Vec<u8>,
+    data: [u8; 2048],
+    len: usize,
     from: SocketAddr,
     /// Older datagrams skipped that did not parse.
     malformed: u64,
@@ -187,7 +192,8 @@ impl Pacer<Datagram> for Packets {
         self.busy = self.waiting.busy_poll;
         // Act on the newest datagram only (a backlog after a stall is stale).
         let mut d = Datagram {
-            data: self.buf[..n].to_vec(),
+            data: self.buf,
+            len: n,
             from,
             malformed: 0,
         };
@@ -197,9 +203,8 @@ impl Pacer<Datagram> for Packets {
         }
         while let Ok((n, f)) = self.sock.recv_from(&mut self.buf) {
             if super::packet::ServoPacket::parse(&self.buf[..n]).is_ok() {
-                d.data.clear();
-                d.data.extend_from_slice(&self.buf[..n]);
-                d.from = f;
+                d.data[..n].copy_from_slice(&self.buf[..n]);
+                (d.len, d.from) = (n, f);
             } else {
                 d.malformed += 1;
             }
@@ -228,7 +233,7 @@ impl World for Paired {
 
     fn external(&mut self, d: Datagram) {
         self.ls.stats.malformed += d.malformed;
-        if let Some(reply) = self.ls.handle(&d.data) {
+        if let Some(reply) = self.ls.handle(&d.data[..d.len]) {
             let _ = self.sock.send_to(reply.as_bytes(), d.from);
         }
         if self.told.elapsed() >= REPORT_EVERY {
