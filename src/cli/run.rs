@@ -127,14 +127,7 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     if !(args.gcs_failsafe.is_finite() && (0.0..=3600.0).contains(&args.gcs_failsafe)) {
         bail!("--gcs-failsafe: 0 (off) to 3600 s");
     }
-    let keyed = args.signing_key.is_some()
-        || args.signing_key_file.is_some()
-        || args.signing_passphrase.is_some();
-    if let (Some(spec), true, true) = (&args.web, args.web_control, keyed) {
-        if !web_addr(spec, 0)?.ip().is_loopback() {
-            bail!("--web-control with signing needs --web on a loopback address: commands from the page are not signed, so anyone who can reach the page could command the vehicle");
-        }
-    }
+    refuse_unsigned_control_off_loopback(args)?;
     let signing = signing(args)?;
     let shift = args
         .instance
@@ -157,13 +150,10 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     // Bound first: a port in use fails before any other opens.
     let web = match &args.web {
         None => None,
-        Some(spec) => {
-            let listener = bind_web(spec, shift)?;
-            Some(daemon::WebSetup {
-                listener,
-                control: args.web_control,
-            })
-        }
+        Some(spec) => Some(daemon::WebSetup {
+            listener: bind_web(spec, shift)?,
+            control: args.web_control,
+        }),
     };
     let mut groups = Vec::new();
     for g in 0..daemon::groups_needed(vehicles, sysid) {
@@ -181,18 +171,7 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
         compid: 1,
         autopilot,
     };
-    tracing::info!(
-        "coaxsim vehicle: system id {sysid}, autopilot {autopilot:?}, dt {} s, pacing {pacing:?}, home {:.6},{:.6} {:.1} m",
-        params.simulation.dt, home.lat_deg, home.lon_deg, home.alt_m
-    );
-    if vehicles > 1 {
-        let per = daemon::group_size(sysid);
-        tracing::info!(
-            "fleet: {vehicles} vehicles, system ids {sysid}..={} per endpoint group, {} group(s)",
-            usize::from(sysid) + per.min(vehicles) - 1,
-            groups.len()
-        );
-    }
+    log_start(&identity, &params, pacing, vehicles, groups.len());
     let cfg = DaemonConfig {
         signing,
         params,
@@ -212,6 +191,36 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     let report = daemon::run_grouped(cfg, groups, shutdown_signal()).await?;
     log_report(&report);
     outln!("{}", serde_json::to_string(&report)?);
+    Ok(())
+}
+
+/// Says what flies: the vehicle, its pacing and home, and the fleet's system ids and groups.
+fn log_start(id: &Identity, params: &Params, pacing: Pacing, vehicles: usize, groups: usize) {
+    let (sysid, home) = (id.sysid, Home::of(params));
+    tracing::info!(
+        "coaxsim vehicle: system id {sysid}, autopilot {:?}, dt {} s, pacing {pacing:?}, home {:.6},{:.6} {:.1} m",
+        id.autopilot, params.simulation.dt, home.lat_deg, home.lon_deg, home.alt_m
+    );
+    if vehicles > 1 {
+        let per = daemon::group_size(sysid);
+        tracing::info!(
+            "fleet: {vehicles} vehicles, system ids {sysid}..={} per endpoint group, {groups} group(s)",
+            usize::from(sysid) + per.min(vehicles) - 1,
+        );
+    }
+}
+
+/// Refuses `--web-control` with signing unless the view is on loopback: commands from the page
+/// are not signed.
+fn refuse_unsigned_control_off_loopback(args: &RunArgs) -> Result<()> {
+    let keyed = args.signing_key.is_some()
+        || args.signing_key_file.is_some()
+        || args.signing_passphrase.is_some();
+    if let (Some(spec), true, true) = (&args.web, args.web_control, keyed) {
+        if !web_addr(spec, 0)?.ip().is_loopback() {
+            bail!("--web-control with signing needs --web on a loopback address: commands from the page are not signed, so anyone who can reach the page could command the vehicle");
+        }
+    }
     Ok(())
 }
 
