@@ -12,6 +12,7 @@ use crate::model::{Command, Vehicle};
 
 pub use super::flight_io::{FlightEvent, ManualInput, Refusal};
 pub use super::nav::{Fence, MissionEntry, MissionState, NavItem, RTL_ALT_M};
+pub use super::sequence::Sequence;
 
 /// Flight logic state.
 #[derive(Debug, Clone)]
@@ -39,20 +40,12 @@ pub struct Flight {
     /// Crash check and battery failsafe settings.
     pub safety: Safety,
     monitor: Monitor,
-    /// Mission.
-    pub mission: Vec<MissionEntry>,
-    /// Index into `mission` of the current item.
-    pub current: usize,
-    /// Mission progress.
-    pub mission_state: MissionState,
+    /// The mission and the progress through it.
+    pub mission: Sequence,
     /// Events since the last drain.
     pub events: Vec<FlightEvent>,
     landing: bool,
     landed_for: f64,
-    /// Jumps still to make, per mission entry (DO_JUMP items only).
-    jumps_left: Vec<i32>,
-    arrived_at: Option<f64>,
-    item_started: bool,
     time: f64,
 }
 
@@ -73,22 +66,17 @@ impl Flight {
             fence: Fence::default(),
             safety,
             monitor: Monitor::default(),
-            mission: Vec::new(),
-            current: 0,
-            mission_state: MissionState::NoMission,
+            mission: Sequence::default(),
             events: Vec::new(),
             landing: false,
             landed_for: 0.0,
-            jumps_left: Vec::new(),
-            arrived_at: None,
-            item_started: false,
             time: 0.0,
         }
     }
 
     /// Sequence number of the current mission item (0 when there is none).
     pub fn current_seq(&self) -> u16 {
-        self.mission.get(self.current).map(|e| e.seq).unwrap_or(0)
+        self.mission.current_seq()
     }
 
     /// Whether a landing is in progress.
@@ -136,7 +124,7 @@ impl Flight {
 
     /// Changes mode. AUTO needs a mission.
     pub fn set_mode(&mut self, mode: Mode, v: &Vehicle) -> Result<(), Refusal> {
-        if mode == Mode::Auto && self.mission.is_empty() {
+        if mode == Mode::Auto && self.mission.entries.is_empty() {
             return Err(Refusal::Denied);
         }
         if mode == self.mode {
@@ -151,14 +139,11 @@ impl Flight {
                 let alt = v.state.p_n.z.min(-self.rtl_alt_m);
                 self.goal = Setpoint::hold(Vector3::new(0.0, 0.0, alt), self.goal.yaw);
             }
-            Mode::Auto => {
-                self.item_started = false;
-                self.mission_state = MissionState::Active;
-            }
+            Mode::Auto => self.mission.activate(),
             _ => {}
         }
-        if mode != Mode::Auto && self.mission_state == MissionState::Active {
-            self.mission_state = MissionState::Paused;
+        if mode != Mode::Auto {
+            self.mission.pause();
         }
         self.events.push(FlightEvent::ModeChanged(mode));
         Ok(())
@@ -202,16 +187,8 @@ impl Flight {
 
     /// Replaces the mission (entries for seq 1..).
     pub fn set_mission(&mut self, mission: Vec<MissionEntry>) {
-        self.mission = mission;
-        self.reset_jumps();
-        self.current = 0;
-        self.item_started = false;
-        self.mission_state = if self.mission.is_empty() {
-            MissionState::NoMission
-        } else {
-            MissionState::NotStarted
-        };
-        if self.mission.is_empty() && self.mode == Mode::Auto {
+        self.mission.replace(mission);
+        if self.mission.entries.is_empty() && self.mode == Mode::Auto {
             self.mode = Mode::Loiter;
             self.events.push(FlightEvent::ModeChanged(Mode::Loiter));
         }
@@ -219,38 +196,23 @@ impl Flight {
 
     /// Makes item `seq` current.
     pub fn set_current(&mut self, seq: u16) -> Result<(), Refusal> {
-        let i = self
-            .mission
-            .iter()
-            .position(|e| e.seq == seq)
-            .ok_or(Refusal::Denied)?;
-        self.current = i;
-        self.item_started = false;
-        if self.mission_state == MissionState::Complete {
-            self.mission_state = if self.mode == Mode::Auto {
-                MissionState::Active
-            } else {
-                MissionState::NotStarted
-            };
-        }
+        self.mission.set_current(seq, self.mode == Mode::Auto)?;
         self.events.push(FlightEvent::CurrentItem(seq));
         Ok(())
     }
 
     /// Starts the mission (from `first` if given) in AUTO. Needs arming and a mission.
     pub fn mission_start(&mut self, first: Option<u16>, v: &Vehicle) -> Result<(), Refusal> {
-        if !self.armed || self.mission.is_empty() {
+        if !self.armed || self.mission.entries.is_empty() {
             return Err(Refusal::Denied);
         }
         if let Some(s) = first {
             self.set_current(s)?;
-        } else if self.mission_state == MissionState::Complete {
-            self.current = 0;
-            self.reset_jumps();
+        } else {
+            self.mission.rewind_if_complete();
         }
         self.set_mode(Mode::Auto, v)?;
-        self.item_started = false;
-        self.mission_state = MissionState::Active;
+        self.mission.activate();
         Ok(())
     }
 
@@ -314,11 +276,6 @@ impl Flight {
         self.controller.control(&v.state, &self.reference)
     }
 
-    /// Every DO_JUMP item's repeat count, afresh.
-    fn reset_jumps(&mut self) {
-        self.jumps_left = super::nav::jump_counts(&self.mission);
-    }
-
     fn check_touchdown(&mut self, v: &Vehicle, dt: f64) {
         if v.landed {
             self.landed_for += dt;
@@ -327,11 +284,11 @@ impl Flight {
         }
         if self.landed_for >= 1.0 {
             self.events.push(FlightEvent::Landed);
-            if self.mode == Mode::Auto && self.mission_state == MissionState::Active {
+            if self.mode == Mode::Auto && self.mission.state == MissionState::Active {
                 // The final LAND or RTL item is reached on touchdown.
                 self.events
                     .push(FlightEvent::ItemReached(self.current_seq()));
-                self.mission_state = MissionState::Complete;
+                self.mission.complete();
                 self.events.push(FlightEvent::MissionComplete);
             }
             self.disarm("landed");
@@ -339,15 +296,10 @@ impl Flight {
     }
 
     fn run_mission(&mut self, v: &Vehicle) {
-        if self.mission_state != MissionState::Active {
-            return;
-        }
-        let Some(entry) = self.mission.get(self.current).copied() else {
+        let Some((entry, begins)) = self.mission.entry() else {
             return;
         };
-        if !self.item_started {
-            self.item_started = true;
-            self.arrived_at = None;
+        if begins {
             self.begin_item(&entry, v);
         }
         let reached = match entry.item {
@@ -382,19 +334,11 @@ impl Flight {
             if !matches!(entry.item, NavItem::Skip { .. }) {
                 self.events.push(FlightEvent::ItemReached(entry.seq));
             }
-            match super::nav::next_entry(&self.mission, self.current, &mut self.jumps_left) {
-                Some(next) => {
-                    self.current = next;
-                    self.item_started = false;
-                    self.events
-                        .push(FlightEvent::CurrentItem(self.current_seq()));
-                }
-                None => {
-                    // Like ArduPilot, hold at the last item's goal.
-                    self.mission_state = MissionState::Complete;
-                    self.events.push(FlightEvent::MissionComplete);
-                }
-            }
+            let e = match self.mission.advance() {
+                Some(seq) => FlightEvent::CurrentItem(seq),
+                None => FlightEvent::MissionComplete, // holds at the last item's goal
+            };
+            self.events.push(e);
         }
     }
 
@@ -419,11 +363,7 @@ impl Flight {
     }
 
     fn arrived(&mut self, v: &Vehicle, pos_n: [f64; 3], radius: f64, hold: f64) -> bool {
-        if (v.state.p_n - Vector3::from(pos_n)).norm() <= radius {
-            let t0 = *self.arrived_at.get_or_insert(self.time);
-            self.time - t0 >= hold
-        } else {
-            false
-        }
+        let within = (v.state.p_n - Vector3::from(pos_n)).norm() <= radius;
+        self.mission.held(within, hold, self.time)
     }
 }

@@ -11,6 +11,7 @@ pub mod pacing;
 pub mod plant;
 pub mod port;
 pub mod safety;
+pub mod sequence;
 pub mod stepper;
 pub mod stepping;
 pub mod trajectory;
