@@ -41,11 +41,12 @@ impl Waypoints {
 
     /// Publishes the waypoints if any vehicle's mission changed since the last time.
     fn update(&mut self, protos: &[Protocol]) {
-        let now: Vec<u64> = protos.iter().map(|p| p.missions.generation).collect();
-        if now == self.seen {
+        // Runs after every inbound frame: compare in place, allocate only on a change.
+        let generations = protos.iter().map(|p| p.missions.generation);
+        if generations.clone().eq(self.seen.iter().copied()) {
             return;
         }
-        self.seen = now;
+        self.seen = generations.collect();
         let all = protos.iter().map(|p| p.missions.waypoints()).collect();
         self.tx.send_replace(Arc::new(all));
     }
