@@ -252,8 +252,8 @@ fn rows_log_the_input_applied_from_their_time_and_metrics_use_every_step() {
     coaxsim::scenario::run_observed(
         &sc,
         |_| {},
-        Some(&mut |s: &coaxsim::sim::Snapshot| {
-            every.push(s.t);
+        Some(&mut |s: &coaxsim::sim::Sample| {
+            every.push(*s);
             rec.push(s)
         }),
     );
@@ -262,6 +262,10 @@ fn rows_log_the_input_applied_from_their_time_and_metrics_use_every_step() {
         20_001,
         "one sample per 1-ms step, t = 0 to 20 s"
     );
+    // The per-step samples are the rows' snapshots where both exist (every 10th step).
+    for (k, row) in r.iter().enumerate() {
+        assert_eq!(every[10 * k], coaxsim::sim::Sample::from(&row.snap), "row {k}");
+    }
     let m = rec.finish();
     assert!((m.max_gimbal_deg - peak).abs() < 1e-9);
     // Settling resolved to the step, not the 10-ms row: 4.805 s (rows say 4.81).

@@ -244,6 +244,7 @@ fn every_controller_of_the_envelope_plot_has_its_own_colour() {
     for c in 0..7 {
         for sign in [1i8, -1] {
             rows.push(coaxsim::sweep::CellResult {
+                sim_steps: 0,
                 controller: format!("c{c}"),
                 kind: Kind::ForceX,
                 sign,

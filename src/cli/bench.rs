@@ -105,6 +105,88 @@ fn step_ns() -> ((f64, f64), (f64, f64)) {
     (planar_ns, six_ns)
 }
 
+/// Median of `f` over `n` runs.
+fn median_of(n: usize, mut f: impl FnMut() -> Result<f64>) -> Result<f64> {
+    let mut v = (0..n).map(|_| f()).collect::<Result<Vec<f64>>>()?;
+    v.sort_by(f64::total_cmp);
+    Ok(v[v.len() / 2])
+}
+
+/// Runs this executable with `args` and reads its one-line JSON summary.
+fn run_json(args: &[&std::ffi::OsStr]) -> Result<serde_json::Value> {
+    let out = std::process::Command::new(std::env::current_exe()?)
+        .args(args)
+        .stderr(std::process::Stdio::null())
+        .output()?;
+    anyhow::ensure!(
+        out.status.success(),
+        "coaxsim {args:?} failed: {}",
+        out.status
+    );
+    Ok(serde_json::from_slice(&out.stdout)?)
+}
+
+/// The Fig 4.1 replay as users run it, `coaxsim replay thesis_fig4_1.toml` (CSV file, metrics,
+/// summary) in a process of its own: the real-time factor it reports, median of 5 runs.
+fn fig4_1_replay_rtf(dir: &std::path::Path) -> Result<f64> {
+    let file = dir.join("thesis_fig4_1.toml");
+    std::fs::write(&file, coaxsim::scenario::bench::THESIS_FIG4_1)?;
+    let out = dir.join("fig4_1");
+    median_of(5, || {
+        let s = run_json(&[
+            "replay".as_ref(),
+            file.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--json".as_ref(),
+        ])?;
+        s["realtime_factor"]
+            .as_f64()
+            .ok_or_else(|| anyhow::anyhow!("no realtime_factor in the replay summary"))
+    })
+}
+
+/// The default `coaxsim sweep` (the thesis's envelope, 48 cells) in a process of its own,
+/// median of 3 runs: (cells per second, simulated seconds per wall second).
+fn sweep_rates(dir: &std::path::Path) -> Result<(f64, f64)> {
+    let out = dir.join("sweep");
+    let runs = (0..3)
+        .map(|_| {
+            run_json(&[
+                "sweep".as_ref(),
+                "--out".as_ref(),
+                out.as_os_str(),
+                "--json".as_ref(),
+            ])
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let median = |key: &str| {
+        let mut v: Vec<f64> = runs.iter().filter_map(|r| r[key].as_f64()).collect();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    Ok((median("cells_per_s"), median("realtime_factor")))
+}
+
+/// The replay and sweep figures, measured in a scratch directory removed afterwards.
+fn replay_figures() -> Result<serde_json::Value> {
+    let dir = std::env::temp_dir().join(format!("coaxsim-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let figures = fig4_1_replay_rtf(&dir).and_then(|fig41| {
+        let (cells, sweep_rtf) = sweep_rates(&dir)?;
+        Ok(json!({
+            "replay_realtime_factor": fig41,
+            "replay_6dof_realtime_factor": replay_rtf(),
+            "sweep_cells_per_s": cells,
+            "sweep_realtime_factor": sweep_rtf,
+        }))
+    });
+    let _ = std::fs::remove_dir_all(&dir);
+    figures
+}
+
+/// The 60 s 6-DOF reference scenario (realistic actuators, turbulence) in this process, rows
+/// counted and dropped: simulated seconds per wall second.
 fn replay_rtf() -> f64 {
     let sc = Scenario::parse(SCENARIO_60S, "bench60.toml", None).expect("built-in scenario");
     let t = Instant::now();
@@ -172,20 +254,16 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
         return print(&fig, args.json);
     }
     let (planar, six) = step_ns();
-    let rtf = replay_rtf();
     let codec = codec_msgs_per_s();
     let mut out = json!({
         "step_ns_planar": planar.0,
         "step_ns_6dof": six.0,
         "step_ns_planar_best": planar.1,
         "step_ns_6dof_best": six.1,
-        "replay_realtime_factor": rtf,
         "mavlink_msgs_per_s": codec,
     });
-    let live = live(args.seconds)?;
-    out.as_object_mut()
-        .expect("object")
-        .extend(live.as_object().expect("object").clone());
+    extend(&mut out, replay_figures()?);
+    extend(&mut out, live(args.seconds)?);
     let per = fleet_ns_per_vehicle_step();
     out["fleet_ns_per_vehicle_step"] = json!(per);
     out["physics_vehicles_at_1khz"] = json!((1e6 / per).floor());
@@ -199,6 +277,13 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
         out["rss_n_vehicles"] = json!(n);
     }
     print(&out, args.json)
+}
+
+/// Adds the fields of the object `more` to the object `out`.
+fn extend(out: &mut serde_json::Value, more: serde_json::Value) {
+    if let (Some(o), serde_json::Value::Object(m)) = (out.as_object_mut(), more) {
+        o.extend(m);
+    }
 }
 
 fn print(out: &serde_json::Value, one_line: bool) -> Result<()> {

@@ -51,8 +51,8 @@ pub fn run_replay(args: &ReplayArgs, base: Option<Params>) -> Result<u8> {
     let mut recorder = MetricsRecorder::new(t0, target);
     let mut rows = Vec::new();
     let mut csv_rows = 0usize;
-    let mut io_err = None;
     let start = Instant::now();
+    let mut io_err = None;
     let plant = run_observed(
         &sc,
         |r| {
@@ -68,9 +68,12 @@ pub fn run_replay(args: &ReplayArgs, base: Option<Params>) -> Result<u8> {
         },
         Some(&mut |s| recorder.push(s)),
     );
+    let written = match io_err {
+        Some(e) => Err(e),
+        None => csv.finish().map(drop),
+    };
     let wall = start.elapsed().as_secs_f64();
-    csv.finish()?;
-    if let Some(e) = io_err {
+    if let Err(e) = written {
         bail!("writing {}: {e}", csv_path.display());
     }
     let m = recorder.finish();

@@ -277,10 +277,14 @@ pub fn run_sweep(args: &SweepArgs, params: Params, params_given: bool) -> Result
         &rows,
     )?;
     let runs: u32 = rows.iter().map(|r| r.runs).sum();
+    let sim_time = rows.iter().map(|r| r.sim_steps).sum::<u64>() as f64 * base.simulation.dt;
     let summary = json!({
         "cells": rows.len(),
         "runs": runs,
         "wall_time_s": wall,
+        "cells_per_s": rows.len() as f64 / wall,
+        "sim_time_s": sim_time,
+        "realtime_factor": sim_time / wall,
         "threads": if args.threads == 0 { rayon::current_num_threads() } else { args.threads },
         "altitude_m": args.altitude,
         "horizon_s": args.horizon,
@@ -316,8 +320,10 @@ pub fn run_sweep(args: &SweepArgs, params: Params, params_given: bool) -> Result
             }
         }
     }
-    for f in [&csv, &png, &args.out.join("summary.json")] {
-        outln!("wrote {}", f.display());
+    if !args.json {
+        for f in [&csv, &png, &args.out.join("summary.json")] {
+            outln!("wrote {}", f.display());
+        }
     }
     Ok(())
 }

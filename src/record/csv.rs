@@ -3,7 +3,8 @@
 //! thrust (N), gimbal_roll, gimbal_pitch (rad), rpm_upper, rpm_lower (rpm), mode, landed (0/1),
 //! batt_voltage (V), batt_current (A), batt_remaining (%).
 //!
-//! Numbers are written with Rust's shortest round-trip formatting, so equal runs give equal files.
+//! Numbers are written with Rust's shortest round-trip formatting (`Display`, without exponent;
+//! see [`super::number`]), so equal runs give equal files.
 //!
 //! Rows are buffered and written whole, at least every [`FLUSH_EVERY`] of wall time: a killed
 //! run leaves a file of complete rows that lacks at most the last fraction of a second (a kill
@@ -12,6 +13,7 @@
 use std::io::{self, Write};
 use std::time::{Duration, Instant};
 
+use super::number::push_f64;
 use crate::sim::Snapshot;
 
 /// The header line (without newline).
@@ -46,7 +48,7 @@ impl<W: Write> CsvWriter<W> {
 
     /// Writes one row; `mode` is a short label without commas.
     pub fn row(&mut self, s: &Snapshot, mode: &str) -> io::Result<()> {
-        self.format_row(s, mode)?;
+        self.format_row(s, mode);
         if self.buf.len() >= FLUSH_BYTES || self.last_flush.elapsed() >= FLUSH_EVERY {
             self.flush()?;
         }
@@ -62,7 +64,7 @@ impl<W: Write> CsvWriter<W> {
         Ok(())
     }
 
-    fn format_row(&mut self, s: &Snapshot, mode: &str) -> io::Result<()> {
+    fn format_row(&mut self, s: &Snapshot, mode: &str) {
         let v = [
             s.t,
             s.pos_n[0],
@@ -83,17 +85,19 @@ impl<W: Write> CsvWriter<W> {
             s.rpm[0],
             s.rpm[1],
         ];
+        let b = &mut self.buf;
         for x in v {
-            write!(self.buf, "{x},")?;
+            push_f64(b, x);
+            b.push(b',');
         }
-        writeln!(
-            self.buf,
-            "{mode},{},{},{},{}",
-            u8::from(s.landed),
-            s.batt_voltage,
-            s.batt_current,
-            s.batt_remaining
-        )
+        b.extend_from_slice(mode.as_bytes());
+        b.extend_from_slice(if s.landed { b",1," } else { b",0," });
+        push_f64(b, s.batt_voltage);
+        b.push(b',');
+        push_f64(b, s.batt_current);
+        b.push(b',');
+        push_f64(b, s.batt_remaining);
+        b.push(b'\n');
     }
 
     /// Writes what is buffered and returns the inner writer.

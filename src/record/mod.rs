@@ -2,6 +2,7 @@
 
 pub mod csv;
 pub mod figure;
+pub mod number;
 pub mod plot;
 pub mod plot_thrust;
 pub mod recorder;

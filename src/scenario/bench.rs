@@ -19,3 +19,7 @@ setpoint = [4.0, 3.0, -6.0]
 at = 40.0
 setpoint = [0.0, 0.0, -5.0]
 "#;
+
+/// The thesis's Fig 4.1 scenario as shipped (`scripts/scenarios/thesis_fig4_1.toml`): planar
+/// model, state feedback from rest to 8 m North and 7 m up, 20 s at dt = 1 ms, rows at 100 Hz.
+pub const THESIS_FIG4_1: &str = include_str!("../../scripts/scenarios/thesis_fig4_1.toml");

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use super::run::Row;
-use crate::sim::Snapshot;
+pub use crate::sim::Sample;
 
 /// Step response of one axis.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
@@ -112,7 +112,8 @@ impl AxisRecorder {
 pub struct MetricsRecorder {
     t0: f64,
     target: [f64; 3],
-    max_tilt: f64,
+    /// Smallest cos(roll)·cos(pitch) seen (the largest tilt's cosine).
+    min_cos_tilt: f64,
     thr: [f64; 2],
     gim: f64,
     lifted: bool,
@@ -130,7 +131,7 @@ impl MetricsRecorder {
         MetricsRecorder {
             t0,
             target,
-            max_tilt: 0.0,
+            min_cos_tilt: 1.0,
             thr: [f64::INFINITY, f64::NEG_INFINITY],
             gim: 0.0,
             lifted: false,
@@ -144,11 +145,11 @@ impl MetricsRecorder {
     }
 
     /// Takes one sample.
-    pub fn push(&mut self, s: &Snapshot) {
-        let tilt = (s.euler[0].cos() * s.euler[1].cos())
-            .clamp(-1.0, 1.0)
-            .acos();
-        self.max_tilt = self.max_tilt.max(tilt.to_degrees());
+    pub fn push(&mut self, s: &Sample) {
+        // The tilt is acos of this, which falls as it grows: the largest tilt is taken from the
+        // smallest value at the end (the same bits as the largest of the tilts).
+        let cos_tilt = (s.euler[0].cos() * s.euler[1].cos()).clamp(-1.0, 1.0);
+        self.min_cos_tilt = self.min_cos_tilt.min(cos_tilt);
         self.thr = [self.thr[0].min(s.thrust), self.thr[1].max(s.thrust)];
         let gim = s.gimbal[0].abs().max(s.gimbal[1].abs()).to_degrees();
         self.gim = self.gim.max(gim);
@@ -189,7 +190,7 @@ impl MetricsRecorder {
     /// The metrics of the samples taken.
     pub fn finish(&self) -> Metrics {
         Metrics {
-            max_tilt_deg: self.max_tilt,
+            max_tilt_deg: self.min_cos_tilt.acos().to_degrees(),
             thrust_range_n: self.thr,
             max_gimbal_deg: self.gim,
             touched_ground_after_liftoff: self.touched,
@@ -208,7 +209,7 @@ impl MetricsRecorder {
 pub fn metrics(rows: &[Row], t0: f64, target: [f64; 3]) -> Metrics {
     let mut m = MetricsRecorder::new(t0, target);
     for r in rows {
-        m.push(&r.snap);
+        m.push(&Sample::from(&r.snap));
     }
     m.finish()
 }

@@ -16,7 +16,7 @@ use crate::sim::craft::Craft;
 use crate::sim::pacing::AsFast;
 use crate::sim::port::{Fleet, Request};
 use crate::sim::stepping::{self, Measured, Publish, Rate, World};
-use crate::sim::{Plant, Snapshot};
+use crate::sim::{Plant, Sample, Snapshot};
 
 /// One output row.
 #[derive(Debug, Clone, Copy)]
@@ -50,7 +50,7 @@ pub fn run(sc: &Scenario, sink: impl FnMut(&Row)) -> Plant {
 pub fn run_observed(
     sc: &Scenario,
     sink: impl FnMut(&Row),
-    each: Option<&mut dyn FnMut(&Snapshot)>,
+    each: Option<&mut dyn FnMut(&Sample)>,
 ) -> Plant {
     let p = &sc.params;
     let i = &sc.initial;
@@ -82,7 +82,7 @@ fn fly<S: Subject>(
     sc: &Scenario,
     s: S,
     sink: impl FnMut(&Row),
-    each: Option<&mut dyn FnMut(&Snapshot)>,
+    each: Option<&mut dyn FnMut(&Sample)>,
 ) -> Plant {
     let (steps, every) = schedule(sc);
     let mut replay = Replay {
@@ -133,7 +133,7 @@ struct Replay<'a, 'e, S, F> {
     every: u64,
     contact: GroundContact,
     sink: F,
-    each: Option<&'e mut dyn FnMut(&Snapshot)>,
+    each: Option<&'e mut dyn FnMut(&Sample)>,
     done: Rc<Cell<bool>>,
 }
 
@@ -187,29 +187,29 @@ impl<S: Subject, F: FnMut(&Row)> Replay<'_, '_, S, F> {
         if last && !row && self.each.is_none() {
             return true; // nothing more to show
         }
-        // A snapshot only for a row or the per-step observer.
-        let mut snap = (row || self.each.is_some()).then(|| s.snapshot());
+        // A snapshot only for a row, a sample only for the per-step observer.
+        let mut snap = row.then(|| s.snapshot());
+        let mut sample = self.each.is_some().then(|| s.sample());
         let dist = tl.disturbance(t);
-        if last {
+        let mut next;
+        let after = if last {
             // The input that would act from here: the same step taken on a copy.
-            let mut next = s.clone();
+            next = s.clone();
             next.advance(tl, &dist);
-            if let Some(sn) = snap.as_mut() {
-                next.inputs_to(sn);
-            }
+            &next
         } else {
             s.advance(tl, &dist);
-            if let Some(sn) = snap.as_mut() {
-                s.inputs_to(sn);
-            }
+            &*s
+        };
+        if let Some(sn) = snap.as_mut() {
+            after.inputs_to(sn);
+        }
+        if let (Some(sa), Some(f)) = (sample.as_mut(), self.each.as_mut()) {
+            after.sample_inputs(sa);
+            f(sa);
         }
         if let Some(snap) = snap {
-            if let Some(f) = self.each.as_mut() {
-                f(&snap);
-            }
-            if row {
-                (self.sink)(&Row { snap, mode });
-            }
+            (self.sink)(&Row { snap, mode });
         }
         last
     }

@@ -3,6 +3,7 @@
 //! either through this interface.
 
 use super::format::ControlTiming;
+use super::metrics::Sample;
 use super::timeline::Timeline;
 use crate::model::{Disturbance, Params};
 use crate::sim::craft::Craft;
@@ -20,6 +21,10 @@ pub trait Subject: Clone {
     fn snapshot(&self) -> Snapshot;
     /// Applies the inputs of the last step to `s`.
     fn inputs_to(&self, s: &mut Snapshot);
+    /// The state now for the figures of merit (cheaper than a snapshot: no derived figures).
+    fn sample(&self) -> Sample;
+    /// Applies the thrust and gimbal of the last step to `s`.
+    fn sample_inputs(&self, s: &mut Sample);
     /// The mode label of a row taken now.
     fn mode(&self, tl: &Timeline) -> &'static str;
     /// One step of dt under `dist`, driven as the timeline says.
@@ -55,6 +60,12 @@ impl Subject for Controlled {
     }
     fn inputs_to(&self, s: &mut Snapshot) {
         self.plant.inputs().apply_to(s);
+    }
+    fn sample(&self) -> Sample {
+        self.plant.sample()
+    }
+    fn sample_inputs(&self, s: &mut Sample) {
+        (s.thrust, s.gimbal) = self.plant.thrust_gimbal();
     }
     fn mode(&self, tl: &Timeline) -> &'static str {
         if tl.feedback_on {
@@ -94,6 +105,13 @@ impl Subject for Craft {
     }
     fn inputs_to(&self, s: &mut Snapshot) {
         Plant::inputs_of(&self.vehicle).apply_to(s);
+    }
+    fn sample(&self) -> Sample {
+        Sample::from(&Plant::snapshot_of(&self.vehicle))
+    }
+    fn sample_inputs(&self, s: &mut Sample) {
+        let i = Plant::inputs_of(&self.vehicle);
+        (s.thrust, s.gimbal) = (i.thrust, i.gimbal);
     }
     fn mode(&self, _: &Timeline) -> &'static str {
         if self.flight.armed {

@@ -18,4 +18,4 @@ pub mod trajectory;
 
 pub use flight::{Flight, FlightEvent, ManualInput, MissionEntry, MissionState, NavItem, Refusal};
 pub use mode::Mode;
-pub use plant::{Feedback, Inputs, ModelKind, Plant, Snapshot};
+pub use plant::{Feedback, Inputs, ModelKind, Plant, Sample, Snapshot};

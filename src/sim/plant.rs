@@ -58,6 +58,33 @@ pub struct Snapshot {
     pub batt_consumed_mah: f64,
 }
 
+/// What the figures of merit need of one step: the state and the input applied from then on.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Sample {
+    /// Time, s.
+    pub t: f64,
+    /// Position, NED from home, m.
+    pub pos_n: [f64; 3],
+    /// Roll, pitch, yaw (ZYX), rad.
+    pub euler: [f64; 3],
+    /// Thrust, N.
+    pub thrust: f64,
+    /// Gimbal roll and pitch, rad.
+    pub gimbal: [f64; 2],
+}
+
+impl From<&Snapshot> for Sample {
+    fn from(s: &Snapshot) -> Sample {
+        Sample {
+            t: s.t,
+            pos_n: s.pos_n,
+            euler: s.euler,
+            thrust: s.thrust,
+            gimbal: s.gimbal,
+        }
+    }
+}
+
 /// The inputs a plant applies over its current step: thrust, gimbal angles, rotor speeds.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Inputs {
@@ -293,6 +320,32 @@ impl Plant {
                 rpm: [pp.thrust.rpm_for_thrust(pp.u[0]); 2],
             },
             Plant::SixDof(v) => Plant::inputs_of(v),
+        }
+    }
+
+    /// The thrust (N) and gimbal roll and pitch (rad) applied over the last step.
+    pub fn thrust_gimbal(&self) -> (f64, [f64; 2]) {
+        match self {
+            Plant::Planar(pp) => (pp.u[0], [0.0, pp.u[1]]),
+            Plant::SixDof(v) => (v.act.out.thrust_n, v.act.gimbal),
+        }
+    }
+
+    /// The time, position and attitude now, with the last step's thrust and gimbal: what the
+    /// figures of merit take of every step, without the snapshot's derived figures.
+    pub fn sample(&self) -> Sample {
+        match self {
+            Plant::Planar(pp) => {
+                let [x, _, y, _, th, _] = pp.x;
+                Sample {
+                    t: pp.t,
+                    pos_n: [x, 0.0, -y],
+                    euler: [0.0, -th, 0.0],
+                    thrust: pp.u[0],
+                    gimbal: [0.0, pp.u[1]],
+                }
+            }
+            Plant::SixDof(v) => Sample::from(&Plant::snapshot_of(v)),
         }
     }
 

@@ -113,6 +113,12 @@ pub const ONSET: f64 = 1.0;
 
 /// Runs one case: disturbance `kind` of signed magnitude `f` for `duration` s.
 pub fn classify(s: &Setup, kind: Kind, f: f64, duration: f64) -> Outcome {
+    classify_counted(s, kind, f, duration).0
+}
+
+/// [`classify`], with the number of steps simulated (a run ends early once its outcome is
+/// certain).
+pub fn classify_counted(s: &Setup, kind: Kind, f: f64, duration: f64) -> (Outcome, u64) {
     let p = &s.params;
     let dt = p.simulation.dt;
     let mut plant = Plant::new(s.model, p.clone());
@@ -135,7 +141,7 @@ pub fn classify(s: &Setup, kind: Kind, f: f64, duration: f64) -> Outcome {
         plant.step(&cmd, &d);
         let alt = plant.altitude();
         if alt.is_nan() || alt <= 0.0 {
-            return Outcome::Crashed; // touched the ground, or the state is no longer finite
+            return (Outcome::Crashed, k + 1); // touched the ground, or the state is no longer finite
         }
         if k > end && k % 100 == 0 {
             let snap = plant.snapshot();
@@ -144,14 +150,15 @@ pub fn classify(s: &Setup, kind: Kind, f: f64, duration: f64) -> Outcome {
             let tilt = snap.euler[0].abs().max(snap.euler[1].abs());
             let rate = Vector3::from(snap.rates_b).norm();
             if err < 0.05 && speed < 0.05 && tilt < 0.01 && rate < 0.05 {
-                return Outcome::Recovered;
+                return (Outcome::Recovered, k + 1);
             }
         }
     }
     let snap = plant.snapshot();
-    if (Vector3::from(snap.pos_n) - sp.pos_n).norm() < 0.1 {
+    let outcome = if (Vector3::from(snap.pos_n) - sp.pos_n).norm() < 0.1 {
         Outcome::Recovered
     } else {
         Outcome::Survived
-    }
+    };
+    (outcome, steps)
 }

@@ -13,7 +13,7 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::classify::{classify, Kind, Outcome, Setup};
+use super::classify::{classify_counted, Kind, Outcome, Setup};
 
 /// One series of the sweep: a label and its setup.
 #[derive(Debug, Clone)]
@@ -56,6 +56,9 @@ pub struct CellResult {
     pub criterion: String,
     /// Simulation runs used.
     pub runs: u32,
+    /// Steps simulated in those runs (0 when read back from a CSV).
+    #[serde(skip)]
+    pub sim_steps: u64,
     /// Magnitude intervals above the first failure that recover again, (from, to), bisected
     /// like the critical magnitude; `to` is infinite if still recovering at the search limit.
     pub recovery_windows: Vec<(f64, f64)>,
@@ -96,10 +99,11 @@ impl Search {
 
 /// Solves one cell.
 pub fn solve(series: &Series, c: &Cell, search: &Search) -> CellResult {
-    let mut runs = 0u32;
+    let mut runs = (0u32, 0u64);
     let mut run = |m: f64| {
-        runs += 1;
-        classify(&series.setup, c.kind, c.sign * m, c.duration)
+        let (outcome, steps) = classify_counted(&series.setup, c.kind, c.sign * m, c.duration);
+        runs = (runs.0 + 1, runs.1 + steps);
+        outcome
     };
     let ratio = 10f64.powf(1.0 / f64::from(search.per_decade.max(1)));
     let bisect = |run: &mut dyn FnMut(f64) -> Outcome, mut lo: f64, mut hi: f64, lo_ok: bool| {
@@ -197,7 +201,7 @@ fn result(
     lo: f64,
     hi: f64,
     criterion: String,
-    runs: u32,
+    (runs, sim_steps): (u32, u64),
     recovery_windows: Vec<(f64, f64)>,
 ) -> CellResult {
     CellResult {
@@ -209,6 +213,7 @@ fn result(
         upper_magnitude: hi,
         criterion,
         runs,
+        sim_steps,
         recovery_windows,
     }
 }

@@ -88,6 +88,7 @@ pub fn from_csv(text: &str, file: &str) -> Result<Vec<CellResult>, String> {
             criterion: f[5].to_string(),
             upper_magnitude: num(6)?,
             runs: num(7)? as u32,
+            sim_steps: 0,
             recovery_windows: parse_windows(f[8])
                 .ok_or_else(|| bad(&format!("recovery windows `{}` are not FROM-TO;…", f[8])))?,
         });

@@ -1,0 +1,162 @@
+//! Fast decimal text of `f64`, byte for byte what Rust's `Display` (`{}`) writes: the shortest
+//! digits that read back as the same number (from the `zmij` crate, Schubfach), laid out without
+//! an exponent, as `Display` does (`8`, `0.00003034105`, `-0`, `1000000000000000000000`).
+//! Telemetry CSVs write tens of numbers per row; this is several times faster than `write!`.
+
+/// Appends the `Display` text of `x` to `out`.
+pub fn push_f64(out: &mut Vec<u8>, x: f64) {
+    if x == 0.0 {
+        out.extend_from_slice(if x.is_sign_negative() { b"-0" } else { b"0" });
+        return;
+    }
+    if !x.is_finite() || may_tie(x) {
+        out.extend_from_slice(format!("{x}").as_bytes());
+        return;
+    }
+    let mut buf = zmij::Buffer::new();
+    let s = buf.format_finite(x).as_bytes();
+    if !s.contains(&b'e') && !s.ends_with(b".0") {
+        out.extend_from_slice(s); // plain digits with a fraction: as `Display` writes them
+        return;
+    }
+    let (neg, s) = match s.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, s),
+    };
+    let (mant, exp) = match s.iter().position(|&b| b == b'e' || b == b'E') {
+        Some(i) => (&s[..i], parse_exp(&s[i + 1..])),
+        None => (s, 0),
+    };
+    let (int, frac) = match mant.iter().position(|&b| b == b'.') {
+        Some(i) => (&mant[..i], &mant[i + 1..]),
+        None => (mant, &mant[mant.len()..]),
+    };
+    // The digits, and where the decimal point falls among them.
+    let mut digits = [0u8; 40];
+    let mut n = 0;
+    let mut point = int.len() as i32 + exp;
+    for &d in int.iter().chain(frac) {
+        if n == 0 && d == b'0' {
+            point -= 1; // a leading zero
+        } else if n < digits.len() {
+            digits[n] = d;
+            n += 1;
+        }
+    }
+    while n > 0 && digits[n - 1] == b'0' {
+        n -= 1;
+    }
+    if neg {
+        out.push(b'-');
+    }
+    let d = &digits[..n];
+    if d.is_empty() {
+        out.push(b'0');
+    } else if point <= 0 {
+        out.extend_from_slice(b"0.");
+        out.extend(std::iter::repeat_n(b'0', point.unsigned_abs() as usize));
+        out.extend_from_slice(d);
+    } else if point as usize >= n {
+        out.extend_from_slice(d);
+        out.extend(std::iter::repeat_n(b'0', point as usize - n));
+    } else {
+        let (a, b) = d.split_at(point as usize);
+        out.extend_from_slice(a);
+        out.push(b'.');
+        out.extend_from_slice(b);
+    }
+}
+
+/// Whether the shortest digits of `x` could be a tie between two neighbours (`x` exactly half
+/// way between them), where `zmij` rounds half to even and `Display` does not: only numbers
+/// whose exact decimal expansion has at most 18 significant digits. Nonzero finite `x` is
+/// m·2^e with m odd; for e < 0 its expansion has as many significant digits as m·5^(−e), at
+/// least 19 when −e ≥ 26; for e ≥ 0 it is an integer, exact in 16 digits below 2^53.
+fn may_tie(x: f64) -> bool {
+    let bits = x.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let frac = bits & ((1 << 52) - 1);
+    let (m, e) = if biased == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1 << 52), biased - 1075)
+    };
+    let tz = m.trailing_zeros() as i32;
+    let e = e + tz;
+    if e >= 0 {
+        x.abs() >= 9_007_199_254_740_992.0 // 2^53
+    } else {
+        e > -26
+    }
+}
+
+/// The exponent after `e` (optional sign, decimal digits).
+fn parse_exp(s: &[u8]) -> i32 {
+    let (neg, digits) = match s.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        Some((b'+', rest)) => (false, rest),
+        _ => (false, s),
+    };
+    let v = digits
+        .iter()
+        .fold(0i32, |v, &d| v * 10 + i32::from(d.wrapping_sub(b'0')));
+    if neg {
+        -v
+    } else {
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::push_f64;
+    use proptest::prelude::*;
+
+    fn text(x: f64) -> String {
+        let mut v = Vec::new();
+        push_f64(&mut v, x);
+        String::from_utf8(v).expect("ascii")
+    }
+
+    #[test]
+    fn edge_values_match_display() {
+        for x in [
+            0.0,
+            -0.0,
+            1.0,
+            8.0,
+            -8.5,
+            0.1,
+            1e-10,
+            3.0341050047454008e-5,
+            1e21,
+            1e22,
+            123456789012345680000.0,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::MAX,
+            f64::MIN,
+            f64::EPSILON,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            3308.182558504777,
+        ] {
+            assert_eq!(text(x), format!("{x}"), "{x:e}");
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(20_000))]
+        #[test]
+        fn any_bit_pattern_matches_display(bits in any::<u64>()) {
+            let x = f64::from_bits(bits);
+            prop_assert_eq!(text(x), format!("{}", x));
+        }
+
+        #[test]
+        fn ordinary_magnitudes_match_display(x in -1e6f64..1e6) {
+            prop_assert_eq!(text(x), format!("{}", x));
+        }
+    }
+}
