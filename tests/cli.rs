@@ -116,8 +116,8 @@ fn a_second_vehicle_group_binds_every_port_plus_ten() {
         &format!("udpin:127.0.0.1:{}", port - 10),
     ]));
     assert_names_busy_port(&err, port);
-    let err = failure(coaxsim().args(["run", "--vehicles", "1001"]));
-    assert!(err.contains("1001") && err.contains("1..=1000"), "{err}");
+    let err = failure(coaxsim().args(["run", "--vehicles", "5001"]));
+    assert!(err.contains("5001") && err.contains("1..=5000"), "{err}");
 }
 
 #[test]
@@ -423,7 +423,7 @@ fn user_errors_are_one_line_without_a_backtrace() {
         "{e}"
     );
     let e = one_line_error(&["run", "--vehicles", "0"]);
-    assert!(e.contains("--vehicles") && e.contains("1..=1000"), "{e}");
+    assert!(e.contains("--vehicles") && e.contains("1..=5000"), "{e}");
     let e = one_line_error(&["replay"]);
     assert!(e.contains("<FILE>"), "{e}");
     let e = one_line_error(&["run", "--endpoint", "tcp:nowhere"]);

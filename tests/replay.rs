@@ -264,7 +264,11 @@ fn rows_log_the_input_applied_from_their_time_and_metrics_use_every_step() {
     );
     // The per-step samples are the rows' snapshots where both exist (every 10th step).
     for (k, row) in r.iter().enumerate() {
-        assert_eq!(every[10 * k], coaxsim::sim::Sample::from(&row.snap), "row {k}");
+        assert_eq!(
+            every[10 * k],
+            coaxsim::sim::Sample::from(&row.snap),
+            "row {k}"
+        );
     }
     let m = rec.finish();
     assert!((m.max_gimbal_deg - peak).abs() < 1e-9);

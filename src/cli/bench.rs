@@ -16,6 +16,7 @@ use coaxsim::scenario::{run, Scenario};
 use mavlink::dialects::ardupilotmega::*;
 use serde_json::json;
 
+use super::bench_jitter;
 use super::bench_live::{holds, live, live_fleet, max_realtime_vehicles, rss_mb};
 
 /// Options of `coaxsim bench`.
@@ -32,12 +33,26 @@ pub struct BenchArgs {
     pub skip_fleet: bool,
     /// Only run a live daemon of N vehicles (ATTITUDE at 50 Hz each, a client per endpoint
     /// group) for `--seconds` and print its figures and whether it holds real time.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1000))]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=5000))]
     pub fleet: Option<u16>,
     /// Only measure the ArduPilot SITL lock-step against a fake JSON backend (one packet in
     /// flight at 1,200 Hz), five rounds of `--seconds` with the busy-poll on and off.
     #[arg(long, conflicts_with = "fleet")]
     pub sitl: bool,
+    /// Only measure the ATTITUDE stream's jitter from a client in this process against a
+    /// `coaxsim run` in its own: TCP and UDP, 1 and 250 vehicles and a plain timer loop (the
+    /// floor), the host idle and one core busy; `--runs` runs of `--seconds` each.
+    #[arg(long, conflicts_with_all = ["fleet", "sitl"])]
+    pub jitter: bool,
+    /// Runs per case of `--jitter`.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u16).range(1..=100))]
+    pub runs: u16,
+    /// The plain timer loop of `--jitter` (internal): serve tcp:ADDR or udp:ADDR.
+    #[arg(long, hide = true, value_name = "SPEC")]
+    pub ticker: Option<String>,
+    /// Keep one core busy until killed (internal, the load of `--jitter`).
+    #[arg(long, hide = true)]
+    pub burn: bool,
 }
 
 /// Median and best ns per call of `f` over 7 rounds of `n` calls (a round disturbed by the host
@@ -244,6 +259,17 @@ fn fleet_ns_per_vehicle_step() -> f64 {
 
 /// Runs every measurement and prints the figures.
 pub fn run_bench(args: &BenchArgs) -> Result<()> {
+    if let Some(spec) = &args.ticker {
+        return bench_jitter::ticker(spec);
+    }
+    if args.burn {
+        bench_jitter::burn();
+    }
+    if args.jitter {
+        let cases = bench_jitter::all_cases();
+        let fig = bench_jitter::jitter_figures(&cases, args.runs.into(), args.seconds)?;
+        return print(&json!({ "client_jitter": fig }), args.json);
+    }
     if args.sitl {
         return print(&super::bench_sitl::sitl_figures(args.seconds)?, args.json);
     }
@@ -264,6 +290,12 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
     });
     extend(&mut out, replay_figures()?);
     extend(&mut out, live(args.seconds)?);
+    // The stream as a client in another process sees it, idle, one run each.
+    let quick: Vec<bench_jitter::Case> = bench_jitter::all_cases()
+        .into_iter()
+        .filter(|c| !c.busy && c.vehicles != Some(250))
+        .collect();
+    out["client_jitter"] = bench_jitter::jitter_figures(&quick, 1, args.seconds)?;
     let per = fleet_ns_per_vehicle_step();
     out["fleet_ns_per_vehicle_step"] = json!(per);
     out["physics_vehicles_at_1khz"] = json!((1e6 / per).floor());

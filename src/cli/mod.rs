@@ -2,6 +2,7 @@
 
 pub mod ardupilot_params;
 pub mod bench;
+pub mod bench_jitter;
 pub mod bench_live;
 pub mod bench_sitl;
 pub mod gains;

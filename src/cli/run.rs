@@ -68,11 +68,11 @@ pub struct RunArgs {
     #[arg(long, value_name = "N", default_value_t = coaxsim::link::udp::MAX_UDP_PEERS as u16,
           value_parser = clap::value_parser!(u16).range(1..=10000))]
     pub max_udp_peers: u16,
-    /// Vehicles in this daemon, 1..=1000 (system ids from --sysid / instance+1 upward, homes as
+    /// Vehicles in this daemon, 1..=5000 (system ids from --sysid / instance+1 upward, homes as
     /// the parameter file's `[swarm]` section lays them out: by default 3 m apart toward East).
     /// Up to 250 share the endpoints; each further 250 get every endpoint again at port + 10·g
     /// (group g, system ids restarting), as if they were --instance g. Default: `swarm.vehicles`.
-    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1000))]
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=5000))]
     pub vehicles: Option<u16>,
     /// Serve the view in the browser (3-D scene, fleet, strip charts; read-only) on ADDR:PORT;
     /// without a value 127.0.0.1:8080, shifted by 10·instance like the other ports. Port 0

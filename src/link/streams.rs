@@ -17,6 +17,9 @@ pub const MIN_INTERVAL: Duration = Duration::from_millis(2);
 /// The shortest interval of HEARTBEAT (10 Hz); it cannot be slower than 1 Hz or off either.
 pub const MIN_HEARTBEAT_INTERVAL: Duration = Duration::from_millis(100);
 
+/// The offset between the first emissions of consecutive default streams.
+pub const STAGGER: Duration = Duration::from_millis(7);
+
 /// One telemetry stream.
 #[derive(Debug, Clone, Copy)]
 struct Stream {
@@ -50,16 +53,28 @@ pub struct Schedules {
 }
 
 impl Schedules {
-    /// The default schedule (the rates of [`STREAMS`]), every stream due at `now`.
+    /// The default schedule (the rates of [`STREAMS`]): HEARTBEAT due at `now`, the others
+    /// [`STAGGER`] apart in their order (modulo their interval), so that the streams of one
+    /// vehicle do not all fall due at the same instant (a client reading a burst of them would
+    /// see the message after it late by their parsing time).
     pub fn new(now: Instant) -> Schedules {
         let default = STREAMS
             .iter()
-            .map(|(id, _, hz)| Stream {
-                id: *id,
-                default: interval_of(*hz),
-                interval: interval_of(*hz),
-                next: now,
-                emitted: false,
+            .enumerate()
+            .map(|(i, (id, _, hz))| {
+                let interval = interval_of(*hz);
+                let phase = interval.map_or(Duration::ZERO, |iv| {
+                    Duration::from_nanos(
+                        (i as u64 * STAGGER.as_nanos() as u64) % iv.as_nanos().max(1) as u64,
+                    )
+                });
+                Stream {
+                    id: *id,
+                    default: interval,
+                    interval,
+                    next: now + phase,
+                    emitted: false,
+                }
             })
             .collect();
         Schedules {
@@ -74,7 +89,8 @@ impl Schedules {
         self.custom.clone()
     }
 
-    /// The streams due at `now` (those `keep` accepts), each rescheduled.
+    /// The streams due at `now` (those `keep` accepts), each rescheduled; the fastest first, so
+    /// that a high-rate stream leads any burst it shares and keeps its spacing.
     pub fn due(&mut self, now: Instant, keep: impl Fn(u32) -> bool) -> Vec<Due> {
         let mut out = Vec::new();
         let all = Dest::All {
@@ -84,7 +100,8 @@ impl Schedules {
         for (link, streams) in self.links.iter_mut() {
             take_due(streams, now, &keep, &Dest::Link(*link), false, &mut out);
         }
-        out
+        out.sort_by_key(|(iv, _)| *iv);
+        out.into_iter().map(|(_, d)| d).collect()
     }
 
     /// When the next stream of any schedule is due (`None` if all are off).
@@ -184,14 +201,14 @@ impl Schedules {
     }
 }
 
-/// Moves the due streams of `streams` to `out`, for `to`.
+/// Moves the due streams of `streams` to `out` with their intervals, for `to`.
 fn take_due(
     streams: &mut [Stream],
     now: Instant,
     keep: &impl Fn(u32) -> bool,
     to: &Dest,
     measured: bool,
-    out: &mut Vec<Due>,
+    out: &mut Vec<(Duration, Due)>,
 ) {
     for st in streams.iter_mut() {
         let Some(iv) = st.interval else { continue };
@@ -199,11 +216,14 @@ fn take_due(
             continue;
         }
         let late = (measured && st.emitted).then(|| now.duration_since(st.next));
-        out.push(Due {
-            id: st.id,
-            to: to.clone(),
-            late,
-        });
+        out.push((
+            iv,
+            Due {
+                id: st.id,
+                to: to.clone(),
+                late,
+            },
+        ));
         let far = now + Duration::from_secs(3600);
         let mut next = st.next.checked_add(iv).unwrap_or(far);
         if next <= now {

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Most vehicles one daemon or scenario flies.
-pub const MAX_VEHICLES: usize = 1000;
+pub const MAX_VEHICLES: usize = 5000;
 
 /// Most vehicles on one set of endpoints (MAVLink system ids are 8 bits: 1..=254, and a ground
 /// station's usual 255 stays free). A larger fleet is served in groups of this many, group `g`
@@ -27,7 +27,7 @@ pub enum Layout {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Swarm {
-    /// Number of vehicles, 1..=1000 (groups of 250 per endpoint set in the daemon).
+    /// Number of vehicles, 1..=5000 (groups of 250 per endpoint set in the daemon).
     #[serde(default = "one")]
     pub vehicles: usize,
     /// Distance between neighbouring homes, m.

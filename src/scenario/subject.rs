@@ -3,11 +3,11 @@
 //! either through this interface.
 
 use super::format::ControlTiming;
-use super::metrics::Sample;
+
 use super::timeline::Timeline;
 use crate::model::{Disturbance, Params};
 use crate::sim::craft::Craft;
-use crate::sim::{Feedback, Plant, Snapshot};
+use crate::sim::{Feedback, Plant, Sample, Snapshot};
 
 /// A vehicle a scenario steps.
 pub trait Subject: Clone {

@@ -1,0 +1,31 @@
+//! Fleet step: 1,000 hovering vehicles in LOITER stepped once, in parallel as the daemon does
+//! (rayon over the fleet). Run with `cargo bench --bench fleet`; ns per vehicle-step is the
+//! time / 1,000.
+
+use coaxsim::model::Params;
+use coaxsim::sim::craft::Craft;
+use coaxsim::sim::Mode;
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use rayon::prelude::*;
+
+fn fleet(c: &mut Criterion) {
+    let mut fleet: Vec<Craft> = (0..1000)
+        .map(|_| {
+            let mut c = Craft::new(Params::default());
+            c.vehicle.state.p_n.z = -5.0;
+            c.vehicle.landed = false;
+            c.flight.arm(true, false, &c.vehicle).expect("arms");
+            c.flight.set_mode(Mode::Loiter, &c.vehicle).expect("loiter");
+            c
+        })
+        .collect();
+    let mut g = c.benchmark_group("fleet");
+    g.throughput(Throughput::Elements(fleet.len() as u64));
+    g.bench_function("step_1000_vehicles", |b| {
+        b.iter(|| fleet.par_iter_mut().for_each(Craft::step))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, fleet);
+criterion_main!(benches);
