@@ -54,15 +54,16 @@ fn heartbeat_identity_and_autopilot_version() {
     }
     assert!(!caps.contains(MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_FTP));
     // Telemetry the ground stations need arrives.
+    let want = [
+        0u32, 1, 24, 30, 31, 32, 33, 36, 74, 105, 141, 147, 226, 245, 11030,
+    ];
     let mut seen = HashSet::new();
     c.wait(Duration::from_secs(3), |h, m| {
         assert_eq!(h.component_id, 1);
         seen.insert(m.message_id());
-        (seen.len() >= 17).then_some(())
+        want.iter().all(|id| seen.contains(id)).then_some(())
     });
-    for id in [
-        0u32, 1, 24, 30, 31, 32, 33, 36, 74, 105, 141, 147, 226, 245, 11030,
-    ] {
+    for id in want {
         assert!(
             seen.contains(&id),
             "message {id} not streamed; got {seen:?}"

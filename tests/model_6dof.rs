@@ -128,9 +128,9 @@ fn ground_never_lets_the_vehicle_sink_and_reports_landed() {
     assert!(v.state.v_n.norm() < 1e-9);
     // At rest the accelerometer reads −g on body z.
     assert!(
-        (v.accel_b - Vector3::new(0.0, 0.0, -9.81)).norm() < 1e-9,
+        (v.accel_b() - Vector3::new(0.0, 0.0, -9.81)).norm() < 1e-9,
         "{:?}",
-        v.accel_b
+        v.accel_b()
     );
 }
 

@@ -88,6 +88,27 @@ pub struct Actuators {
     pub faulty: bool,
     /// Fraction of `rpm_max` the supply allows (battery sag), 1; set by the vehicle each step.
     pub supply: f64,
+    /// The lags' step factors `1 − e^(−dt/τ)` (servo, rotor) for the parameters' dt, computed
+    /// once: the same bits as computing them in every step.
+    lag: Lag,
+}
+
+/// [`Actuators::lag`]: the step factors at one dt and pair of time constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Lag {
+    key: [f64; 3],
+    servo: f64,
+    rotor: f64,
+}
+
+impl Lag {
+    fn new(dt: f64, servo_tau: f64, rotor_tau: f64) -> Lag {
+        Lag {
+            key: [dt, servo_tau, rotor_tau],
+            servo: 1.0 - (-dt / servo_tau).exp(),
+            rotor: 1.0 - (-dt / rotor_tau).exp(),
+        }
+    }
 }
 
 impl Actuators {
@@ -114,6 +135,11 @@ impl Actuators {
             ],
             faulty: p.faults.any(),
             supply: 1.0,
+            lag: Lag::new(
+                p.simulation.dt,
+                p.servo.time_constant,
+                p.rotor.time_constant,
+            ),
         }
     }
 
@@ -125,10 +151,15 @@ impl Actuators {
             clamp_finite(cmd.gimbal_rad[1], -g, g),
         ];
         let ideal = self.kind == ActuatorKind::Ideal;
+        let lag = if [dt, self.servo_tau, self.rotor_tau] == self.lag.key {
+            self.lag
+        } else {
+            Lag::new(dt, self.servo_tau, self.rotor_tau)
+        };
         let mut gimbal = if ideal {
             gimbal_cmd
         } else {
-            let a = 1.0 - (-dt / self.servo_tau).exp();
+            let a = lag.servo;
             let lim = self.servo_rate * dt;
             let mv = |cur: f64, tgt: f64| cur + ((tgt - cur) * a).clamp(-lim, lim);
             [
@@ -180,7 +211,7 @@ impl Actuators {
                 let rpm = if ideal {
                     target
                 } else {
-                    let a = 1.0 - (-dt / self.rotor_tau).exp();
+                    let a = lag.rotor;
                     [
                         s.rpm[0] + (target[0] - s.rpm[0]) * a,
                         s.rpm[1] + (target[1] - s.rpm[1]) * a,

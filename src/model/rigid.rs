@@ -266,14 +266,20 @@ impl RigidModel {
     /// One RK4 step with inputs held; renormalises the quaternion and projects out of the ground.
     #[inline]
     pub fn step(&self, s: &RigidState, u: &AirframeInput, w: &Disturbance, dt: f64) -> RigidState {
-        let loads = self.body_loads(u, w);
+        self.step_loads(s, &self.body_loads(u, w), dt)
+    }
+
+    /// [`RigidModel::step`] under loads already computed with [`RigidModel::body_loads`] (a
+    /// caller that evaluates the end state under the same loads computes them once).
+    #[inline]
+    pub fn step_loads(&self, s: &RigidState, loads: &BodyLoads, dt: f64) -> RigidState {
         // Inlined into each stage, so the stage states stay in registers (through a called
         // closure they went through memory: 15 % of the step).
         let mut n = rk4_step(
             s,
             dt,
             #[inline(always)]
-            |x| self.evaluate_loads(x, &loads).deriv,
+            |x| self.evaluate_loads(x, loads).deriv,
         );
         n.q_nb = renormalise(n.q_nb);
         if self.ground && n.p_n.z > 0.0 {

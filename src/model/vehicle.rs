@@ -31,8 +31,9 @@ pub struct Vehicle {
     pub steps: u64,
     /// On the ground and held by it.
     pub landed: bool,
-    /// Specific force measured by an IMU at the centre of mass, body FRD, m/s².
-    pub accel_b: Vector3<f64>,
+    /// Acceleration of the centre of mass at the end of the last step, NED, m/s² (None before
+    /// the first step); the IMU's specific force is derived from it on demand.
+    accel_n: Option<Vector3<f64>>,
 }
 
 impl Vehicle {
@@ -56,7 +57,7 @@ impl Vehicle {
             time_s: 0.0,
             steps: 0,
             landed: true,
-            accel_b: Vector3::new(0.0, 0.0, -params.vehicle.gravity),
+            accel_n: None,
             params,
         }
     }
@@ -92,14 +93,27 @@ impl Vehicle {
         self.act = self.actuators.step(&self.act, cmd, dt);
         let mut w = *dist;
         w.wind_n += Vector3::from(self.params.environment.wind_ned);
-        self.state = self.model.step(&self.state, &self.act.out, &w, dt);
-        let e = self.model.evaluate(&self.state, &self.act.out, &w);
+        // The inputs are held over the step: one set of loads for the step and the end state.
+        let loads = self.model.body_loads(&self.act.out, &w);
+        self.state = self.model.step_loads(&self.state, &loads, dt);
+        let e = self.model.evaluate_loads(&self.state, &loads);
         self.landed =
             self.state.p_n.z >= -1e-6 && e.normal_n > 0.0 && self.state.v_n.z.abs() < 0.05;
-        let r = super::rigid::rotation(&self.state.q_nb);
-        self.accel_b = r.transpose() * (e.deriv.v_n - Vector3::new(0.0, 0.0, self.model.g));
+        self.accel_n = Some(e.deriv.v_n);
         self.battery = self.battery.step(&self.params, self.act.out.thrust_n, dt);
         self.steps += 1;
+    }
+
+    /// Specific force measured by an IMU at the centre of mass, body FRD, m/s²: `Rᵀ(a − g)`
+    /// after the last step, `[0, 0, −g]` before the first.
+    pub fn accel_b(&self) -> Vector3<f64> {
+        match self.accel_n {
+            None => Vector3::new(0.0, 0.0, -self.model.g),
+            Some(a) => {
+                let g = Vector3::new(0.0, 0.0, self.model.g);
+                super::rigid::rotation(&self.state.q_nb).transpose() * (a - g)
+            }
+        }
     }
 
     /// Whether every state quantity is finite (a numerical guard).

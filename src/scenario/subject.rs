@@ -3,7 +3,6 @@
 //! either through this interface.
 
 use super::format::ControlTiming;
-
 use super::timeline::Timeline;
 use crate::model::{Disturbance, Params};
 use crate::sim::craft::Craft;

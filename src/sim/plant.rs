@@ -290,7 +290,7 @@ impl Plant {
             euler: [r, p, y],
             quat: [s.q_nb.w, s.q_nb.i, s.q_nb.j, s.q_nb.k],
             rates_b: s.w_b.into(),
-            accel_b: v.accel_b.into(),
+            accel_b: v.accel_b().into(),
             thrust: v.act.out.thrust_n,
             gimbal: v.act.gimbal,
             rpm: v.act.rpm,

@@ -68,15 +68,16 @@ impl World for Crafts {
     }
 
     fn fleet(&self, m: &Measured) -> Fleet {
-        let fleet = self
-            .crafts
-            .iter()
-            .map(|c| {
-                let mut s = status_of(&c.vehicle, &c.flight, m.realtime_factor, m.overruns);
-                s.finite = c.vehicle.is_finite();
-                s
-            })
-            .collect();
+        let of = |c: &Craft| {
+            let mut s = status_of(&c.vehicle, &c.flight, m.realtime_factor, m.overruns);
+            s.finite = c.vehicle.is_finite();
+            s
+        };
+        let fleet = if self.crafts.len() >= PARALLEL_FROM {
+            self.crafts.par_iter().map(of).collect()
+        } else {
+            self.crafts.iter().map(of).collect()
+        };
         Arc::new(fleet)
     }
 }

@@ -114,7 +114,7 @@ impl Lockstep {
         SitlState {
             timestamp: v.time_s,
             gyro: s.w_b.into(),
-            accel_body: v.accel_b.into(),
+            accel_body: v.accel_b().into(),
             position: s.p_n.into(),
             velocity: s.v_n.into(),
             quaternion: [s.q_nb.w, s.q_nb.i, s.q_nb.j, s.q_nb.k],
