@@ -44,6 +44,9 @@ pub struct BenchArgs {
     /// floor), the host idle and one core busy; `--runs` runs of `--seconds` each.
     #[arg(long, conflicts_with_all = ["fleet", "sitl"])]
     pub jitter: bool,
+    /// Only these cases of `--jitter` (repeatable), e.g. `tcp_1_idle`, `udp_floor_busy`.
+    #[arg(long = "case", value_name = "NAME", requires = "jitter")]
+    pub cases: Vec<String>,
     /// Runs per case of `--jitter`.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u16).range(1..=100))]
     pub runs: u16,
@@ -266,7 +269,14 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
         bench_jitter::burn();
     }
     if args.jitter {
-        let cases = bench_jitter::all_cases();
+        let mut cases = bench_jitter::all_cases();
+        if !args.cases.is_empty() {
+            let names: Vec<String> = cases.iter().map(bench_jitter::Case::name).collect();
+            if let Some(bad) = args.cases.iter().find(|c| !names.contains(c)) {
+                anyhow::bail!("--case {bad}: one of {}", names.join(", "));
+            }
+            cases.retain(|c| args.cases.contains(&c.name()));
+        }
         let fig = bench_jitter::jitter_figures(&cases, args.runs.into(), args.seconds)?;
         return print(&json!({ "client_jitter": fig }), args.json);
     }
