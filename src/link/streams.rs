@@ -268,4 +268,46 @@ mod tests {
         s.forget_closed(|l| l != 7);
         assert!(s.custom().is_empty());
     }
+
+    #[test]
+    fn default_streams_start_staggered_and_the_fastest_leads_a_burst() {
+        let t0 = Instant::now();
+        let mut s = Schedules::new(t0);
+        // At the start only HEARTBEAT is due; the others follow at their offsets.
+        let first: Vec<u32> = s.due(t0, |_| true).iter().map(|d| d.id).collect();
+        assert_eq!(first, vec![0]);
+        let mut firsts = Vec::new();
+        for ms in 1..=200 {
+            let now = t0 + Duration::from_millis(ms);
+            for d in s.due(now, |_| true) {
+                if !firsts.iter().any(|(id, _)| *id == d.id) {
+                    firsts.push((d.id, ms));
+                }
+            }
+        }
+        let mut at: Vec<u64> = firsts.iter().map(|(_, ms)| *ms).collect();
+        at.dedup();
+        assert!(
+            at.len() >= 15,
+            "first emissions spread over {} instants",
+            at.len()
+        );
+        // Link 7 at 500 Hz ATTITUDE: whenever its ATTITUDE shares an instant, it comes first.
+        let mut s = Schedules::new(t0);
+        assert!(s.set(Some(7), 30, Some(Some(Duration::from_millis(2))), t0));
+        let mut shared = 0;
+        for ms in 1..=2000 {
+            let due: Vec<u32> = s
+                .due(t0 + Duration::from_millis(ms), |_| true)
+                .iter()
+                .filter(|d| d.to == Dest::Link(7))
+                .map(|d| d.id)
+                .collect();
+            if due.len() > 1 && due.contains(&30) {
+                shared += 1;
+                assert_eq!(due[0], 30, "at {ms} ms: {due:?}");
+            }
+        }
+        assert!(shared > 0, "some instants are shared");
+    }
 }
