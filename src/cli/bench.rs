@@ -266,7 +266,7 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
         return bench_jitter::ticker(spec);
     }
     if args.burn {
-        bench_jitter::burn();
+        return bench_jitter::burn();
     }
     if args.jitter {
         let mut cases = bench_jitter::all_cases();

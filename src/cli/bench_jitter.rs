@@ -279,11 +279,39 @@ pub fn jitter_figures(cases: &[Case], runs: usize, secs: f64) -> Result<Value> {
     Ok(Value::Object(out))
 }
 
-/// Keeps one core busy until killed (the "busy" cases' load).
-pub fn burn() -> ! {
+/// Keeps one core busy until killed, or until the process that started it is gone (the
+/// "busy" cases' load).
+pub fn burn() -> Result<()> {
+    let parent = std::os::unix::process::parent_id();
     let mut x = 0u64;
     loop {
-        x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+        for _ in 0..10_000_000 {
+            x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+        }
+        if std::os::unix::process::parent_id() != parent {
+            return Ok(());
+        }
+    }
+}
+
+/// How long the timer loop waits for its client.
+const CLIENT_WAIT: Duration = Duration::from_secs(10);
+
+/// The first connection to `l` within `wait`.
+fn accept_within(l: &TcpListener, wait: Duration) -> Result<TcpStream> {
+    l.set_nonblocking(true)?;
+    let deadline = Instant::now() + wait;
+    loop {
+        match l.accept() {
+            Ok((s, _)) => {
+                s.set_nonblocking(false)?;
+                return Ok(s);
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock && Instant::now() < deadline => {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            Err(e) => bail!("no client came: {e}"),
+        }
     }
 }
 
@@ -292,7 +320,7 @@ type SendFrame = dyn FnMut(&[u8]) -> std::io::Result<()>;
 
 /// The plain timer loop: serves `spec` (`tcp:ADDR` or `udp:ADDR`), sending one fixed ATTITUDE
 /// frame at absolute 20 ms deadlines (the thread sleeps to each) to the first client (on UDP,
-/// whoever sends the first datagram) until it goes.
+/// whoever sends the first datagram).
 pub fn ticker(spec: &str) -> Result<()> {
     let (kind, addr) = spec
         .split_once(':')
@@ -314,21 +342,24 @@ pub fn ticker(spec: &str) -> Result<()> {
     );
     let mut send: Box<SendFrame> = match kind {
         "tcp" => {
-            let (mut s, _): (TcpStream, _) = TcpListener::bind(addr)?.accept()?;
+            let mut s = accept_within(&TcpListener::bind(addr)?, CLIENT_WAIT)?;
             s.set_nodelay(true)?;
             Box::new(move |f| s.write_all(f))
         }
         "udp" => {
             let s = UdpSocket::bind(addr)?;
+            s.set_read_timeout(Some(CLIENT_WAIT))?;
             let mut b = [0u8; 512];
-            let (_, peer) = s.recv_from(&mut b)?;
+            let (_, peer) = s.recv_from(&mut b).context("no client came")?;
             Box::new(move |f| s.send_to(f, peer).map(drop))
         }
         k => bail!("--ticker {k}: tcp or udp"),
     };
     let period = Duration::from_micros(PERIOD_US as u64);
+    let parent = std::os::unix::process::parent_id();
     let mut next = Instant::now();
-    loop {
+    // Until the client goes, or the process that started this one.
+    while std::os::unix::process::parent_id() == parent {
         next += period;
         if let Some(wait) = next.checked_duration_since(Instant::now()) {
             std::thread::sleep(wait);
@@ -337,4 +368,5 @@ pub fn ticker(spec: &str) -> Result<()> {
             return Ok(()); // the client went
         }
     }
+    Ok(())
 }
