@@ -11,11 +11,14 @@ RUN mkdir -p src benches \
     && touch src/lib.rs \
     && echo 'fn main() {}' > benches/step.rs \
     && echo 'fn main() {}' > benches/replay.rs \
+    && echo 'fn main() {}' > benches/fleet.rs \
     && cargo build --release --locked --bin coaxsim \
     && rm -rf src benches
 COPY assets assets
 COPY params params
 COPY benches benches
+# The bench embeds the shipped Fig 4.1 scenario.
+COPY scripts/scenarios scripts/scenarios
 COPY src src
 # Newer than the stubs' build, so cargo rebuilds the crate from the real source.
 RUN touch src/main.rs src/lib.rs \
