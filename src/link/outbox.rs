@@ -30,26 +30,15 @@ pub enum Say {
     Text(MavSeverity, String),
 }
 
-/// A frame waiting to be encoded: a message of the dialect, or raw parts (for answers that the
-/// dialect cannot represent, such as a COMMAND_ACK for an unknown command number).
-#[allow(clippy::large_enum_variant)]
-#[derive(Debug, Clone)]
-enum Pending {
-    Msg(MavMessage),
-    Raw {
-        msg_id: u32,
-        extra_crc: u8,
-        payload: Vec<u8>,
-    },
-}
-
 /// One vehicle's outgoing queue, sequence number and signer.
 #[derive(Debug)]
 pub struct Outbox {
     sysid: u8,
     compid: u8,
     seq: u8,
-    queued: Vec<(Dest, Pending)>,
+    /// Frames encoded in the order queued (each message is encoded when queued: a frame is
+    /// a few dozen bytes, a message of the dialect several hundred).
+    queued: Vec<Outgoing>,
     signer: Option<Arc<Signer>>,
     text_id: u16,
 }
@@ -67,24 +56,38 @@ impl Outbox {
         }
     }
 
-    /// Signs every frame encoded from now on with `signer`.
+    /// Signs every frame queued from now on with `signer`.
     pub fn set_signer(&mut self, signer: Arc<Signer>) {
         self.signer = Some(signer);
     }
 
-    /// Queues `m` for `to`.
+    /// Queues `m` for `to` (encoded now, with the next sequence number).
     pub fn push(&mut self, to: Dest, m: MavMessage) {
-        self.queued.push((to, Pending::Msg(m)));
+        let (sys, comp, seq) = (self.sysid, self.compid, self.seq);
+        let frame = match &self.signer {
+            Some(s) => s.encode(sys, comp, seq, &m),
+            None => super::codec::encode(sys, comp, seq, &m),
+        };
+        self.queue(to, frame);
     }
 
-    /// Queues a frame from raw parts (message id, extra CRC, payload) for `to`.
+    /// Queues a frame from raw parts (message id, extra CRC, payload) for `to`: answers that
+    /// the dialect cannot represent, such as a COMMAND_ACK for an unknown command number.
     pub fn push_raw(&mut self, to: Dest, (msg_id, extra_crc): (u32, u8), payload: Vec<u8>) {
-        let p = Pending::Raw {
-            msg_id,
-            extra_crc,
-            payload,
+        let (sys, comp, seq) = (self.sysid, self.compid, self.seq);
+        let flags = u8::from(self.signer.is_some());
+        let f = super::codec::encode_raw(sys, comp, seq, msg_id, extra_crc, &payload, flags);
+        let frame = match &self.signer {
+            Some(s) => s.sign_raw(&f),
+            None => f,
         };
-        self.queued.push((to, p));
+        self.queue(to, frame);
+    }
+
+    /// Queues an encoded frame for `to`; the next one takes the next sequence number.
+    fn queue(&mut self, to: Dest, frame: Vec<u8>) {
+        self.seq = self.seq.wrapping_add(1);
+        self.queued.push(Outgoing { to, frame });
     }
 
     /// Queues what a handler said, for `to`.
@@ -117,41 +120,9 @@ impl Outbox {
         }
     }
 
-    /// Encodes and removes the queued messages (each with the next sequence number).
+    /// Removes the queued frames (in the order queued, sequence numbers increasing).
     pub fn take_frames(&mut self) -> Vec<Outgoing> {
-        let queued = std::mem::take(&mut self.queued);
-        queued
-            .into_iter()
-            .map(|(to, m)| {
-                let frame = self.encode(&m);
-                self.seq = self.seq.wrapping_add(1);
-                Outgoing { to, frame }
-            })
-            .collect()
-    }
-
-    fn encode(&self, m: &Pending) -> Vec<u8> {
-        let (sys, comp, seq) = (self.sysid, self.compid, self.seq);
-        match (m, &self.signer) {
-            (Pending::Msg(m), Some(s)) => s.encode(sys, comp, seq, m),
-            (Pending::Msg(m), None) => super::codec::encode(sys, comp, seq, m),
-            (
-                Pending::Raw {
-                    msg_id,
-                    extra_crc,
-                    payload,
-                },
-                signer,
-            ) => {
-                let flags = u8::from(signer.is_some());
-                let f =
-                    super::codec::encode_raw(sys, comp, seq, *msg_id, *extra_crc, payload, flags);
-                match signer {
-                    Some(s) => s.sign_raw(&f),
-                    None => f,
-                }
-            }
-        }
+        std::mem::take(&mut self.queued)
     }
 
     /// The header the next frame will carry.

@@ -50,6 +50,9 @@ pub struct Schedules {
     links: Vec<(LinkId, Vec<Stream>)>,
     /// The links that have a schedule of their own (they skip the default one).
     custom: Arc<[LinkId]>,
+    /// When the next stream of any schedule is due, kept up to date by every change (a fleet
+    /// asks it of every vehicle after every event).
+    earliest: Option<Instant>,
 }
 
 impl Schedules {
@@ -77,11 +80,25 @@ impl Schedules {
                 }
             })
             .collect();
-        Schedules {
+        let mut s = Schedules {
             default,
             links: Vec::new(),
             custom: Arc::from(Vec::new()),
-        }
+            earliest: None,
+        };
+        s.recompute();
+        s
+    }
+
+    /// Recomputes [`Schedules::earliest`].
+    fn recompute(&mut self) {
+        self.earliest = self
+            .default
+            .iter()
+            .chain(self.links.iter().flat_map(|(_, s)| s.iter()))
+            .filter(|s| s.interval.is_some())
+            .map(|s| s.next)
+            .min();
     }
 
     /// Links with a schedule of their own.
@@ -100,18 +117,16 @@ impl Schedules {
         for (link, streams) in self.links.iter_mut() {
             take_due(streams, now, &keep, &Dest::Link(*link), false, &mut out);
         }
+        if !out.is_empty() {
+            self.recompute();
+        }
         out.sort_by_key(|(iv, _)| *iv);
         out.into_iter().map(|(_, d)| d).collect()
     }
 
     /// When the next stream of any schedule is due (`None` if all are off).
     pub fn next_due(&self) -> Option<Instant> {
-        self.default
-            .iter()
-            .chain(self.links.iter().flat_map(|(_, s)| s.iter()))
-            .filter(|s| s.interval.is_some())
-            .map(|s| s.next)
-            .min()
+        self.earliest
     }
 
     /// REQUEST_DATA_STREAM (the legacy way, still sent by MAVProxy and QGroundControl): every
@@ -164,6 +179,7 @@ impl Schedules {
             .checked_add(st.interval.unwrap_or_default())
             .unwrap_or(now);
         st.emitted = false;
+        self.recompute();
         true
     }
 
@@ -184,6 +200,7 @@ impl Schedules {
         self.links.retain(|(l, _)| open(*l));
         if self.links.len() != before {
             self.custom = self.links.iter().map(|(l, _)| *l).collect();
+            self.recompute();
         }
     }
 
