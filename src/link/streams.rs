@@ -117,9 +117,7 @@ impl Schedules {
         for (link, streams) in self.links.iter_mut() {
             take_due(streams, now, &keep, &Dest::Link(*link), false, &mut out);
         }
-        if !out.is_empty() {
-            self.recompute();
-        }
+        self.recompute();
         out.sort_by_key(|(iv, _)| *iv);
         out.into_iter().map(|(_, d)| d).collect()
     }
@@ -229,18 +227,22 @@ fn take_due(
 ) {
     for st in streams.iter_mut() {
         let Some(iv) = st.interval else { continue };
-        if now < st.next || !keep(st.id) {
+        if now < st.next {
             continue;
         }
-        let late = (measured && st.emitted).then(|| now.duration_since(st.next));
-        out.push((
-            iv,
-            Due {
-                id: st.id,
-                to: to.clone(),
-                late,
-            },
-        ));
+        // A stream held back (a frozen vehicle's state) still moves on to its next time, so
+        // that the schedule's next due time is never left in the past.
+        if keep(st.id) {
+            let late = (measured && st.emitted).then(|| now.duration_since(st.next));
+            out.push((
+                iv,
+                Due {
+                    id: st.id,
+                    to: to.clone(),
+                    late,
+                },
+            ));
+        }
         let far = now + Duration::from_secs(3600);
         let mut next = st.next.checked_add(iv).unwrap_or(far);
         if next <= now {
@@ -326,5 +328,17 @@ mod tests {
             }
         }
         assert!(shared > 0, "some instants are shared");
+    }
+
+    #[test]
+    fn streams_held_back_still_move_on() {
+        let t0 = Instant::now();
+        let mut s = Schedules::new(t0);
+        let later = t0 + Duration::from_millis(500);
+        // Only HEARTBEAT may go (as for a vehicle whose state is no longer finite).
+        let sent: Vec<u32> = s.due(later, |id| id == 0).iter().map(|d| d.id).collect();
+        assert_eq!(sent, vec![0]);
+        let next = s.next_due().expect("streams on");
+        assert!(next > later, "the next due time is not left in the past");
     }
 }
