@@ -1,6 +1,8 @@
 //! The view in the browser, from outside: the page and its WebSocket over real loopback sockets,
 //! a stalled client against the physics' real-time factor, many clients at 30 Hz, bad input.
 
+mod common;
+
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::sync::mpsc;
@@ -31,11 +33,7 @@ impl Served {
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
         let (ready_tx, ready_rx) = mpsc::channel();
         let thread = thread::spawn(move || {
-            let rt = tokio::runtime::Builder::new_multi_thread()
-                .worker_threads(2)
-                .enable_all()
-                .build()
-                .unwrap();
+            let rt = common::runtime();
             rt.block_on(async move {
                 let tcp = bind(Endpoint::TcpIn("127.0.0.1:0".parse().unwrap()))
                     .await

@@ -18,6 +18,7 @@ use serde_json::json;
 
 use super::bench_jitter;
 use super::bench_live::{holds, live, live_fleet, max_realtime_vehicles, rss_mb};
+use super::stats::median;
 
 /// Options of `coaxsim bench`.
 #[derive(clap::Args, Debug)]
@@ -125,9 +126,8 @@ fn step_ns() -> ((f64, f64), (f64, f64)) {
 
 /// Median of `f` over `n` runs.
 fn median_of(n: usize, mut f: impl FnMut() -> Result<f64>) -> Result<f64> {
-    let mut v = (0..n).map(|_| f()).collect::<Result<Vec<f64>>>()?;
-    v.sort_by(f64::total_cmp);
-    Ok(v[v.len() / 2])
+    let v = (0..n).map(|_| f()).collect::<Result<Vec<f64>>>()?;
+    median(v).ok_or_else(|| anyhow::anyhow!("no runs"))
 }
 
 /// Runs this executable with `args` and reads its one-line JSON summary.
@@ -178,12 +178,8 @@ fn sweep_rates(dir: &std::path::Path) -> Result<(f64, f64)> {
             ])
         })
         .collect::<Result<Vec<_>>>()?;
-    let median = |key: &str| {
-        let mut v: Vec<f64> = runs.iter().filter_map(|r| r[key].as_f64()).collect();
-        v.sort_by(f64::total_cmp);
-        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
-    };
-    Ok((median("cells_per_s"), median("realtime_factor")))
+    let of = |key: &str| median(runs.iter().filter_map(|r| r[key].as_f64())).unwrap_or(f64::NAN);
+    Ok((of("cells_per_s"), of("realtime_factor")))
 }
 
 /// The replay and sweep figures, measured in a scratch directory removed afterwards.

@@ -17,6 +17,8 @@ use mavlink::dialects::ardupilotmega::*;
 use mavlink::{MavConnection, MavHeader};
 use serde_json::{json, Value};
 
+use super::stats::median;
+
 /// The stream's period, µs.
 const PERIOD_US: f64 = 20_000.0;
 
@@ -202,15 +204,11 @@ fn floor_run(t: Transport, secs: f64) -> Result<Value> {
 
 /// The median over runs of each tail figure, with the runs themselves.
 fn summarise(runs: Vec<Value>) -> Value {
-    let median = |key: &str| {
-        let mut v: Vec<f64> = runs.iter().filter_map(|r| r[key].as_f64()).collect();
-        v.sort_by(f64::total_cmp);
-        v.get(v.len() / 2).copied()
-    };
+    let of = |key: &str| median(runs.iter().filter_map(|r| r[key].as_f64()));
     json!({
-        "p50_ms": median("p50_ms"),
-        "p99_ms": median("p99_ms"),
-        "p999_ms": median("p999_ms"),
+        "p50_ms": of("p50_ms"),
+        "p99_ms": of("p99_ms"),
+        "p999_ms": of("p999_ms"),
         "runs": runs,
     })
 }

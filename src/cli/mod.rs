@@ -11,6 +11,7 @@ pub mod replay;
 pub mod replay_swarm;
 pub mod run;
 pub mod run_sitl;
+pub mod stats;
 pub mod sweep;
 pub mod thrust;
 pub mod view;

@@ -41,6 +41,8 @@ pub struct Due {
     pub to: Dest,
     /// Lateness relative to its schedule, when it is measured.
     pub late: Option<Duration>,
+    /// Its interval (the order within one instant: fastest first).
+    pub interval: Duration,
 }
 
 /// Every schedule of one vehicle.
@@ -113,13 +115,17 @@ impl Schedules {
         let all = Dest::All {
             except: self.custom.clone(),
         };
-        take_due(&mut self.default, now, &keep, &all, true, &mut out);
+        let mut earliest = take_due(&mut self.default, now, &keep, &all, true, &mut out);
         for (link, streams) in self.links.iter_mut() {
-            take_due(streams, now, &keep, &Dest::Link(*link), false, &mut out);
+            let e = take_due(streams, now, &keep, &Dest::Link(*link), false, &mut out);
+            earliest = match (earliest, e) {
+                (Some(a), Some(b)) => Some(a.min(b)),
+                (a, b) => a.or(b),
+            };
         }
-        self.recompute();
-        out.sort_by_key(|(iv, _)| *iv);
-        out.into_iter().map(|(_, d)| d).collect()
+        self.earliest = earliest;
+        out.sort_by_key(|d| d.interval);
+        out
     }
 
     /// When the next stream of any schedule is due (`None` if all are off).
@@ -216,41 +222,42 @@ impl Schedules {
     }
 }
 
-/// Moves the due streams of `streams` to `out` with their intervals, for `to`.
+/// Moves the due streams of `streams` to `out`, for `to`, rescheduling them; returns when the
+/// next of them is due (`None` if all are off).
 fn take_due(
     streams: &mut [Stream],
     now: Instant,
     keep: &impl Fn(u32) -> bool,
     to: &Dest,
     measured: bool,
-    out: &mut Vec<(Duration, Due)>,
-) {
+    out: &mut Vec<Due>,
+) -> Option<Instant> {
+    let mut earliest: Option<Instant> = None;
     for st in streams.iter_mut() {
         let Some(iv) = st.interval else { continue };
-        if now < st.next {
-            continue;
-        }
-        // A stream held back (a frozen vehicle's state) still moves on to its next time, so
-        // that the schedule's next due time is never left in the past.
-        if keep(st.id) {
-            let late = (measured && st.emitted).then(|| now.duration_since(st.next));
-            out.push((
-                iv,
-                Due {
+        if now >= st.next {
+            // A stream held back (a frozen vehicle's state) still moves on to its next time,
+            // so that the schedule's next due time is never left in the past.
+            if keep(st.id) {
+                let late = (measured && st.emitted).then(|| now.duration_since(st.next));
+                out.push(Due {
                     id: st.id,
                     to: to.clone(),
                     late,
-                },
-            ));
+                    interval: iv,
+                });
+            }
+            let far = now + Duration::from_secs(3600);
+            let mut next = st.next.checked_add(iv).unwrap_or(far);
+            if next <= now {
+                next = now.checked_add(iv).unwrap_or(far);
+            }
+            st.next = next;
+            st.emitted = true;
         }
-        let far = now + Duration::from_secs(3600);
-        let mut next = st.next.checked_add(iv).unwrap_or(far);
-        if next <= now {
-            next = now.checked_add(iv).unwrap_or(far);
-        }
-        st.next = next;
-        st.emitted = true;
+        earliest = Some(earliest.map_or(st.next, |e| e.min(st.next)));
     }
+    earliest
 }
 
 #[cfg(test)]

@@ -90,11 +90,7 @@ impl Daemon {
         let (addr_tx, addr_rx) = std::sync::mpsc::channel();
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
         let thread = std::thread::spawn(move || {
-            let rt = tokio::runtime::Builder::new_multi_thread()
-                .worker_threads(2)
-                .enable_all()
-                .build()
-                .unwrap();
+            let rt = runtime();
             rt.block_on(async move {
                 let mut groups = Vec::new();
                 let mut addrs = Vec::new();
@@ -456,4 +452,13 @@ pub fn offset(n: f64, e: f64) -> (f64, f64) {
     };
     let (la, lo, _) = h.to_global([n, e, 0.0]);
     (la, lo)
+}
+
+/// A two-worker runtime with timers and I/O, as the daemon's tests run it.
+pub fn runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .expect("a tokio runtime")
 }
