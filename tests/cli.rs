@@ -424,6 +424,13 @@ fn user_errors_are_one_line_without_a_backtrace() {
     );
     let e = one_line_error(&["run", "--vehicles", "0"]);
     assert!(e.contains("--vehicles") && e.contains("1..=5000"), "{e}");
+    let e = one_line_error(&["bench", "--jitter", "--case", "tcp_7_idle"]);
+    assert!(
+        e.contains("--case tcp_7_idle") && e.contains("tcp_1_idle"),
+        "{e}"
+    );
+    let e = one_line_error(&["bench", "--case", "tcp_1_idle"]);
+    assert!(e.contains("--jitter"), "{e}");
     let e = one_line_error(&["replay"]);
     assert!(e.contains("<FILE>"), "{e}");
     let e = one_line_error(&["run", "--endpoint", "tcp:nowhere"]);
