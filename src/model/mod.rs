@@ -10,6 +10,7 @@ pub mod linearize;
 pub mod params;
 pub mod planar;
 pub mod quat;
+pub mod rest;
 pub mod rigid;
 pub mod swarm;
 pub mod sysid;

@@ -7,6 +7,7 @@ use super::actuators::{ActuatorState, Actuators};
 pub use super::actuators::{Command, Throttle};
 use super::battery::BatteryState;
 use super::params::Params;
+use super::rest::{same_bits, Key, Rest};
 use super::rigid::{Disturbance, RigidModel, RigidState};
 use nalgebra::Vector3;
 
@@ -34,6 +35,9 @@ pub struct Vehicle {
     /// Acceleration of the centre of mass at the end of the last step, NED, m/s² (None before
     /// the first step); the IMU's specific force is derived from it on demand.
     accel_n: Option<Vector3<f64>>,
+    /// The last step, when it left the body exactly where it was ([`super::rest`]).
+    /// Boxed: it is large and rarely there, and the vehicle stays small in the cache.
+    rest: Option<Box<Rest>>,
 }
 
 impl Vehicle {
@@ -58,6 +62,7 @@ impl Vehicle {
             steps: 0,
             landed: true,
             accel_n: None,
+            rest: None,
             params,
         }
     }
@@ -95,11 +100,33 @@ impl Vehicle {
         w.wind_n += Vector3::from(self.params.environment.wind_ned);
         // The inputs are held over the step: one set of loads for the step and the end state.
         let loads = self.model.body_loads(&self.act.out, &w);
-        self.state = self.model.step_loads(&self.state, &loads, dt);
-        let e = self.model.evaluate_loads(&self.state, &loads);
-        self.landed =
-            self.state.p_n.z >= -1e-6 && e.normal_n > 0.0 && self.state.v_n.z.abs() < 0.05;
-        self.accel_n = Some(e.deriv.v_n);
+        // The key is formed only for a body that was at rest (a flying one pays one compare).
+        let key = |v: &Vehicle| Key::of(&v.model, &v.state, &loads, dt);
+        let (accel_n, normal_n) = match self.rest.as_deref() {
+            // At rest under the same inputs: the step would give this state again.
+            Some(r) if r.key == key(self) => (r.accel_n, r.normal_n),
+            _ => {
+                let next = self.model.step_loads(&self.state, &loads, dt);
+                let e = self.model.evaluate_loads(&next, &loads);
+                if same_bits(&next, &self.state) {
+                    let r = Rest {
+                        key: key(self),
+                        accel_n: e.deriv.v_n,
+                        normal_n: e.normal_n,
+                    };
+                    match self.rest.as_deref_mut() {
+                        Some(old) => *old = r,
+                        None => self.rest = Some(Box::new(r)),
+                    }
+                } else {
+                    self.rest = None;
+                }
+                self.state = next;
+                (e.deriv.v_n, e.normal_n)
+            }
+        };
+        self.landed = self.state.p_n.z >= -1e-6 && normal_n > 0.0 && self.state.v_n.z.abs() < 0.05;
+        self.accel_n = Some(accel_n);
         self.battery = self.battery.step(&self.params, self.act.out.thrust_n, dt);
         self.steps += 1;
     }
@@ -126,5 +153,70 @@ impl Vehicle {
             .all(|v| v.is_finite())
             && s.q_nb.coords.iter().all(|v| v.is_finite())
             && self.act.rpm.iter().all(|v| v.is_finite())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Throttle;
+
+    fn words(v: &Vehicle) -> Vec<u64> {
+        let s = &v.state;
+        let b = &v.battery;
+        [s.p_n.as_slice(), s.v_n.as_slice(), s.w_b.as_slice()]
+            .concat()
+            .into_iter()
+            .chain([s.q_nb.w, s.q_nb.i, s.q_nb.j, s.q_nb.k])
+            .chain(v.accel_b().iter().copied())
+            .chain([b.voltage, b.current, b.consumed_mah, v.time_s])
+            .chain(v.act.rpm)
+            .map(f64::to_bits)
+            .chain([u64::from(v.landed)])
+            .collect()
+    }
+
+    #[test]
+    fn a_resting_body_gets_the_bits_of_one_integrated_every_step() {
+        let mut p = Params::default();
+        p.environment.wind_ned = [2.0, -1.0, 0.0];
+        let mut remembered = Vehicle::new(p);
+        let mut integrated = remembered.clone();
+        let thrust = |f: f64, g: f64| Command {
+            throttle: Throttle::Thrust {
+                thrust_n: f,
+                yaw_torque_nm: 0.0,
+            },
+            gimbal_rad: [g, -g],
+        };
+        // At rest, spinning up below lift-off, flying, falling back, resting again.
+        let phases = [
+            (300, 0.0, 0.0),
+            (200, 4.0, 0.0),
+            (100, 13.0, 0.0),
+            (400, 13.0, 0.05),
+            (12_000, 0.0, 0.0),
+        ];
+        let mut hits = 0;
+        for (steps, f, g) in phases {
+            for _ in 0..steps {
+                let was = remembered.rest.clone();
+                remembered.step(&thrust(f, g), &Disturbance::default());
+                integrated.rest = None;
+                integrated.step(&thrust(f, g), &Disturbance::default());
+                hits += usize::from(was.is_some() && remembered.rest == was);
+                assert_eq!(
+                    words(&remembered),
+                    words(&integrated),
+                    "step {}",
+                    remembered.steps
+                );
+            }
+        }
+        assert!(
+            integrated.state.p_n.z == 0.0 && integrated.landed,
+            "landed again"
+        );
+        assert!(hits > 2000, "the rest was used ({hits} steps)");
     }
 }
