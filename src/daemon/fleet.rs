@@ -99,6 +99,9 @@ pub fn protocols(
         let physics = Physics::new(i, requests.clone(), status.clone());
         let mut proto = Protocol::new(id, p.clone(), physics, Instant::now());
         proto.set_failsafe(cfg.failsafe_s);
+        if i > 0 {
+            proto.emitter.unmeasured(); // the report is the first vehicle's
+        }
         if let Some(s) = signer {
             proto.out.set_signer(s.clone());
         }

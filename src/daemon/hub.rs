@@ -181,8 +181,13 @@ impl Hub {
     /// A telemetry tick: due streams, then the periodic notices and progress.
     pub fn on_tick(&mut self) {
         let now = Instant::now();
-        for p in self.protos.iter_mut() {
-            p.tick(now);
+        // One shared borrow of the fleet's statuses for every vehicle, not a copy each.
+        let fleet = self.protos.first().map(|p| p.fleet()).unwrap_or_default();
+        for (i, p) in self.protos.iter_mut().enumerate() {
+            match fleet.get(i) {
+                Some(s) => p.tick_with(now, s),
+                None => p.tick(now),
+            }
         }
         self.refusal_notice(now);
         if now.duration_since(self.last_progress) >= PROGRESS_EVERY {
@@ -245,7 +250,7 @@ impl Hub {
     /// its group's channel, replies and per-link telemetry through their link's own queue.
     pub fn send_frames(&mut self) {
         for (i, p) in self.protos.iter_mut().enumerate() {
-            for f in p.out.take_frames() {
+            for f in p.out.drain_frames() {
                 if let Some(t) = self.tlog.as_mut() {
                     t.record(&f.frame);
                 }

@@ -55,9 +55,9 @@ pub struct Report {
     pub refused_replayed: u64,
     /// Signed frames refused for a timestamp more than a minute ahead of our clock.
     pub refused_future: u64,
-    /// Median lateness of telemetry emissions against their schedule, ms.
+    /// Median lateness of the first vehicle's telemetry emissions against their schedule, ms.
     pub telemetry_lateness_p50_ms: f64,
-    /// 99th-percentile lateness of telemetry emissions, ms.
+    /// 99th-percentile lateness of the first vehicle's telemetry emissions, ms.
     pub telemetry_lateness_p99_ms: f64,
     /// SITL lockstep counters (SITL mode only).
     pub sitl: Option<LockstepStats>,

@@ -144,6 +144,8 @@ impl Commands<'_> {
             home: &self.home,
         };
         telemetry::build(id, &c, &self.physics.status())
+            .into_iter()
+            .collect()
     }
 
     /// The messages REQUEST_MESSAGE(id, param2) answers with (empty when unsupported).

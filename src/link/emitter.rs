@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use mavlink::dialects::ardupilotmega::MavSeverity;
 
 use super::outbox::Outbox;
-use super::streams::Schedules;
+use super::streams::{Due, Schedules};
 use super::telemetry::{self, Context};
 use super::transport::Dest;
 use crate::sim::port::Status;
@@ -30,6 +30,11 @@ pub struct Emitter {
     /// How late each emission was relative to its schedule, µs (after the warm-up, default
     /// schedule only).
     pub lateness_us: Vec<u32>,
+    /// Whether lateness is recorded (the report takes the first vehicle's; in a fleet the
+    /// others do not keep samples, which would grow by several MB a minute at 5,000 vehicles).
+    measured: bool,
+    /// The streams due now (kept to reuse its allocation).
+    due_now: Vec<Due>,
     started: Instant,
     fault_reported: bool,
 }
@@ -40,9 +45,17 @@ impl Emitter {
         Emitter {
             streams: Schedules::new(now),
             lateness_us: Vec::new(),
+            measured: true,
+            due_now: Vec::new(),
             started: now,
             fault_reported: false,
         }
+    }
+
+    /// Stops recording lateness (a vehicle of a fleet whose report is another's).
+    pub fn unmeasured(&mut self) {
+        self.measured = false;
+        self.lateness_us = Vec::new();
     }
 
     /// Queues every stream due at `now` in `out`; a fault notice goes to `everyone`.
@@ -63,22 +76,26 @@ impl Emitter {
                 "Numerical fault: state not finite, vehicle frozen",
             );
         }
+        if self.streams.next_due().is_none_or(|t| t > now) {
+            return; // nothing due: no scan of the schedules
+        }
         let warm = now.duration_since(self.started) > WARM_UP;
         let finite = s.finite;
-        for due in self
-            .streams
-            .due(now, |id| finite || FAULT_SAFE.contains(&id))
-        {
-            if let Some(late) = due.late.filter(|_| warm) {
+        let mut due_now = std::mem::take(&mut self.due_now);
+        self.streams
+            .due_into(now, |id| finite || FAULT_SAFE.contains(&id), &mut due_now);
+        for due in due_now.drain(..) {
+            if let Some(late) = due.late.filter(|_| warm && self.measured) {
                 if self.lateness_us.len() < LATENESS_SAMPLES {
                     self.lateness_us
                         .push(late.as_micros().min(u32::MAX as u128) as u32);
                 }
             }
-            for m in telemetry::build(due.id, c, s) {
-                out.push(due.to.clone(), m);
+            if let Some(m) = telemetry::build(due.id, c, s) {
+                out.push(due.to, m);
             }
         }
+        self.due_now = due_now;
     }
 
     /// When the next stream is due, at most `cap` after `now`.

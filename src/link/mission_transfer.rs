@@ -27,6 +27,11 @@ pub struct Outcome {
 }
 
 impl Outcome {
+    /// Whether it says nothing and changes no mission (most ticks).
+    pub fn is_empty(&self) -> bool {
+        self.send.is_empty() && self.warnings.is_empty() && self.mission.is_none()
+    }
+
     /// What to say (messages, then warnings to the requester) and the mission for the physics.
     pub fn say(self) -> (Vec<(To, Say)>, Option<Vec<MissionEntry>>) {
         let warn = MavSeverity::MAV_SEVERITY_WARNING;

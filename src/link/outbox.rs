@@ -125,6 +125,11 @@ impl Outbox {
         std::mem::take(&mut self.queued)
     }
 
+    /// [`Outbox::take_frames`] as a draining iterator: the queue keeps its allocation.
+    pub fn drain_frames(&mut self) -> std::vec::Drain<'_, Outgoing> {
+        self.queued.drain(..)
+    }
+
     /// The header the next frame will carry.
     pub fn header(&self) -> MavHeader {
         MavHeader {

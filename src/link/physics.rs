@@ -36,6 +36,12 @@ impl Physics {
         self.status.borrow()[self.index]
     }
 
+    /// The whole fleet's latest statuses (shared, not copied: a caller ticking many vehicles
+    /// takes this once instead of one status per vehicle).
+    pub fn fleet(&self) -> Fleet {
+        self.status.borrow().clone()
+    }
+
     /// Sends a request and waits (at most [`VERDICT_TIMEOUT`]) for its verdict.
     pub async fn ask(&self, make: impl FnOnce(Reply) -> Request) -> MavResult {
         let (tx, rx) = oneshot::channel();

@@ -95,15 +95,21 @@ impl Protocol {
     /// Sends every stream that is due at `now`; runs mission-upload retries and the failsafe.
     pub fn tick(&mut self, now: Instant) {
         let s = self.status();
+        self.tick_with(now, &s);
+    }
+
+    /// [`Protocol::tick`] with the vehicle's status `s` already at hand.
+    pub fn tick_with(&mut self, now: Instant, s: &Status) {
         let c = Context {
             id: &self.id,
             params: &self.table.params,
             home: &self.home,
         };
-        self.emitter
-            .tick(now, &c, &s, &mut self.out, &self.everyone);
+        self.emitter.tick(now, &c, s, &mut self.out, &self.everyone);
         let o = self.missions.tick(now);
-        self.apply(o, None);
+        if !o.is_empty() {
+            self.apply(o, None);
+        }
         if let Some(a) = self.failsafe.check(now, s.armed, s.mode) {
             let (severity, text, mode) = a.notice(self.id.sysid);
             self.statustext(severity, text);
@@ -112,6 +118,11 @@ impl Protocol {
                     .tell(Request::SetMode(m, crate::sim::port::Reply::ignored()));
             }
         }
+    }
+
+    /// The whole fleet's latest statuses, as [`Physics::fleet`].
+    pub fn fleet(&self) -> crate::sim::port::Fleet {
+        self.physics.fleet()
     }
 
     /// When the next tick is due after `now`.

@@ -112,12 +112,19 @@ impl Schedules {
     /// that a high-rate stream leads any burst it shares and keeps its spacing.
     pub fn due(&mut self, now: Instant, keep: impl Fn(u32) -> bool) -> Vec<Due> {
         let mut out = Vec::new();
+        self.due_into(now, keep, &mut out);
+        out
+    }
+
+    /// [`Schedules::due`] into `out` (cleared first), so that a caller can reuse one vector.
+    pub fn due_into(&mut self, now: Instant, keep: impl Fn(u32) -> bool, out: &mut Vec<Due>) {
+        out.clear();
         let all = Dest::All {
             except: self.custom.clone(),
         };
-        let mut earliest = take_due(&mut self.default, now, &keep, &all, true, &mut out);
+        let mut earliest = take_due(&mut self.default, now, &keep, &all, true, out);
         for (link, streams) in self.links.iter_mut() {
-            let e = take_due(streams, now, &keep, &Dest::Link(*link), false, &mut out);
+            let e = take_due(streams, now, &keep, &Dest::Link(*link), false, out);
             earliest = match (earliest, e) {
                 (Some(a), Some(b)) => Some(a.min(b)),
                 (a, b) => a.or(b),
@@ -125,7 +132,6 @@ impl Schedules {
         }
         self.earliest = earliest;
         out.sort_by_key(|d| d.interval);
-        out
     }
 
     /// When the next stream of any schedule is due (`None` if all are off).

@@ -145,15 +145,17 @@ pub fn mission_current(s: &Status) -> MavMessage {
     })
 }
 
-/// The messages for stream `id` (empty if `id` is not a stream).
-pub fn build(id: u32, c: &Context, s: &Status) -> Vec<MavMessage> {
+/// The message of stream `id` (`None` if `id` is not a stream). Figures that only some
+/// messages carry (the global position, heading, ground speed) are computed for those.
+pub fn build(id: u32, c: &Context, s: &Status) -> Option<MavMessage> {
     let sn = &s.snap;
     let p = c.params;
-    let (lat, lon, amsl) = c.home.to_global(sn.pos_n);
+    let global = || c.home.to_global(sn.pos_n);
+    let amsl = || c.home.to_global(sn.pos_n).2;
     let rel = -sn.pos_n[2];
     let yaw = sn.euler[2];
-    let hdg_deg = yaw.to_degrees().rem_euclid(360.0);
-    let ground_speed = sn.vel_n[0].hypot(sn.vel_n[1]);
+    let hdg_deg = || yaw.to_degrees().rem_euclid(360.0);
+    let ground_speed = || sn.vel_n[0].hypot(sn.vel_n[1]);
     let m = match id {
         0 => modes::heartbeat(c.id, s),
         1 => MavMessage::SYS_STATUS(sys_status(s, &c.params.faults)),
@@ -164,28 +166,31 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Vec<MavMessage> {
                 .unwrap_or(0),
             time_boot_ms: ms(s),
         }),
-        24 => MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
-            time_usec: us(s),
-            lat: (lat * 1e7).round() as i32,
-            lon: (lon * 1e7).round() as i32,
-            alt: (amsl * 1000.0).round() as i32,
-            eph: 80,
-            epv: 120,
-            vel: (ground_speed * 100.0).round() as u16,
-            cog: (sn.vel_n[1]
-                .atan2(sn.vel_n[0])
-                .to_degrees()
-                .rem_euclid(360.0)
-                * 100.0) as u16,
-            fix_type: GpsFixType::GPS_FIX_TYPE_3D_FIX,
-            satellites_visible: 12,
-            alt_ellipsoid: (amsl * 1000.0).round() as i32,
-            h_acc: 300,
-            v_acc: 500,
-            vel_acc: 100,
-            hdg_acc: 0,
-            yaw: 0,
-        }),
+        24 => {
+            let (lat, lon, amsl) = global();
+            MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
+                time_usec: us(s),
+                lat: (lat * 1e7).round() as i32,
+                lon: (lon * 1e7).round() as i32,
+                alt: (amsl * 1000.0).round() as i32,
+                eph: 80,
+                epv: 120,
+                vel: (ground_speed() * 100.0).round() as u16,
+                cog: (sn.vel_n[1]
+                    .atan2(sn.vel_n[0])
+                    .to_degrees()
+                    .rem_euclid(360.0)
+                    * 100.0) as u16,
+                fix_type: GpsFixType::GPS_FIX_TYPE_3D_FIX,
+                satellites_visible: 12,
+                alt_ellipsoid: (amsl * 1000.0).round() as i32,
+                h_acc: 300,
+                v_acc: 500,
+                vel_acc: 100,
+                hdg_acc: 0,
+                yaw: 0,
+            })
+        }
         30 => MavMessage::ATTITUDE(ATTITUDE_DATA {
             time_boot_ms: ms(s),
             roll: sn.euler[0] as f32,
@@ -215,17 +220,20 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Vec<MavMessage> {
             vy: sn.vel_n[1] as f32,
             vz: sn.vel_n[2] as f32,
         }),
-        33 => MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
-            time_boot_ms: ms(s),
-            lat: (lat * 1e7).round() as i32,
-            lon: (lon * 1e7).round() as i32,
-            alt: (amsl * 1000.0).round() as i32,
-            relative_alt: (rel * 1000.0).round() as i32,
-            vx: (sn.vel_n[0] * 100.0).round() as i16,
-            vy: (sn.vel_n[1] * 100.0).round() as i16,
-            vz: (sn.vel_n[2] * 100.0).round() as i16,
-            hdg: (hdg_deg * 100.0).round() as u16 % 36000,
-        }),
+        33 => {
+            let (lat, lon, amsl) = global();
+            MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+                time_boot_ms: ms(s),
+                lat: (lat * 1e7).round() as i32,
+                lon: (lon * 1e7).round() as i32,
+                alt: (amsl * 1000.0).round() as i32,
+                relative_alt: (rel * 1000.0).round() as i32,
+                vx: (sn.vel_n[0] * 100.0).round() as i16,
+                vy: (sn.vel_n[1] * 100.0).round() as i16,
+                vz: (sn.vel_n[2] * 100.0).round() as i16,
+                hdg: (hdg_deg() * 100.0).round() as u16 % 36000,
+            })
+        }
         36 => {
             let g = p.gimbal_max_rad();
             let motor = |rpm: f64| {
@@ -254,11 +262,11 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Vec<MavMessage> {
         }
         42 => mission_current(s),
         74 => MavMessage::VFR_HUD(VFR_HUD_DATA {
-            airspeed: ground_speed as f32,
-            groundspeed: ground_speed as f32,
-            alt: amsl as f32,
+            airspeed: ground_speed() as f32,
+            groundspeed: ground_speed() as f32,
+            alt: amsl() as f32,
             climb: -sn.vel_n[2] as f32,
-            heading: hdg_deg.round() as i16 % 360,
+            heading: hdg_deg().round() as i16 % 360,
             throttle: (100.0 * sn.thrust / p.limits.thrust_max)
                 .round()
                 .clamp(0.0, 100.0) as u16,
@@ -266,8 +274,8 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Vec<MavMessage> {
         105 => MavMessage::HIGHRES_IMU(highres_imu(s, rel)),
         141 => MavMessage::ALTITUDE(ALTITUDE_DATA {
             time_usec: us(s),
-            altitude_monotonic: amsl as f32,
-            altitude_amsl: amsl as f32,
+            altitude_monotonic: amsl() as f32,
+            altitude_amsl: amsl() as f32,
             altitude_local: rel as f32,
             altitude_relative: rel as f32,
             altitude_terrain: rel as f32,
@@ -302,9 +310,9 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Vec<MavMessage> {
                 temperature: [35, 35, 0, 0],
             })
         }
-        _ => return Vec::new(),
+        _ => return None,
     };
-    vec![m]
+    Some(m)
 }
 
 fn highres_imu(s: &Status, rel: f64) -> HIGHRES_IMU_DATA {
