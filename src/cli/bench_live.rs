@@ -123,12 +123,23 @@ fn drain_group(
             match c.recv() {
                 Ok((_, MavMessage::ATTITUDE(_))) => att += 1,
                 Ok(_) => {}
+                // The connection's read timeout (no frame for a while, as at the start of a
+                // busy fleet) is not the end of the stream.
+                Err(mavlink::error::MessageReadError::Io(e)) if is_timeout(&e) => continue,
                 Err(_) => break,
             }
             got += 1;
         }
         (got, att)
     }))
+}
+
+/// Whether a read error is the socket's read timeout rather than a closed or broken stream.
+fn is_timeout(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+    )
 }
 
 /// What the measuring client on group 0 saw.
@@ -243,6 +254,7 @@ pub fn live_fleet(secs: f64, vehicles: usize) -> Result<(serde_json::Value, Repo
         "client_msgs_per_s": s.received as f64 / wall,
         "client_attitude_per_s_per_vehicle": s.attitudes as f64 / wall / vehicles as f64,
         "lagged_out": report.lagged_out,
+        "stalled_clients": report.stalled_clients,
     });
     Ok((fig, report))
 }
@@ -268,7 +280,8 @@ fn holds_real_time(n: usize) -> Result<Option<serde_json::Value>> {
     Ok(holds(&fig, &r).then_some(fig))
 }
 
-/// The largest fleet (≤ 1000) that holds real time, and its figures.
+/// The largest fleet (up to the cap, [`coaxsim::model::swarm::MAX_VEHICLES`]) that holds real
+/// time, and its figures.
 pub fn max_realtime_vehicles() -> Result<(usize, serde_json::Value)> {
     let mut lo = (1, serde_json::Value::Null);
     let mut hi = coaxsim::model::swarm::MAX_VEHICLES;
