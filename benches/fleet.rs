@@ -1,6 +1,6 @@
 //! Fleet step: 1,000 hovering vehicles in LOITER stepped once, in parallel as the daemon does
-//! (rayon over the fleet). Run with `cargo bench --bench fleet`; ns per vehicle-step is the
-//! time / 1,000.
+//! (rayon over the fleet), and 1,000 standing disarmed on the ground. Run with
+//! `cargo bench --bench fleet`; ns per vehicle-step is the time / 1,000.
 
 use coaxsim::model::Params;
 use coaxsim::sim::craft::Craft;
@@ -23,6 +23,11 @@ fn fleet(c: &mut Criterion) {
     g.throughput(Throughput::Elements(fleet.len() as u64));
     g.bench_function("step_1000_vehicles", |b| {
         b.iter(|| fleet.par_iter_mut().for_each(Craft::step))
+    });
+    // The same fleet disarmed on the ground: bodies at rest take the exact rest path.
+    let mut resting: Vec<Craft> = (0..1000).map(|_| Craft::new(Params::default())).collect();
+    g.bench_function("step_1000_vehicles_resting", |b| {
+        b.iter(|| resting.par_iter_mut().for_each(Craft::step))
     });
     g.finish();
 }

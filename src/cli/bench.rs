@@ -235,13 +235,14 @@ fn codec_msgs_per_s() -> f64 {
     n as f64 / t.elapsed().as_secs_f64()
 }
 
-/// Physics-only fleet throughput: ns per vehicle-step for 1000 hovering vehicles stepped as the
-/// daemon does (in parallel on all cores).
-fn fleet_ns_per_vehicle_step() -> f64 {
+/// Physics-only fleet throughput: ns per vehicle-step for 1000 vehicles stepped as the daemon
+/// does (in parallel on all cores), hovering in LOITER (`flying`) or standing disarmed on the
+/// ground (where the bodies take the exact rest, `model::rest`).
+fn fleet_ns_per_vehicle_step(flying: bool) -> f64 {
     use coaxsim::sim::craft::Craft;
     use rayon::prelude::*;
     let mut fleet: Vec<Craft> = (0..1000).map(|_| Craft::new(Params::default())).collect();
-    for c in fleet.iter_mut() {
+    for c in fleet.iter_mut().filter(|_| flying) {
         c.vehicle.state.p_n.z = -5.0;
         c.vehicle.landed = false;
         let _ = c.flight.arm(true, false, &c.vehicle);
@@ -302,8 +303,9 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
         .filter(|c| !c.busy && c.vehicles != Some(250))
         .collect();
     out["client_jitter"] = bench_jitter::jitter_figures(&quick, 1, args.seconds)?;
-    let per = fleet_ns_per_vehicle_step();
+    let per = fleet_ns_per_vehicle_step(true);
     out["fleet_ns_per_vehicle_step"] = json!(per);
+    out["fleet_ns_per_vehicle_step_resting"] = json!(fleet_ns_per_vehicle_step(false));
     out["physics_vehicles_at_1khz"] = json!((1e6 / per).floor());
     if !args.skip_fleet {
         let (n, fig) = max_realtime_vehicles()?;

@@ -104,3 +104,57 @@ impl Emitter {
         self.streams.next_due().map_or(cap, |t| t.min(cap))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::link::modes::{AutopilotKind, Identity};
+    use crate::model::Params;
+    use crate::sim::craft::Craft;
+    use crate::sim::geo::Home;
+    use std::sync::Arc;
+
+    #[test]
+    fn an_unmeasured_emitter_keeps_no_lateness_and_sends_the_same_streams() {
+        let t0 = Instant::now();
+        let p = Params::default();
+        let craft = Craft::new(p.clone());
+        let s = crate::sim::stepper::status_of(&craft.vehicle, &craft.flight, 1.0, 0);
+        let (home, id) = (
+            Home::of(&p),
+            Identity {
+                sysid: 1,
+                compid: 1,
+                autopilot: AutopilotKind::ArduPilot,
+            },
+        );
+        let c = Context {
+            id: &id,
+            params: &p,
+            home: &home,
+        };
+        let all = Dest::All {
+            except: Arc::from(Vec::new()),
+        };
+        let (mut measured, mut not) = (Emitter::new(t0), Emitter::new(t0));
+        not.unmeasured();
+        let (mut a, mut b) = (Outbox::new(1, 1), Outbox::new(1, 1));
+        for ms in 0..3000 {
+            let now = t0 + Duration::from_millis(ms);
+            measured.tick(now, &c, &s, &mut a, &all);
+            not.tick(now, &c, &s, &mut b, &all);
+        }
+        assert!(
+            measured.lateness_us.len() > 100,
+            "the first vehicle's are kept"
+        );
+        assert!(not.lateness_us.is_empty());
+        let ids = |o: &mut Outbox| -> Vec<(usize, u8)> {
+            o.take_frames()
+                .iter()
+                .map(|f| (f.frame.len(), f.frame[7]))
+                .collect()
+        };
+        assert_eq!(ids(&mut a), ids(&mut b), "the same frames go out");
+    }
+}

@@ -150,7 +150,7 @@ impl Stepper {
     }
 }
 
-fn status_of(v: &Vehicle, f: &Flight, rtf: f64, overruns: u64) -> Status {
+pub(crate) fn status_of(v: &Vehicle, f: &Flight, rtf: f64, overruns: u64) -> Status {
     Status {
         snap: Plant::snapshot_of(v),
         mode: f.mode,
