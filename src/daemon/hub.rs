@@ -10,7 +10,9 @@ use mavlink::dialects::ardupilotmega::MavSeverity;
 use tokio::sync::broadcast;
 
 use super::report::behind_real_time;
+use crate::link::listeners::{default_heard, Listeners};
 use crate::link::protocol::Protocol;
+use crate::link::routes::LinkId;
 use crate::link::routes::Routes;
 use crate::link::signing::Signer;
 use crate::link::transport::{self, Dest, Incoming, LinkStats, Outgoing};
@@ -58,6 +60,8 @@ pub struct Hub {
     pub protos: Vec<Protocol>,
     /// Each endpoint group's outbound channel.
     pub outs: Vec<broadcast::Sender<Arc<Outgoing>>>,
+    /// Each endpoint group's open links (empty: every group is taken as heard).
+    pub listeners: Vec<Arc<Listeners>>,
     /// Every link's own queue.
     pub routes: Arc<Routes>,
     /// The `.tlog`, if recording.
@@ -98,6 +102,7 @@ impl Hub {
         Hub {
             protos,
             outs,
+            listeners: Vec::new(),
             routes,
             tlog,
             per,
@@ -183,9 +188,23 @@ impl Hub {
         let now = Instant::now();
         // One shared borrow of the fleet's statuses for every vehicle, not a copy each.
         let fleet = self.protos.first().map(|p| p.fleet()).unwrap_or_default();
+        // Each group's open links, to skip default streams nobody would read (all of them are
+        // built while a record is kept: the record holds what a vehicle says).
+        let links: Vec<Option<Arc<[LinkId]>>> = (0..self.outs.len())
+            .map(|g| {
+                self.listeners
+                    .get(g)
+                    .filter(|_| self.tlog.is_none())
+                    .map(|l| l.now())
+            })
+            .collect();
         for (i, p) in self.protos.iter_mut().enumerate() {
+            let heard = links
+                .get(i / self.per)
+                .and_then(|l| l.as_deref())
+                .is_none_or(|l| default_heard(l, p.custom_links()));
             match fleet.get(i) {
-                Some(s) => p.tick_with(now, s),
+                Some(s) => p.tick_with(now, s, heard),
                 None => p.tick(now),
             }
         }

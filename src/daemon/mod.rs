@@ -29,6 +29,7 @@ pub use report::{quantile, DriverReport, Report};
 use crate::link::clock::TickClock;
 use crate::link::driver::Driver;
 use crate::link::endpoint::Bound;
+use crate::link::listeners::Listeners;
 use crate::link::routes::Routes;
 use crate::link::signing::Signer;
 use crate::link::transport::{LinkStats, Outgoing, Wiring};
@@ -94,6 +95,8 @@ fn open_record(cfg: &DaemonConfig) -> Result<Option<Recorder>, DaemonError> {
 struct Transports {
     tasks: Vec<tokio::task::JoinHandle<()>>,
     outs: Vec<broadcast::Sender<Arc<Outgoing>>>,
+    /// Each group's open links.
+    listeners: Vec<Arc<Listeners>>,
     drivers: Vec<(String, usize, Arc<LinkStats>)>,
 }
 
@@ -109,15 +112,18 @@ fn spawn_transports(
     let mut t = Transports {
         tasks: Vec::new(),
         outs: Vec::new(),
+        listeners: Vec::new(),
         drivers: Vec::new(),
     };
     for (group, endpoints) in groups.enumerate() {
         let members = per.min(n - group * per);
         let (out_tx, _) = broadcast::channel(4096 * members.min(16));
+        let listeners = Arc::new(Listeners::default());
         for b in endpoints {
             let stats = Arc::new(LinkStats::default());
             let wiring = Wiring {
                 outbound: out_tx.clone(),
+                listeners: listeners.clone(),
                 group,
                 stats: stats.clone(),
                 ..template.clone()
@@ -128,6 +134,7 @@ fn spawn_transports(
             t.tasks.push(tokio::spawn(b.serve(wiring)));
         }
         t.outs.push(out_tx);
+        t.listeners.push(listeners);
     }
     t
 }
@@ -197,6 +204,7 @@ pub async fn run_grouped(
         group: 0,
         routes: routes.clone(),
         max_udp_peers: cfg.limits.max_udp_peers,
+        listeners: Arc::new(Listeners::default()), // replaced per group
     };
     let groups = groups.into_iter().take(shape.groups);
     let transports = spawn_transports(groups, shape.vehicles, shape.per, template);
@@ -215,6 +223,7 @@ pub async fn run_grouped(
         signer,
         pacing,
     );
+    hub.listeners = transports.listeners.clone();
     hub.waypoints = web.map(|w| w.1);
     hub.update_view();
 

@@ -28,7 +28,7 @@ pub struct Emitter {
     /// The schedules (default and per link).
     pub streams: Schedules,
     /// How late each emission was relative to its schedule, µs (after the warm-up, default
-    /// schedule only).
+    /// and per-link schedules).
     pub lateness_us: Vec<u32>,
     /// Whether lateness is recorded (the report takes the first vehicle's; in a fleet the
     /// others do not keep samples, which would grow by several MB a minute at 5,000 vehicles).
@@ -66,6 +66,7 @@ impl Emitter {
         s: &Status,
         out: &mut Outbox,
         everyone: &Dest,
+        default_heard: bool,
     ) {
         if !s.finite && !self.fault_reported {
             self.fault_reported = true;
@@ -82,8 +83,12 @@ impl Emitter {
         let warm = now.duration_since(self.started) > WARM_UP;
         let finite = s.finite;
         let mut due_now = std::mem::take(&mut self.due_now);
-        self.streams
-            .due_into(now, |id| finite || FAULT_SAFE.contains(&id), &mut due_now);
+        self.streams.due_into(
+            now,
+            |id| finite || FAULT_SAFE.contains(&id),
+            default_heard,
+            &mut due_now,
+        );
         for due in due_now.drain(..) {
             if let Some(late) = due.late.filter(|_| warm && self.measured) {
                 if self.lateness_us.len() < LATENESS_SAMPLES {
@@ -141,8 +146,8 @@ mod tests {
         let (mut a, mut b) = (Outbox::new(1, 1), Outbox::new(1, 1));
         for ms in 0..3000 {
             let now = t0 + Duration::from_millis(ms);
-            measured.tick(now, &c, &s, &mut a, &all);
-            not.tick(now, &c, &s, &mut b, &all);
+            measured.tick(now, &c, &s, &mut a, &all, true);
+            not.tick(now, &c, &s, &mut b, &all, true);
         }
         assert!(
             measured.lateness_us.len() > 100,

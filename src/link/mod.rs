@@ -18,6 +18,7 @@ pub mod events;
 #[allow(deprecated)]
 pub mod failsafe;
 pub mod ftp;
+pub mod listeners;
 pub mod manual;
 #[allow(deprecated)]
 pub mod mission;

@@ -95,17 +95,19 @@ impl Protocol {
     /// Sends every stream that is due at `now`; runs mission-upload retries and the failsafe.
     pub fn tick(&mut self, now: Instant) {
         let s = self.status();
-        self.tick_with(now, &s);
+        self.tick_with(now, &s, true);
     }
 
-    /// [`Protocol::tick`] with the vehicle's status `s` already at hand.
-    pub fn tick_with(&mut self, now: Instant, s: &Status) {
+    /// [`Protocol::tick`] with the vehicle's status `s` already at hand; `default_heard`: whether
+    /// any open link takes the default schedule (its streams are not built otherwise).
+    pub fn tick_with(&mut self, now: Instant, s: &Status, default_heard: bool) {
         let c = Context {
             id: &self.id,
             params: &self.table.params,
             home: &self.home,
         };
-        self.emitter.tick(now, &c, s, &mut self.out, &self.everyone);
+        self.emitter
+            .tick(now, &c, s, &mut self.out, &self.everyone, default_heard);
         let o = self.missions.tick(now);
         if !o.is_empty() {
             self.apply(o, None);
@@ -118,6 +120,11 @@ impl Protocol {
                     .tell(Request::SetMode(m, crate::sim::port::Reply::ignored()));
             }
         }
+    }
+
+    /// The links with a schedule of their own.
+    pub fn custom_links(&self) -> &[LinkId] {
+        self.emitter.streams.custom_links()
     }
 
     /// The whole fleet's latest statuses, as [`Physics::fleet`].

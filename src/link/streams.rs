@@ -31,8 +31,8 @@ struct Stream {
     emitted: bool,
 }
 
-/// A stream that is due: its message id, who it is for, and (for the default schedule's
-/// streams, once sent before) how late it is.
+/// A stream that is due: its message id, who it is for, and (once sent before under its
+/// current rate) how late it is.
 #[derive(Debug, Clone)]
 pub struct Due {
     /// Message id.
@@ -112,19 +112,33 @@ impl Schedules {
     /// that a high-rate stream leads any burst it shares and keeps its spacing.
     pub fn due(&mut self, now: Instant, keep: impl Fn(u32) -> bool) -> Vec<Due> {
         let mut out = Vec::new();
-        self.due_into(now, keep, &mut out);
+        self.due_into(now, keep, true, &mut out);
         out
     }
 
-    /// [`Schedules::due`] into `out` (cleared first), so that a caller can reuse one vector.
-    pub fn due_into(&mut self, now: Instant, keep: impl Fn(u32) -> bool, out: &mut Vec<Due>) {
+    /// The links with a schedule of their own (borrowed).
+    pub fn custom_links(&self) -> &[LinkId] {
+        &self.custom
+    }
+
+    /// [`Schedules::due`] into `out` (cleared first), so that a caller can reuse one vector;
+    /// with `default_heard` false (no open link takes the default schedule) the default
+    /// schedule's streams move on in time but none is returned.
+    pub fn due_into(
+        &mut self,
+        now: Instant,
+        keep: impl Fn(u32) -> bool,
+        default_heard: bool,
+        out: &mut Vec<Due>,
+    ) {
         out.clear();
         let all = Dest::All {
             except: self.custom.clone(),
         };
-        let mut earliest = take_due(&mut self.default, now, &keep, &all, true, out);
+        let keep_default = |id| default_heard && keep(id);
+        let mut earliest = take_due(&mut self.default, now, &keep_default, &all, out);
         for (link, streams) in self.links.iter_mut() {
-            let e = take_due(streams, now, &keep, &Dest::Link(*link), false, out);
+            let e = take_due(streams, now, &keep, &Dest::Link(*link), out);
             earliest = match (earliest, e) {
                 (Some(a), Some(b)) => Some(a.min(b)),
                 (a, b) => a.or(b),
@@ -235,7 +249,6 @@ fn take_due(
     now: Instant,
     keep: &impl Fn(u32) -> bool,
     to: &Dest,
-    measured: bool,
     out: &mut Vec<Due>,
 ) -> Option<Instant> {
     let mut earliest: Option<Instant> = None;
@@ -245,7 +258,7 @@ fn take_due(
             // A stream held back (a frozen vehicle's state) still moves on to its next time,
             // so that the schedule's next due time is never left in the past.
             if keep(st.id) {
-                let late = (measured && st.emitted).then(|| now.duration_since(st.next));
+                let late = st.emitted.then(|| now.duration_since(st.next));
                 out.push(Due {
                     id: st.id,
                     to: to.clone(),
@@ -353,5 +366,35 @@ mod tests {
         assert_eq!(sent, vec![0]);
         let next = s.next_due().expect("streams on");
         assert!(next > later, "the next due time is not left in the past");
+    }
+
+    #[test]
+    fn an_unheard_default_schedule_moves_on_and_a_link_s_own_still_goes() {
+        let t0 = Instant::now();
+        let mut s = Schedules::new(t0);
+        assert!(s.set(Some(7), 30, Some(Some(Duration::from_millis(20))), t0));
+        let mut out = Vec::new();
+        let (mut link, mut default) = (0, 0);
+        for ms in 0..1000 {
+            let now = t0 + Duration::from_millis(ms);
+            s.due_into(now, |_| true, false, &mut out);
+            for d in &out {
+                match d.to {
+                    Dest::Link(7) => link += 1,
+                    _ => default += 1,
+                }
+            }
+            assert!(
+                s.next_due().is_some_and(|t| t > now),
+                "nothing left in the past"
+            );
+        }
+        assert_eq!(default, 0, "nobody takes the default schedule");
+        assert!(link >= 90, "link 7's own schedule goes on ({link})");
+        // Heard again, the default schedule goes on from where its times are.
+        let now = t0 + Duration::from_millis(1000);
+        s.due_into(now, |_| true, true, &mut out);
+        s.due_into(now + Duration::from_millis(100), |_| true, true, &mut out);
+        assert!(out.iter().any(|d| matches!(d.to, Dest::All { .. })));
     }
 }

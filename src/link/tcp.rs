@@ -144,6 +144,7 @@ async fn tcp_client(stream: TcpStream, from: SocketAddr, w: Wiring) {
     let (mut rd, wr) = stream.into_split();
     let (link, own) = w.routes.open();
     w.routes.bind_peer(from, link);
+    w.listeners.add(link);
     let mut write = tokio::spawn(writer(wr, from, link, own, w.clone()));
     let mut shutdown = w.shutdown.clone();
     let mut buf = vec![0u8; 4096];
@@ -162,6 +163,7 @@ async fn tcp_client(stream: TcpStream, from: SocketAddr, w: Wiring) {
             _ = shutdown.changed() => break,
         }
     }
+    w.listeners.remove(link);
     w.routes.close(link);
     write.abort();
 }

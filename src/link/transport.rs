@@ -21,6 +21,7 @@ use tokio::sync::{broadcast, mpsc, watch};
 use mavlink::Message;
 
 use super::codec::{Decoder, Frame};
+use super::listeners::Listeners;
 use super::routes::{LinkId, Routes};
 use super::signing::{Auth, Signer};
 use super::unparsed::{owed, Owed};
@@ -225,6 +226,8 @@ pub struct Wiring {
     pub routes: Arc<Routes>,
     /// Most peers a UDP socket serves (`--max-udp-peers`).
     pub max_udp_peers: usize,
+    /// The group's open links (each transport adds its own while open).
+    pub listeners: Arc<Listeners>,
 }
 
 /// Whether `signer` lets a frame found `auth` and carrying `body` act: a message by

@@ -135,6 +135,7 @@ async fn send_all(
 pub async fn udp(sock: UdpSocket, target: Option<SocketAddr>, w: Wiring) {
     let mut rx = w.outbound.subscribe();
     let (link, mut own) = w.routes.open();
+    w.listeners.add(link);
     if let Some(t) = target {
         w.routes.bind_peer(t, link);
     }
@@ -173,6 +174,7 @@ pub async fn udp(sock: UdpSocket, target: Option<SocketAddr>, w: Wiring) {
             },
         }
     }
+    w.listeners.remove(link);
     w.routes.close(link);
 }
 
