@@ -114,21 +114,23 @@ fn drain_group(
     addr: std::net::SocketAddr,
     members: usize,
     on: Arc<AtomicBool>,
+    counting: Arc<AtomicBool>,
 ) -> Result<JoinHandle<(u64, u64)>> {
     let c = mavlink::connect::<MavMessage>(&format!("tcpout:{addr}"))?;
     attitude_at_50hz(&c, members)?;
     Ok(std::thread::spawn(move || {
         let (mut got, mut att) = (0u64, 0u64);
         while on.load(Ordering::Relaxed) {
+            let counted = u64::from(counting.load(Ordering::Relaxed));
             match c.recv() {
-                Ok((_, MavMessage::ATTITUDE(_))) => att += 1,
+                Ok((_, MavMessage::ATTITUDE(_))) => att += counted,
                 Ok(_) => {}
                 // The connection's read timeout (no frame for a while, as at the start of a
                 // busy fleet) is not the end of the stream.
                 Err(mavlink::error::MessageReadError::Io(e)) if is_timeout(&e) => continue,
                 Err(_) => break,
             }
-            got += 1;
+            got += counted;
         }
         (got, att)
     }))
@@ -155,6 +157,8 @@ struct Samples {
     received: u64,
     /// ATTITUDE messages received (any system).
     attitudes: u64,
+    /// Seconds over which `received` and `attitudes` were counted (after the warm-up).
+    counted_s: f64,
 }
 
 /// How long a command waits for its ACK before it counts as lost.
@@ -162,10 +166,15 @@ const ACK_TIMEOUT: Duration = Duration::from_secs(1);
 
 /// Reads group 0 for `secs` s after a 1 s warm-up, timing system 1's ATTITUDE and a
 /// MAV_CMD_REQUEST_MESSAGE every 100 ms.
-fn measure<C: MavConnection<MavMessage>>(conn: &C, secs: f64) -> Result<Samples> {
+fn measure<C: MavConnection<MavMessage>>(
+    conn: &C,
+    secs: f64,
+    counting: &AtomicBool,
+) -> Result<Samples> {
     let mut s = Samples::default();
     let start = Instant::now();
     let warmup = Duration::from_secs(1);
+    let mut counted_from = None;
     let mut last_att: Option<Instant> = None;
     let mut sent_at: Option<Instant> = None;
     let mut next_cmd = start + warmup;
@@ -183,11 +192,16 @@ fn measure<C: MavConnection<MavMessage>>(conn: &C, secs: f64) -> Result<Samples>
             sent_at = Some(Instant::now());
             next_cmd = now + Duration::from_millis(100);
         }
+        if counted_from.is_none() && now.duration_since(start) >= warmup {
+            counted_from = Some(now);
+            counting.store(true, Ordering::Relaxed);
+        }
+        let counted = u64::from(counted_from.is_some());
         let got = conn.recv();
-        s.received += u64::from(got.is_ok());
+        s.received += u64::from(got.is_ok()) * counted;
         match got {
             Ok((h, MavMessage::ATTITUDE(_))) => {
-                s.attitudes += 1;
+                s.attitudes += counted;
                 if h.system_id != 1 {
                     continue;
                 }
@@ -204,9 +218,12 @@ fn measure<C: MavConnection<MavMessage>>(conn: &C, secs: f64) -> Result<Samples>
                 }
             }
             Ok(_) => {}
+            Err(mavlink::error::MessageReadError::Io(e)) if is_timeout(&e) => {}
             Err(_) => break,
         }
     }
+    counting.store(false, Ordering::Relaxed);
+    s.counted_s = counted_from.map_or(0.0, |t| t.elapsed().as_secs_f64());
     Ok(s)
 }
 
@@ -225,14 +242,17 @@ pub fn live_fleet(secs: f64, vehicles: usize) -> Result<(serde_json::Value, Repo
     attitude_at_50hz(&conn, vehicles.min(per))?;
     // The other groups' telemetry is read too, as ground stations would.
     let on = Arc::new(AtomicBool::new(true));
+    // Every client counts over the same window, after the measuring client's warm-up (the
+    // fleet's start and the clients' rate requests are not the steady state).
+    let counting = Arc::new(AtomicBool::new(false));
     let mut drains = Vec::new();
     for (g, addr) in d.addrs.iter().enumerate().skip(1) {
-        drains.push(drain_group(*addr, per.min(vehicles - g * per), on.clone())?);
+        let members = per.min(vehicles - g * per);
+        drains.push(drain_group(*addr, members, on.clone(), counting.clone())?);
     }
-    let start = Instant::now();
-    let mut s = measure(&conn, secs)?;
+    let mut s = measure(&conn, secs, &counting)?;
     on.store(false, Ordering::Relaxed);
-    let wall = start.elapsed().as_secs_f64();
+    let wall = s.counted_s.max(1e-9);
     let report = d.stop()?;
     for h in drains {
         let (got, att) = h.join().unwrap_or((0, 0));
@@ -255,6 +275,7 @@ pub fn live_fleet(secs: f64, vehicles: usize) -> Result<(serde_json::Value, Repo
         "client_attitude_per_s_per_vehicle": s.attitudes as f64 / wall / vehicles as f64,
         "lagged_out": report.lagged_out,
         "stalled_clients": report.stalled_clients,
+        "link_queue_drops": report.link_queue_drops,
     });
     Ok((fig, report))
 }
