@@ -31,7 +31,7 @@ pub struct Emitter {
     /// and per-link schedules).
     pub lateness_us: Vec<u32>,
     /// Whether lateness is recorded (the report takes the first vehicle's; in a fleet the
-    /// others do not keep samples, which would grow by several MB a minute at 5,000 vehicles).
+    /// others keep no samples, which grew by about 1.4 MB a second at 5,000 vehicles).
     measured: bool,
     /// The streams due now (kept to reuse its allocation).
     due_now: Vec<Due>,

@@ -150,7 +150,13 @@ pub fn mission_current(s: &Status) -> MavMessage {
 pub fn build(id: u32, c: &Context, s: &Status) -> Option<MavMessage> {
     let sn = &s.snap;
     let p = c.params;
-    let global = || c.home.to_global(sn.pos_n);
+    // Latitude and longitude in 1e-7 degrees and the altitude (AMSL) in mm, as MAVLink's
+    // integer position messages carry them.
+    let global = || {
+        let (lat, lon, amsl) = c.home.to_global(sn.pos_n);
+        let e7 = |deg: f64| (deg * 1e7).round() as i32;
+        (e7(lat), e7(lon), (amsl * 1000.0).round() as i32)
+    };
     let amsl = || c.home.to_global(sn.pos_n).2;
     let rel = -sn.pos_n[2];
     let yaw = sn.euler[2];
@@ -167,12 +173,12 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Option<MavMessage> {
             time_boot_ms: ms(s),
         }),
         24 => {
-            let (lat, lon, amsl) = global();
+            let (lat, lon, alt) = global();
             MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
                 time_usec: us(s),
-                lat: (lat * 1e7).round() as i32,
-                lon: (lon * 1e7).round() as i32,
-                alt: (amsl * 1000.0).round() as i32,
+                lat,
+                lon,
+                alt,
                 eph: 80,
                 epv: 120,
                 vel: (ground_speed() * 100.0).round() as u16,
@@ -183,7 +189,7 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Option<MavMessage> {
                     * 100.0) as u16,
                 fix_type: GpsFixType::GPS_FIX_TYPE_3D_FIX,
                 satellites_visible: 12,
-                alt_ellipsoid: (amsl * 1000.0).round() as i32,
+                alt_ellipsoid: alt,
                 h_acc: 300,
                 v_acc: 500,
                 vel_acc: 100,
@@ -221,12 +227,12 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Option<MavMessage> {
             vz: sn.vel_n[2] as f32,
         }),
         33 => {
-            let (lat, lon, amsl) = global();
+            let (lat, lon, alt) = global();
             MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
                 time_boot_ms: ms(s),
-                lat: (lat * 1e7).round() as i32,
-                lon: (lon * 1e7).round() as i32,
-                alt: (amsl * 1000.0).round() as i32,
+                lat,
+                lon,
+                alt,
                 relative_alt: (rel * 1000.0).round() as i32,
                 vx: (sn.vel_n[0] * 100.0).round() as i16,
                 vy: (sn.vel_n[1] * 100.0).round() as i16,
