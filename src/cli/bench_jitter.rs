@@ -17,6 +17,7 @@ use mavlink::dialects::ardupilotmega::*;
 use mavlink::{MavConnection, MavHeader};
 use serde_json::{json, Value};
 
+use super::read_timeout::timed_out;
 use super::stats::median;
 
 /// The stream's period, µs.
@@ -138,14 +139,7 @@ fn attitude_deviations(c: &impl MavConnection<MavMessage>, secs: f64) -> Result<
         let (h, m) = match c.recv() {
             Ok(got) => got,
             // The socket's read timeout: nothing came yet.
-            Err(mavlink::error::MessageReadError::Io(e))
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
-                ) =>
-            {
-                continue
-            }
+            Err(e) if timed_out(&e) => continue,
             Err(e) => bail!("reading the stream: {e}"),
         };
         if h.system_id != 1 || !matches!(m, MavMessage::ATTITUDE(_)) {

@@ -15,6 +15,8 @@ use mavlink::dialects::ardupilotmega::*;
 use mavlink::{MavConnection, MavHeader};
 use serde_json::json;
 
+use super::read_timeout::timed_out;
+
 /// The client's header.
 const CLIENT: MavHeader = MavHeader {
     system_id: 255,
@@ -127,21 +129,13 @@ fn drain_group(
                 Ok(_) => {}
                 // The connection's read timeout (no frame for a while, as at the start of a
                 // busy fleet) is not the end of the stream.
-                Err(mavlink::error::MessageReadError::Io(e)) if is_timeout(&e) => continue,
+                Err(e) if timed_out(&e) => continue,
                 Err(_) => break,
             }
             got += counted;
         }
         (got, att)
     }))
-}
-
-/// Whether a read error is the socket's read timeout rather than a closed or broken stream.
-fn is_timeout(e: &std::io::Error) -> bool {
-    matches!(
-        e.kind(),
-        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
-    )
 }
 
 /// What the measuring client on group 0 saw.
@@ -218,7 +212,7 @@ fn measure<C: MavConnection<MavMessage>>(
                 }
             }
             Ok(_) => {}
-            Err(mavlink::error::MessageReadError::Io(e)) if is_timeout(&e) => {}
+            Err(e) if timed_out(&e) => {}
             Err(_) => break,
         }
     }

@@ -99,6 +99,39 @@ pub struct Rest {
     pub normal_n: f64,
 }
 
+/// [`RigidModel::step_loads`] from `s` and the end-state acceleration (NED, m/s²) and normal
+/// force (N), taken from `memo` when it holds this very step of a body at rest, and kept in it
+/// when the step leaves the body where it was. The key is formed only for a body that was at
+/// rest or has just come to rest: a flying one pays one comparison of its state.
+pub fn step(
+    memo: &mut Option<Box<Rest>>,
+    model: &RigidModel,
+    s: &RigidState,
+    loads: &BodyLoads,
+    dt: f64,
+) -> (RigidState, Vector3<f64>, f64) {
+    let key = memo.as_ref().map(|_| Key::of(model, s, loads, dt));
+    if let Some(r) = memo.as_deref().filter(|r| Some(r.key) == key) {
+        return (*s, r.accel_n, r.normal_n); // the step would give this state again
+    }
+    let next = model.step_loads(s, loads, dt);
+    let e = model.evaluate_loads(&next, loads);
+    if same_bits(&next, s) {
+        let r = Rest {
+            key: key.unwrap_or_else(|| Key::of(model, s, loads, dt)),
+            accel_n: e.deriv.v_n,
+            normal_n: e.normal_n,
+        };
+        match memo.as_deref_mut() {
+            Some(old) => *old = r, // the allocation stays while the body stays at rest
+            None => *memo = Some(Box::new(r)),
+        }
+    } else {
+        *memo = None;
+    }
+    (next, e.deriv.v_n, e.normal_n)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -7,7 +7,7 @@ use super::actuators::{ActuatorState, Actuators};
 pub use super::actuators::{Command, Throttle};
 use super::battery::BatteryState;
 use super::params::Params;
-use super::rest::{same_bits, Key, Rest};
+use super::rest::{self, Rest};
 use super::rigid::{Disturbance, RigidModel, RigidState};
 use nalgebra::Vector3;
 
@@ -100,31 +100,9 @@ impl Vehicle {
         w.wind_n += Vector3::from(self.params.environment.wind_ned);
         // The inputs are held over the step: one set of loads for the step and the end state.
         let loads = self.model.body_loads(&self.act.out, &w);
-        // The key is formed only for a body that was at rest (a flying one pays one compare).
-        let key = |v: &Vehicle| Key::of(&v.model, &v.state, &loads, dt);
-        let (accel_n, normal_n) = match self.rest.as_deref() {
-            // At rest under the same inputs: the step would give this state again.
-            Some(r) if r.key == key(self) => (r.accel_n, r.normal_n),
-            _ => {
-                let next = self.model.step_loads(&self.state, &loads, dt);
-                let e = self.model.evaluate_loads(&next, &loads);
-                if same_bits(&next, &self.state) {
-                    let r = Rest {
-                        key: key(self),
-                        accel_n: e.deriv.v_n,
-                        normal_n: e.normal_n,
-                    };
-                    match self.rest.as_deref_mut() {
-                        Some(old) => *old = r,
-                        None => self.rest = Some(Box::new(r)),
-                    }
-                } else {
-                    self.rest = None;
-                }
-                self.state = next;
-                (e.deriv.v_n, e.normal_n)
-            }
-        };
+        let (state, accel_n, normal_n) =
+            rest::step(&mut self.rest, &self.model, &self.state, &loads, dt);
+        self.state = state;
         self.landed = self.state.p_n.z >= -1e-6 && normal_n > 0.0 && self.state.v_n.z.abs() < 0.05;
         self.accel_n = Some(accel_n);
         self.battery = self.battery.step(&self.params, self.act.out.thrust_n, dt);
