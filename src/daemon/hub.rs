@@ -10,6 +10,7 @@ use mavlink::dialects::ardupilotmega::MavSeverity;
 use tokio::sync::broadcast;
 
 use super::report::behind_real_time;
+use super::visits::Visits;
 use crate::link::listeners::{default_heard, Listeners};
 use crate::link::protocol::Protocol;
 use crate::link::routes::{LinkId, Routes};
@@ -77,6 +78,10 @@ pub struct Hub {
     pub pacing: Pacing,
     /// The view's waypoints, when the view is on.
     pub waypoints: Option<Waypoints>,
+    /// Which vehicles a tick or a send visits.
+    visits: Visits,
+    /// The vehicles [`Hub::send_frames`] visits (kept for its allocation).
+    sending: Vec<usize>,
     refused_told: u64,
     last_refusal_notice: Instant,
     last_progress: Instant,
@@ -98,6 +103,7 @@ impl Hub {
     ) -> Hub {
         let now = Instant::now();
         let progress_sim_t = protos.first().map_or(0.0, |p| p.status().snap.t);
+        let visits = Visits::new(protos.iter().map(|p| p.next_due(now)).collect(), now);
         Hub {
             protos,
             outs,
@@ -110,6 +116,8 @@ impl Hub {
             refusals: Arc::new(LinkStats::default()),
             pacing,
             waypoints: None,
+            visits,
+            sending: Vec::new(),
             refused_told: 0,
             last_refusal_notice: now.checked_sub(REFUSAL_NOTICE_EVERY).unwrap_or(now),
             last_progress: now,
@@ -119,12 +127,7 @@ impl Hub {
 
     /// When the next telemetry tick is due.
     pub fn next_due(&self) -> Instant {
-        let now = Instant::now();
-        self.protos
-            .iter()
-            .map(|p| p.next_due(now))
-            .min()
-            .unwrap_or(now)
+        self.visits.next_due()
     }
 
     /// A frame from a transport: refused (counted, not recorded: an unauthenticated flood
@@ -146,14 +149,19 @@ impl Hub {
         let target = inc.target_system();
         let now = Instant::now();
         if target == 0 {
-            for p in members.iter_mut() {
+            for (k, p) in members.iter_mut().enumerate() {
                 p.handle(inc.clone(), now).await;
+                self.visits.set_due(first + k, p.next_due(now));
+                self.visits.touch(first + k);
             }
-        } else if let Some(p) = (target as usize)
+        } else if let Some(k) = (target as usize)
             .checked_sub(self.base_sysid as usize)
-            .and_then(|i| members.get_mut(i))
+            .filter(|&k| k < members.len())
         {
+            let p = &mut members[k];
             p.handle(inc, now).await;
+            self.visits.set_due(first + k, p.next_due(now));
+            self.visits.touch(first + k);
         }
     }
 
@@ -168,6 +176,7 @@ impl Hub {
     pub fn on_event(&mut self, i: usize, ev: FlightEvent) {
         if let Some(p) = self.protos.get_mut(i) {
             p.on_event(ev);
+            self.visits.touch(i);
         }
     }
 
@@ -197,16 +206,20 @@ impl Hub {
                     .map(|l| l.now())
             })
             .collect();
-        for (i, p) in self.protos.iter_mut().enumerate() {
+        let (protos, per) = (&mut self.protos, self.per);
+        // Only the vehicles with something due: most of a large fleet has nothing at a tick.
+        self.visits.tick_due(now, |i| {
+            let p = &mut protos[i];
             let heard = links
-                .get(i / self.per)
+                .get(i / per)
                 .and_then(|l| l.as_deref())
                 .is_none_or(|l| default_heard(l, p.custom_links()));
             match fleet.get(i) {
                 Some(s) => p.tick_with(now, s, heard),
                 None => p.tick(now),
             }
-        }
+            p.next_due(now)
+        });
         self.refusal_notice(now);
         if now.duration_since(self.last_progress) >= PROGRESS_EVERY {
             self.progress(now);
@@ -214,6 +227,7 @@ impl Hub {
     }
 
     fn tell_all(&mut self, severity: MavSeverity, text: &str) {
+        self.visits.touch_all();
         for p in self.protos.iter_mut() {
             p.statustext(severity, text);
         }
@@ -246,8 +260,9 @@ impl Hub {
         }
         self.progress_sim_t = s.snap.t;
         let routes = &self.routes;
-        for p in self.protos.iter_mut() {
+        for (i, p) in self.protos.iter_mut().enumerate() {
             p.forget_closed_links(|l| routes.is_open(l));
+            self.visits.set_due(i, p.next_due(now));
         }
         let mode = if s.external {
             "external (ArduPilot flies it)"
@@ -267,7 +282,11 @@ impl Hub {
     /// Sends (and records) what every vehicle has queued: telemetry for every link through
     /// its group's channel, replies and per-link telemetry through their link's own queue.
     pub fn send_frames(&mut self) {
-        for (i, p) in self.protos.iter_mut().enumerate() {
+        self.visits.take_touched(&mut self.sending);
+        for &i in &self.sending {
+            let Some(p) = self.protos.get_mut(i) else {
+                continue;
+            };
             for f in p.out.drain_frames() {
                 if let Some(t) = self.tlog.as_mut() {
                     t.record(&f.frame);

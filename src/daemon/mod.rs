@@ -14,6 +14,7 @@ pub mod hub;
 pub mod physics;
 pub mod report;
 pub mod view;
+pub mod visits;
 
 use std::future::Future;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -225,6 +225,13 @@ impl MissionTransfer {
         }
     }
 
+    /// When [`MissionTransfer::tick`] next has something to do: the retry time of the upload in
+    /// progress (`None` without one).
+    pub fn next_due(&self) -> Option<Instant> {
+        let up = self.store.upload.as_ref()?;
+        up.asked.checked_add(mission::ITEM_TIMEOUT)
+    }
+
     /// Ends `peer`'s upload, if it has one (an error ACK for it was sent elsewhere).
     pub fn end_upload_of(&mut self, peer: (u8, u8)) {
         if self.store.upload.as_ref().is_some_and(|u| u.peer == peer) {

@@ -134,7 +134,8 @@ impl Protocol {
 
     /// When the next tick is due after `now`.
     pub fn next_due(&self, now: Instant) -> Instant {
-        self.emitter.next_due(now, MAX_TICK_GAP)
+        let streams = self.emitter.next_due(now, MAX_TICK_GAP);
+        self.missions.next_due().map_or(streams, |m| m.min(streams))
     }
 
     /// Sets the ground-station link-loss failsafe's timeout, s (0 = off); the rule is in
