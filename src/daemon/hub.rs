@@ -11,11 +11,12 @@ use tokio::sync::broadcast;
 
 use super::report::behind_real_time;
 use super::visits::Visits;
+use crate::link::broadcast::{Batcher, Broadcast};
 use crate::link::listeners::{default_heard, Listeners};
 use crate::link::protocol::Protocol;
 use crate::link::routes::{LinkId, Routes};
 use crate::link::signing::Signer;
-use crate::link::transport::{self, Dest, Incoming, LinkStats, Outgoing};
+use crate::link::transport::{self, Dest, Incoming, LinkStats};
 use crate::record::recorder::Recorder;
 use crate::sim::flight::FlightEvent;
 use crate::sim::port::Pacing;
@@ -59,7 +60,9 @@ pub struct Hub {
     /// One protocol per vehicle.
     pub protos: Vec<Protocol>,
     /// Each endpoint group's outbound channel.
-    pub outs: Vec<broadcast::Sender<Arc<Outgoing>>>,
+    pub outs: Vec<broadcast::Sender<Arc<Broadcast>>>,
+    /// Each group's batch being gathered.
+    batchers: Vec<Batcher>,
     /// Each endpoint group's open links (empty: every group is taken as heard).
     pub listeners: Vec<Arc<Listeners>>,
     /// Every link's own queue.
@@ -93,7 +96,7 @@ impl Hub {
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         protos: Vec<Protocol>,
-        outs: Vec<broadcast::Sender<Arc<Outgoing>>>,
+        outs: Vec<broadcast::Sender<Arc<Broadcast>>>,
         routes: Arc<Routes>,
         tlog: Option<Recorder>,
         per: usize,
@@ -106,6 +109,7 @@ impl Hub {
         let visits = Visits::new(protos.iter().map(|p| p.next_due(now)).collect(), now);
         Hub {
             protos,
+            batchers: outs.iter().map(|_| Batcher::default()).collect(),
             outs,
             listeners: Vec::new(),
             routes,
@@ -280,7 +284,8 @@ impl Hub {
     }
 
     /// Sends (and records) what every vehicle has queued: telemetry for every link through
-    /// its group's channel, replies and per-link telemetry through their link's own queue.
+    /// its group's channel (one batch per group and send), replies and per-link telemetry
+    /// through their link's own queue.
     pub fn send_frames(&mut self) {
         self.visits.take_touched(&mut self.sending);
         for &i in &self.sending {
@@ -292,8 +297,9 @@ impl Hub {
                     t.record(&f.frame);
                 }
                 match f.to {
-                    Dest::All { .. } => {
-                        let _ = self.outs[i / self.per].send(Arc::new(f));
+                    Dest::All { except } => {
+                        let g = i / self.per;
+                        self.batchers[g].push(&except, &f.frame, &self.outs[g]);
                     }
                     Dest::Peer(a) => {
                         self.routes.to_peer(a, Arc::new(f.frame));
@@ -303,6 +309,9 @@ impl Hub {
                     }
                 }
             }
+        }
+        for (b, tx) in self.batchers.iter_mut().zip(&self.outs) {
+            b.flush(tx);
         }
     }
 }

@@ -27,13 +27,14 @@ pub use config::{DaemonConfig, Limits, SitlSetup, WebSetup, DEFAULT_RECORD_MAX_M
 pub use fleet::{fleet_params, group_size, groups_needed};
 pub use report::{quantile, DriverReport, Report};
 
+use crate::link::broadcast::{Broadcast, CHANNEL_BATCHES};
 use crate::link::clock::TickClock;
 use crate::link::driver::Driver;
 use crate::link::endpoint::Bound;
 use crate::link::listeners::Listeners;
 use crate::link::routes::Routes;
 use crate::link::signing::Signer;
-use crate::link::transport::{LinkStats, Outgoing, Wiring};
+use crate::link::transport::{LinkStats, Wiring};
 use crate::model::Params;
 use crate::record::recorder::Recorder;
 use crate::sim::port::Pacing;
@@ -95,21 +96,15 @@ fn open_record(cfg: &DaemonConfig) -> Result<Option<Recorder>, DaemonError> {
 /// transport's description, group and own counters.
 struct Transports {
     tasks: Vec<tokio::task::JoinHandle<()>>,
-    outs: Vec<broadcast::Sender<Arc<Outgoing>>>,
+    outs: Vec<broadcast::Sender<Arc<Broadcast>>>,
     /// Each group's open links.
     listeners: Vec<Arc<Listeners>>,
     drivers: Vec<(String, usize, Arc<LinkStats>)>,
 }
 
 /// Starts the transports of every endpoint group, each group with its own outbound channel
-/// (sized for its `per` or fewer of the fleet's `n` vehicles) and group number in place of
-/// `template`'s, each transport with counters of its own.
-fn spawn_transports(
-    groups: impl Iterator<Item = Vec<Bound>>,
-    n: usize,
-    per: usize,
-    template: Wiring,
-) -> Transports {
+/// and group number in place of `template`'s, each transport with counters of its own.
+fn spawn_transports(groups: impl Iterator<Item = Vec<Bound>>, template: Wiring) -> Transports {
     let mut t = Transports {
         tasks: Vec::new(),
         outs: Vec::new(),
@@ -117,8 +112,7 @@ fn spawn_transports(
         drivers: Vec::new(),
     };
     for (group, endpoints) in groups.enumerate() {
-        let members = per.min(n - group * per);
-        let (out_tx, _) = broadcast::channel(4096 * members.min(16));
+        let (out_tx, _) = broadcast::channel(CHANNEL_BATCHES);
         let listeners = Arc::new(Listeners::default());
         for b in endpoints {
             let stats = Arc::new(LinkStats::default());
@@ -208,7 +202,7 @@ pub async fn run_grouped(
         listeners: Arc::new(Listeners::default()), // replaced per group
     };
     let groups = groups.into_iter().take(shape.groups);
-    let transports = spawn_transports(groups, shape.vehicles, shape.per, template);
+    let transports = spawn_transports(groups, template);
     let web = cfg
         .web
         .take()

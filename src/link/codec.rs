@@ -71,7 +71,7 @@ pub enum Decoded {
 }
 
 /// Total length of the frame starting at `b[0]` (a magic byte), if the header is complete.
-fn frame_len(b: &[u8]) -> Option<usize> {
+pub(crate) fn frame_len(b: &[u8]) -> Option<usize> {
     match b.first()? {
         0xFE => Some(*b.get(1)? as usize + 8),
         0xFD => {

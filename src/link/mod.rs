@@ -6,6 +6,7 @@
 //! warnings are allowed here.
 
 pub mod ap_params;
+pub mod broadcast;
 pub mod budget;
 pub mod clock;
 pub mod codec;

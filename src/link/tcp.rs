@@ -2,15 +2,17 @@
 
 use std::net::SocketAddr;
 use std::sync::atomic::Ordering;
+use std::sync::Arc;
 use std::time::Duration;
 
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::{broadcast, mpsc};
 
+use super::broadcast::{Broadcast, Gaps};
 use super::codec::Decoder;
 use super::routes::{LinkFrame, LinkId};
-use super::transport::{drain, Outgoing, Wiring, TCP_SEND_BUFFER, TCP_SEND_DEADLINE};
+use super::transport::{drain, Wiring, TCP_SEND_BUFFER, TCP_SEND_DEADLINE};
 
 /// Most bytes a TCP client's writer gathers into one write.
 const TCP_BATCH_BYTES: usize = 16 * 1024;
@@ -51,22 +53,17 @@ pub async fn tcp(listener: TcpListener, w: Wiring) {
     }
 }
 
-/// Gathers what is queued for this client, replies first, into `batch` (up to
+/// Gathers more of what is queued for this client, replies first, onto `batch` (up to
 /// [`TCP_BATCH_BYTES`]); returns the frames gathered.
 fn gather(
     batch: &mut Vec<u8>,
-    first: Option<&[u8]>,
     own: &mut mpsc::Receiver<LinkFrame>,
-    rx: &mut broadcast::Receiver<std::sync::Arc<Outgoing>>,
+    rx: &mut broadcast::Receiver<Arc<Broadcast>>,
+    gaps: &mut Gaps,
     link: LinkId,
     w: &Wiring,
 ) -> u64 {
-    batch.clear();
     let mut frames = 0;
-    if let Some(f) = first {
-        batch.extend_from_slice(f);
-        frames += 1;
-    }
     while batch.len() < TCP_BATCH_BYTES {
         match own.try_recv() {
             Ok((_, f)) => {
@@ -78,18 +75,27 @@ fn gather(
     }
     while batch.len() < TCP_BATCH_BYTES {
         match rx.try_recv() {
-            Ok(o) if o.for_link(link) => {
-                batch.extend_from_slice(&o.frame);
-                frames += 1;
-            }
-            Ok(_) => {}
-            Err(broadcast::error::TryRecvError::Lagged(n)) => {
-                w.stats.lagged_out.fetch_add(n, Ordering::Relaxed);
-            }
+            Ok(b) => frames += take(batch, &b, gaps, link, w),
+            // The frames skipped are counted from the next batch's number.
+            Err(broadcast::error::TryRecvError::Lagged(_)) => {}
             Err(_) => break,
         }
     }
     frames
+}
+
+/// Appends broadcast `b` to `batch` if it is for `link`; counts the frames skipped before it.
+/// Returns the frames appended.
+fn take(batch: &mut Vec<u8>, b: &Broadcast, gaps: &mut Gaps, link: LinkId, w: &Wiring) -> u64 {
+    let skipped = gaps.skipped(b);
+    if skipped > 0 {
+        w.stats.lagged_out.fetch_add(skipped, Ordering::Relaxed);
+    }
+    if !b.for_link(link) {
+        return 0;
+    }
+    batch.extend_from_slice(&b.frames);
+    b.count
 }
 
 /// Writes what is queued for one client until it closes, shutdown, or its socket takes no
@@ -104,21 +110,29 @@ async fn writer(
     let mut rx = w.outbound.subscribe();
     let mut shutdown = w.shutdown.clone();
     let mut batch = Vec::with_capacity(TCP_BATCH_BYTES);
+    let mut gaps = Gaps::default();
     loop {
         let frames = tokio::select! {
             biased;
             _ = shutdown.changed() => break,
             m = own.recv() => match m {
-                Some((_, f)) => gather(&mut batch, Some(&f), &mut own, &mut rx, link, &w),
+                Some((_, f)) => {
+                    batch.clear();
+                    batch.extend_from_slice(&f);
+                    1 + gather(&mut batch, &mut own, &mut rx, &mut gaps, link, &w)
+                }
                 None => break,
             },
             m = rx.recv() => match m {
-                Ok(o) if o.for_link(link) => gather(&mut batch, Some(&o.frame), &mut own, &mut rx, link, &w),
-                Ok(_) => continue,
-                Err(broadcast::error::RecvError::Lagged(n)) => {
-                    w.stats.lagged_out.fetch_add(n, Ordering::Relaxed);
-                    continue;
+                Ok(b) => {
+                    batch.clear();
+                    let first = take(&mut batch, &b, &mut gaps, link, &w);
+                    if first == 0 {
+                        continue;
+                    }
+                    first + gather(&mut batch, &mut own, &mut rx, &mut gaps, link, &w)
                 }
+                Err(broadcast::error::RecvError::Lagged(_)) => continue,
                 Err(broadcast::error::RecvError::Closed) => break,
             },
         };

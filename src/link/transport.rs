@@ -3,8 +3,8 @@
 //!
 //! Inbound frames are decoded here and passed on through a bounded channel; a full channel
 //! makes each link wait its turn (no peer crowds out the others' frames). Telemetry is fanned out through a
-//! bounded broadcast channel: a link that cannot keep up skips frames (counted), it never slows
-//! the physics or the other links. Replies, and telemetry at rates one link asked for, go
+//! bounded broadcast channel, in batches ([`super::broadcast`]): a link that cannot keep up skips
+//! frames (counted), it never slows the physics or the other links. Replies, and telemetry at rates one link asked for, go
 //! through that link's own queue ([`super::routes`]). Each UDP socket keeps its own peer table,
 //! so any number of ground stations can share one port (mavlink's own `udpin` answers only the
 //! latest).
@@ -20,6 +20,7 @@ use tokio::sync::{broadcast, mpsc, watch};
 
 use mavlink::Message;
 
+use super::broadcast::Broadcast;
 use super::codec::{Decoder, Frame};
 use super::listeners::Listeners;
 use super::routes::{LinkId, Routes};
@@ -89,16 +90,6 @@ pub struct Outgoing {
     pub to: Dest,
     /// The encoded frame.
     pub frame: Vec<u8>,
-}
-
-impl Outgoing {
-    /// Whether link `link` sends this broadcast frame.
-    pub fn for_link(&self, link: LinkId) -> bool {
-        match &self.to {
-            Dest::All { except } => !except.contains(&link),
-            _ => false,
-        }
-    }
 }
 
 /// Counters shared by all transports.
@@ -212,8 +203,8 @@ pub const PEER_TIMEOUT: Duration = Duration::from_secs(30);
 pub struct Wiring {
     /// Inbound messages to the protocol task.
     pub inbound: mpsc::Sender<Incoming>,
-    /// Outbound frames from the protocol task.
-    pub outbound: broadcast::Sender<Arc<Outgoing>>,
+    /// Outbound frames for every link of the group from the protocol task, batched.
+    pub outbound: broadcast::Sender<Arc<Broadcast>>,
     /// Becomes true at shutdown.
     pub shutdown: watch::Receiver<bool>,
     /// Counters.

@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 use tokio::net::UdpSocket;
 use tokio::sync::broadcast;
 
+use super::broadcast::Gaps;
 use super::codec::Decoder;
 use super::routes::{LinkId, Routes};
 use super::transport::{drain, Wiring, PEER_TIMEOUT};
@@ -134,6 +135,7 @@ async fn send_all(
 /// it receives telemetry from the start, other peers once they have earned it.
 pub async fn udp(sock: UdpSocket, target: Option<SocketAddr>, w: Wiring) {
     let mut rx = w.outbound.subscribe();
+    let mut gaps = Gaps::default();
     let (link, mut own) = w.routes.open();
     w.listeners.add(link);
     if let Some(t) = target {
@@ -165,11 +167,20 @@ pub async fn udp(sock: UdpSocket, target: Option<SocketAddr>, w: Wiring) {
                 None => send_all(&sock, &frame, target, &mut table, &w).await,
             },
             m = rx.recv() => match m {
-                Ok(out) if out.for_link(link) => send_all(&sock, &out.frame, target, &mut table, &w).await,
-                Ok(_) => {}
-                Err(broadcast::error::RecvError::Lagged(n)) => {
-                    w.stats.lagged_out.fetch_add(n, Ordering::Relaxed);
+                Ok(b) => {
+                    let skipped = gaps.skipped(&b);
+                    if skipped > 0 {
+                        w.stats.lagged_out.fetch_add(skipped, Ordering::Relaxed);
+                    }
+                    if b.for_link(link) {
+                        // One datagram per frame, as ground stations expect.
+                        for frame in b.each() {
+                            send_all(&sock, frame, target, &mut table, &w).await;
+                        }
+                    }
                 }
+                // The frames skipped are counted from the next batch's number.
+                Err(broadcast::error::RecvError::Lagged(_)) => {}
                 Err(broadcast::error::RecvError::Closed) => break,
             },
         }
