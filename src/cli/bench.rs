@@ -278,7 +278,10 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
         return print(&json!({ "client_jitter": fig }), args.json);
     }
     if args.sitl {
-        return print(&super::bench_sitl::sitl_figures(args.seconds)?, args.json);
+        return print(
+            &super::bench_sitl::sitl_figures(args.seconds, 5)?,
+            args.json,
+        );
     }
     if let Some(n) = args.fleet {
         let (mut fig, r) = live_fleet(args.seconds, n.into())?;
@@ -303,6 +306,8 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
         .filter(|c| !c.busy && c.vehicles != Some(250))
         .collect();
     out["client_jitter"] = bench_jitter::jitter_figures(&quick, 1, args.seconds)?;
+    // The SITL lock-step, one round (`--sitl` runs five).
+    extend(&mut out, super::bench_sitl::sitl_figures(args.seconds, 1)?);
     let per = fleet_ns_per_vehicle_step(true);
     out["fleet_ns_per_vehicle_step"] = json!(per);
     out["fleet_ns_per_vehicle_step_resting"] = json!(fleet_ns_per_vehicle_step(false));

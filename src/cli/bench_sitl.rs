@@ -114,10 +114,10 @@ fn exchange(who: Responder, waiting: Waiting, secs: f64) -> Result<(f64, Vec<u32
     Ok((f64::from(frames) / f64::from(FRAME_RATE) / wall, rtt))
 }
 
-/// Five interleaved rounds of `secs` s each with the busy-poll on and off, against coaxsim and
-/// against the do-nothing responder; medians of the speeds and exchange rates, their ratio, and
-/// the round-trip quantiles of all rounds.
-pub fn sitl_figures(secs: f64) -> Result<serde_json::Value> {
+/// `rounds` interleaved rounds of `secs` s each with the busy-poll on and off, against coaxsim
+/// and against the do-nothing responder; medians of the speeds and exchange rates, their ratio,
+/// and the round-trip quantiles of all rounds.
+pub fn sitl_figures(secs: f64, rounds: usize) -> Result<serde_json::Value> {
     let mut fig = serde_json::Map::new();
     let modes = [
         ("busy_poll", Waiting::default()),
@@ -131,7 +131,7 @@ pub fn sitl_figures(secs: f64) -> Result<serde_json::Value> {
     let mut speeds = vec![Vec::new(); modes.len()];
     let mut floor = vec![Vec::new(); modes.len()];
     let mut rtts = vec![Vec::new(); modes.len()];
-    for _round in 0..5 {
+    for _round in 0..rounds.max(1) {
         for (k, (_, w)) in modes.iter().enumerate() {
             let (speed, rtt) = exchange(Responder::Coaxsim, *w, secs)?;
             speeds[k].push(speed);
