@@ -139,11 +139,15 @@ impl ThrustCurves {
 /// Momentum-theory electrical power, W, for total thrust `f` N: the ideal induced power
 /// `f^1.5 / sqrt(2ρA)` scaled so that `peak_thrust_n` draws `peak_power_w` (thesis: 471 W at
 /// 18 N), plus the idle draw.
+///
+/// The power 1.5 is taken as `x·√x`: a square root is correctly rounded on every machine, while
+/// the C library's `pow` is several times slower and picks a CPU-dependent variant at run time.
 pub fn electrical_power(p: &Params, f: f64) -> f64 {
     let b = &p.battery;
     let f = f.max(0.0);
     let scale = b.peak_power_w - b.idle_power_w;
-    b.idle_power_w + scale * (f / b.peak_thrust_n).powf(1.5)
+    let x = f / b.peak_thrust_n;
+    b.idle_power_w + scale * (x * x.sqrt())
 }
 
 #[cfg(test)]
