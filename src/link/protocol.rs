@@ -33,7 +33,8 @@ use crate::sim::flight::FlightEvent;
 use crate::sim::geo::Home;
 use crate::sim::port::{Request, Status};
 
-/// The longest the daemon sleeps between ticks (mission-upload retries are checked on ticks).
+/// The longest a vehicle goes between ticks (its link-loss failsafe is checked on ticks; a
+/// mission upload's retry time is a due time of its own).
 const MAX_TICK_GAP: Duration = Duration::from_millis(100);
 
 /// One vehicle's protocol state: its handlers and its outgoing queue.
@@ -132,7 +133,8 @@ impl Protocol {
         self.physics.fleet()
     }
 
-    /// When the next tick is due after `now`.
+    /// When the next tick is due after `now`: the earliest of its streams' due times and of its
+    /// mission upload's retry, and at most [`MAX_TICK_GAP`] away.
     pub fn next_due(&self, now: Instant) -> Instant {
         let streams = self.emitter.next_due(now, MAX_TICK_GAP);
         self.missions.next_due().map_or(streams, |m| m.min(streams))
