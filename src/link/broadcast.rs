@@ -107,7 +107,9 @@ impl Batcher {
     }
 }
 
-/// The frames a link skipped, from the gaps between the batches it received.
+/// The frames a link skipped, from the gaps between the batches it received. A skipped batch
+/// counts whole, also when it was for other links only (the link cannot know): only a link that
+/// is already falling behind skips any.
 #[derive(Debug, Default)]
 pub struct Gaps {
     next: Option<u64>,
