@@ -7,6 +7,7 @@
 //! A link that falls more than the channel's capacity behind skips batches; it counts the frames
 //! it lost from the gap in the batches' frame numbers ([`Gaps`]).
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use tokio::sync::broadcast;
@@ -122,6 +123,14 @@ impl Gaps {
         let lost = self.next.map_or(0, |n| b.first.saturating_sub(n));
         self.next = Some(b.first + b.count);
         lost
+    }
+
+    /// [`Gaps::skipped`], added to a link's count of frames skipped (`lagged`).
+    pub fn count_into(&mut self, b: &Broadcast, lagged: &AtomicU64) {
+        let lost = self.skipped(b);
+        if lost > 0 {
+            lagged.fetch_add(lost, Ordering::Relaxed);
+        }
     }
 }
 

@@ -87,10 +87,7 @@ fn gather(
 /// Appends broadcast `b` to `batch` if it is for `link`; counts the frames skipped before it.
 /// Returns the frames appended.
 fn take(batch: &mut Vec<u8>, b: &Broadcast, gaps: &mut Gaps, link: LinkId, w: &Wiring) -> u64 {
-    let skipped = gaps.skipped(b);
-    if skipped > 0 {
-        w.stats.lagged_out.fetch_add(skipped, Ordering::Relaxed);
-    }
+    gaps.count_into(b, &w.stats.lagged_out);
     if !b.for_link(link) {
         return 0;
     }

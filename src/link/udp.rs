@@ -168,10 +168,7 @@ pub async fn udp(sock: UdpSocket, target: Option<SocketAddr>, w: Wiring) {
             },
             m = rx.recv() => match m {
                 Ok(b) => {
-                    let skipped = gaps.skipped(&b);
-                    if skipped > 0 {
-                        w.stats.lagged_out.fetch_add(skipped, Ordering::Relaxed);
-                    }
+                    gaps.count_into(&b, &w.stats.lagged_out);
                     if b.for_link(link) {
                         // One datagram per frame, as ground stations expect.
                         for frame in b.each() {
