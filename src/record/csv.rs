@@ -24,6 +24,13 @@ rpm_upper,rpm_lower,mode,landed,batt_voltage,batt_current,batt_remaining";
 /// Longest wall time between writes of buffered rows.
 pub const FLUSH_EVERY: Duration = Duration::from_millis(100);
 
+/// More than a row takes (23 numbers of at most ~25 characters and a short label), so that the
+/// buffer never grows past its first allocation.
+const ROW_BYTES_MAX: usize = 4096;
+
+/// Rows between readings of the clock for [`FLUSH_EVERY`].
+const CLOCK_EVERY_ROWS: u32 = 16;
+
 /// Buffered bytes that force a write regardless of time.
 const FLUSH_BYTES: usize = 256 * 1024;
 
@@ -32,24 +39,31 @@ pub struct CsvWriter<W: Write> {
     out: W,
     buf: Vec<u8>,
     last_flush: Instant,
+    rows_since_flush: u32,
 }
 
 impl<W: Write> CsvWriter<W> {
     /// Writes the header and returns the writer.
     pub fn new(mut out: W) -> io::Result<Self> {
-        writeln!(out, "{HEADER}")?;
+        out.write_all(format!("{HEADER}\n").as_bytes())?;
         out.flush()?;
         Ok(CsvWriter {
             out,
-            buf: Vec::with_capacity(FLUSH_BYTES),
+            buf: Vec::with_capacity(FLUSH_BYTES + ROW_BYTES_MAX),
             last_flush: Instant::now(),
+            rows_since_flush: 0,
         })
     }
 
     /// Writes one row; `mode` is a short label without commas.
     pub fn row(&mut self, s: &Snapshot, mode: &str) -> io::Result<()> {
         self.format_row(s, mode);
-        if self.buf.len() >= FLUSH_BYTES || self.last_flush.elapsed() >= FLUSH_EVERY {
+        self.rows_since_flush += 1;
+        // The clock is read every few rows only (a row takes well under a microsecond).
+        let check_clock = self.rows_since_flush.is_multiple_of(CLOCK_EVERY_ROWS);
+        if self.buf.len() >= FLUSH_BYTES
+            || (check_clock && self.last_flush.elapsed() >= FLUSH_EVERY)
+        {
             self.flush()?;
         }
         Ok(())
@@ -61,6 +75,7 @@ impl<W: Write> CsvWriter<W> {
         self.buf.clear();
         self.out.flush()?;
         self.last_flush = Instant::now();
+        self.rows_since_flush = 0;
         Ok(())
     }
 
@@ -104,5 +119,33 @@ impl<W: Write> CsvWriter<W> {
     pub fn finish(mut self) -> io::Result<W> {
         self.flush()?;
         Ok(self.out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_buffer_keeps_its_first_allocation_and_rows_come_out_whole() {
+        let mut w = CsvWriter::new(Vec::new()).expect("in memory");
+        let cap = w.buf.capacity();
+        let s = Snapshot {
+            t: 0.1234567890123,
+            pos_n: [-123.456789012345, 1e-7, -5.000343762968329],
+            batt_voltage: 16.8,
+            ..Default::default()
+        };
+        for _ in 0..20_000 {
+            w.row(&s, "feedback").expect("in memory");
+            assert_eq!(w.buf.capacity(), cap);
+        }
+        let text = String::from_utf8(w.finish().expect("in memory")).expect("ascii");
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 20_001);
+        assert_eq!(lines[0], HEADER);
+        assert!(lines[1..].iter().all(|l| *l == lines[1]));
+        assert!(lines[1].starts_with("0.1234567890123,-123.456789012345,0.0000001,"));
+        assert_eq!(lines[1].split(',').count(), HEADER.split(',').count());
     }
 }
