@@ -67,6 +67,7 @@ impl PlanarModel {
     }
 
     /// Clamps `[Ft, ψ]` to the input limits (0 ≤ Ft ≤ max, |ψ| ≤ max).
+    #[inline]
     pub fn saturate(&self, u: [f64; 2]) -> [f64; 2] {
         [
             clamp_finite(u[0], 0.0, self.thrust_max),
