@@ -42,7 +42,7 @@ impl PlanarController {
     }
 
     /// Saturated `[Ft, ψ]` for state `x` and reference `x_ref`.
-    #[inline]
+    #[inline(always)]
     pub fn control(&self, x: &PlanarState, x_ref: &PlanarState) -> [f64; 2] {
         let mut u = [self.hover, 0.0];
         for (row, ur) in u.iter_mut().enumerate() {

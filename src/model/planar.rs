@@ -103,6 +103,7 @@ impl PlanarModel {
     }
 
     /// One RK4 step of `dt` s with inputs held, then the ground projection.
+    #[inline(always)]
     pub fn step(
         &self,
         x: &PlanarState,
