@@ -125,6 +125,7 @@ impl Controller6 {
     /// Otherwise the reference acceleration `a` (NED) sets the thrust `m·|a − g|` and the
     /// reference tilt of each plane (`atan(a_plane / (g − a_down))`, the planar model being
     /// differentially flat in position), and the jerk its rate.
+    #[inline]
     pub fn control(&self, s: &RigidState, sp: &Setpoint) -> Command {
         let (roll, pitch, yaw) = s.euler();
         let (sy, cy) = yaw.sin_cos();

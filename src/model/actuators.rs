@@ -144,6 +144,7 @@ impl Actuators {
     }
 
     /// Advances the actuators by `dt` s toward `cmd`. Non-finite commands are treated as zero.
+    #[inline]
     pub fn step(&self, s: &ActuatorState, cmd: &Command, dt: f64) -> ActuatorState {
         let g = self.gimbal_max;
         let gimbal_cmd = [

@@ -38,6 +38,7 @@ impl BatteryState {
     }
 
     /// Advances by `dt` s while the rotors deliver `thrust_n` N.
+    #[inline]
     pub fn step(&self, p: &Params, thrust_n: f64, dt: f64) -> Self {
         let b = &p.battery;
         let power = electrical_power(p, thrust_n);

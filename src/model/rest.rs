@@ -103,6 +103,7 @@ pub struct Rest {
 /// force (N), taken from `memo` when it holds this very step of a body at rest, and kept in it
 /// when the step leaves the body where it was. The key is formed only for a body that was at
 /// rest or has just come to rest: a flying one pays one comparison of its state.
+#[inline]
 pub fn step(
     memo: &mut Option<Box<Rest>>,
     model: &RigidModel,
