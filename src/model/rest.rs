@@ -66,7 +66,11 @@ impl Key {
             f64::from(u8::from(model.ground)),
             0.0,
         ];
-        Key(vals.map(f64::to_bits))
+        let mut bits = [0u64; KEY];
+        for (b, v) in bits.iter_mut().zip(vals) {
+            *b = v.to_bits();
+        }
+        Key(bits)
     }
 }
 
@@ -112,8 +116,10 @@ pub fn step(
     dt: f64,
 ) -> (RigidState, Vector3<f64>, f64) {
     let key = memo.as_ref().map(|_| Key::of(model, s, loads, dt));
-    if let Some(r) = memo.as_deref().filter(|r| Some(r.key) == key) {
-        return (*s, r.accel_n, r.normal_n); // the step would give this state again
+    if let (Some(r), Some(k)) = (memo.as_deref(), key.as_ref()) {
+        if r.key == *k {
+            return (*s, r.accel_n, r.normal_n); // the step would give this state again
+        }
     }
     let next = model.step_loads(s, loads, dt);
     let e = model.evaluate_loads(&next, loads);
