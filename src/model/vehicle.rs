@@ -123,14 +123,14 @@ impl Vehicle {
 
     /// Whether every state quantity is finite (a numerical guard).
     pub fn is_finite(&self) -> bool {
-        let s = &self.state;
-        s.p_n
-            .iter()
-            .chain(s.v_n.iter())
-            .chain(s.w_b.iter())
-            .all(|v| v.is_finite())
-            && s.q_nb.coords.iter().all(|v| v.is_finite())
-            && self.act.rpm.iter().all(|v| v.is_finite())
+        let (s, q) = (&self.state, &self.state.q_nb);
+        let [r1, r2] = self.act.rpm;
+        [
+            s.p_n.x, s.p_n.y, s.p_n.z, s.v_n.x, s.v_n.y, s.v_n.z, s.w_b.x, s.w_b.y, s.w_b.z, q.w,
+            q.i, q.j, q.k, r1, r2,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
     }
 }
 
