@@ -155,6 +155,36 @@ mod tests {
     }
 
     #[test]
+    fn any_non_finite_state_word_or_rotor_speed_is_caught() {
+        let v = Vehicle::new(Params::default());
+        assert!(v.is_finite());
+        let setters: [fn(&mut Vehicle, f64); 15] = [
+            |v, x| v.state.p_n.x = x,
+            |v, x| v.state.p_n.y = x,
+            |v, x| v.state.p_n.z = x,
+            |v, x| v.state.v_n.x = x,
+            |v, x| v.state.v_n.y = x,
+            |v, x| v.state.v_n.z = x,
+            |v, x| v.state.w_b.x = x,
+            |v, x| v.state.w_b.y = x,
+            |v, x| v.state.w_b.z = x,
+            |v, x| v.state.q_nb.coords.w = x,
+            |v, x| v.state.q_nb.coords.x = x,
+            |v, x| v.state.q_nb.coords.y = x,
+            |v, x| v.state.q_nb.coords.z = x,
+            |v, x| v.act.rpm[0] = x,
+            |v, x| v.act.rpm[1] = x,
+        ];
+        for (i, set) in setters.iter().enumerate() {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut w = v.clone();
+                set(&mut w, bad);
+                assert!(!w.is_finite(), "word {i} = {bad}");
+            }
+        }
+    }
+
+    #[test]
     fn a_resting_body_gets_the_bits_of_one_integrated_every_step() {
         let mut p = Params::default();
         p.environment.wind_ned = [2.0, -1.0, 0.0];
