@@ -15,8 +15,10 @@ pub fn push_f64(out: &mut Vec<u8>, x: f64) {
     }
     let mut buf = zmij::Buffer::new();
     let s = buf.format_finite(x).as_bytes();
-    // zmij writes an exponent only outside 1e-5 ≤ |x| < 1e16 (a shortest form that rounds up to
-    // 1e15 still has none): inside the narrower range there is nothing to look for.
+    // zmij (1.0) writes an exponent only outside 1e-5 ≤ |x| < 1e16 (a shortest form that rounds
+    // up to 1e15 still has none): inside the narrower range there is nothing to look for. The
+    // proptests below compare with `Display` across every magnitude, so a zmij that wrote one
+    // there would fail them.
     let plain = (1e-5..1e15).contains(&x.abs()) || !s.contains(&b'e');
     if plain && !s.ends_with(b".0") {
         out.extend_from_slice(s); // plain digits with a fraction: as `Display` writes them
