@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use tokio::sync::broadcast;
 
-use super::codec::frame_len;
+use super::codec::{frame_len, MAX_FRAME};
 use super::routes::LinkId;
 
 /// Largest batch, bytes: a batch grows past it by at most one frame.
@@ -87,7 +87,7 @@ impl Batcher {
         let first = self.sent;
         let b = self.pending.get_or_insert_with(|| Broadcast {
             except: except.clone(),
-            frames: Vec::with_capacity(BATCH_BYTES + 300),
+            frames: Vec::with_capacity(BATCH_BYTES + MAX_FRAME),
             count: 0,
             first,
         });

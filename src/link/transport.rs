@@ -2,12 +2,12 @@
 //! [`super::udp`], the TCP one in [`super::tcp`]); this file holds what they share.
 //!
 //! Inbound frames are decoded here and passed on through a bounded channel; a full channel
-//! makes each link wait its turn (no peer crowds out the others' frames). Telemetry is fanned out through a
-//! bounded broadcast channel, in batches ([`super::broadcast`]): a link that cannot keep up skips
-//! frames (counted), it never slows the physics or the other links. Replies, and telemetry at rates one link asked for, go
-//! through that link's own queue ([`super::routes`]). Each UDP socket keeps its own peer table,
-//! so any number of ground stations can share one port (mavlink's own `udpin` answers only the
-//! latest).
+//! makes each link wait its turn (no peer crowds out the others' frames). Telemetry is fanned
+//! out through a bounded broadcast channel, in batches ([`super::broadcast`]): a link that cannot
+//! keep up skips frames (counted), it never slows the physics or the other links. Replies, and
+//! telemetry at rates one link asked for, go through that link's own queue ([`super::routes`]).
+//! Each UDP socket keeps its own peer table, so any number of ground stations can share one port
+//! (mavlink's own `udpin` answers only the latest).
 
 use std::net::SocketAddr;
 use std::sync::atomic::{AtomicU64, Ordering};
