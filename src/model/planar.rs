@@ -83,7 +83,7 @@ impl PlanarModel {
     }
 
     /// The derivative with the (step-constant) pitch torque `−Ft·d·sin ψ + τ` precomputed.
-    #[inline]
+    #[inline(always)]
     fn derivative_with(
         &self,
         x: &PlanarState,
@@ -99,7 +99,9 @@ impl PlanarModel {
         if self.ground && y <= 0.0 && vy <= 0.0 && fy < 0.0 {
             fy = 0.0; // normal force cancels the net downward force
         }
-        [vx, fx / self.m, vy, fy / self.m, om, torque / self.inertia]
+        // One division for the step: the four inlined stages share 1/m.
+        let inv_m = 1.0 / self.m;
+        [vx, fx * inv_m, vy, fy * inv_m, om, torque / self.inertia]
     }
 
     /// One RK4 step of `dt` s with inputs held, then the ground projection.
