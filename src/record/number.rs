@@ -9,21 +9,56 @@ pub fn push_f64(out: &mut Vec<u8>, x: f64) {
         out.extend_from_slice(if x.is_sign_negative() { b"-0" } else { b"0" });
         return;
     }
+    if x.abs() < EXACT_INT_MAX && x == x.trunc() {
+        // An integer below 2⁵³ converts exactly, and `Display` writes its digits alone.
+        out.extend_from_slice(itoa::Buffer::new().format(x as i64).as_bytes());
+        return;
+    }
     if !x.is_finite() || may_tie(x) {
         out.extend_from_slice(format!("{x}").as_bytes());
         return;
     }
     let mut buf = zmij::Buffer::new();
     let s = buf.format_finite(x).as_bytes();
-    // zmij (1.0) writes an exponent only outside 1e-5 ≤ |x| < 1e16 (a shortest form that rounds
-    // up to 1e15 still has none): inside the narrower range there is nothing to look for. The
-    // proptests below compare with `Display` across every magnitude, so a zmij that wrote one
-    // there would fail them.
-    let plain = (1e-5..1e15).contains(&x.abs()) || !s.contains(&b'e');
-    if plain && !s.ends_with(b".0") {
-        out.extend_from_slice(s); // plain digits with a fraction: as `Display` writes them
+    // zmij (1.0) writes an exponent only outside 1e-5 ≤ |x| < 1e16, and no integers reach it
+    // here, so inside that range its text is `Display`'s. The proptests below compare with
+    // `Display` across every magnitude, so a zmij that wrote otherwise would fail them.
+    if (1e-5..1e15).contains(&x.abs()) || !s.contains(&b'e') {
+        out.extend_from_slice(s);
         return;
     }
+    if let Some(e) = s.iter().rposition(|&b| b == b'e') {
+        let exp = parse_exp(&s[e + 1..]);
+        let (neg, mant) = match s[..e].split_first() {
+            Some((b'-', rest)) => (true, rest),
+            _ => (false, &s[..e]),
+        };
+        // `d.ddd` or `d` with d ≠ 0 (zmij's exponent form): 0.000ddd… for a negative exponent.
+        if exp < 0 && -exp as usize <= ZEROS.len() && mant.first().is_some_and(|&d| d != b'0') {
+            if neg {
+                out.push(b'-');
+            }
+            out.extend_from_slice(b"0.");
+            out.extend_from_slice(&ZEROS[..(-exp - 1) as usize]);
+            out.push(mant[0]);
+            if mant.len() > 2 && mant[1] == b'.' {
+                out.extend_from_slice(&mant[2..]);
+            }
+            return;
+        }
+    }
+    push_general(out, s);
+}
+
+/// 2⁵³: integers below it are exact in `f64` and `i64`.
+const EXACT_INT_MAX: f64 = 9_007_199_254_740_992.0;
+
+/// Zeros after the decimal point of the smallest numbers (5e-324 has 323).
+const ZEROS: [u8; 324] = [b'0'; 324];
+
+/// The `Display` layout of any text zmij writes: the digits, and the decimal point placed
+/// among them by the exponent.
+fn push_general(out: &mut Vec<u8>, s: &[u8]) {
     let (neg, s) = match s.split_first() {
         Some((b'-', rest)) => (true, rest),
         _ => (false, s),
@@ -89,7 +124,7 @@ fn may_tie(x: f64) -> bool {
     let tz = m.trailing_zeros() as i32;
     let e = e + tz;
     if e >= 0 {
-        x.abs() >= 9_007_199_254_740_992.0 // 2^53
+        x.abs() >= EXACT_INT_MAX
     } else {
         e > -26
     }
@@ -146,6 +181,16 @@ mod tests {
             f64::INFINITY,
             f64::NEG_INFINITY,
             3308.182558504777,
+            100.0,
+            -3.0,
+            9_007_199_254_740_991.0,
+            9_007_199_254_740_992.0,
+            1e-5,
+            9.99e-6,
+            -1e-7,
+            1.5e-300,
+            -2.5e-310,
+            0.5,
         ] {
             assert_eq!(text(x), format!("{x}"), "{x:e}");
         }
@@ -162,6 +207,19 @@ mod tests {
         #[test]
         fn ordinary_magnitudes_match_display(x in -1e6f64..1e6) {
             prop_assert_eq!(text(x), format!("{}", x));
+        }
+
+        #[test]
+        fn small_magnitudes_match_display(x in -1e-4f64..1e-4, scale in -320i32..0) {
+            let x = x * 10f64.powi(scale);
+            prop_assert_eq!(text(x), format!("{}", x));
+        }
+
+        #[test]
+        fn integers_match_display(i in any::<i64>(), shift in 0u32..64) {
+            let x = (i >> shift) as f64;
+            prop_assert_eq!(text(x), format!("{}", x));
+            prop_assert_eq!(text(x + 0.5), format!("{}", x + 0.5));
         }
     }
 }
