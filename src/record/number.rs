@@ -107,6 +107,60 @@ fn push_general(out: &mut Vec<u8>, s: &[u8]) {
     }
 }
 
+/// Appends the text `format!("{x:.D$}")` writes (`D` ≤ 9 places): the exact binary value
+/// rounded to `decimals` places, ties to even, the sign kept (`-0.000000`). Exact integer
+/// arithmetic for |x| < 1e15; `format!` itself beyond, and for NaN and infinities.
+pub fn push_fixed<const D: usize>(out: &mut String, x: f64) {
+    use std::fmt::Write;
+    if D > 9 || !x.is_finite() || x.abs() >= 1e15 {
+        let _ = write!(out, "{x:.D$}");
+        return;
+    }
+    // |x| = m·2^e exactly, m < 2⁵³; below 1e15 < 2⁵⁰ the exponent is negative.
+    let bits = x.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let frac = bits & ((1 << 52) - 1);
+    let (m, e) = if biased == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1 << 52), biased - 1075)
+    };
+    let scale = 10u128.pow(D as u32);
+    let n = u128::from(m) * scale; // < 2⁸³
+    let k = -e; // ≥ 3
+    let q = if k >= 128 {
+        0 // n / 2^k < 2⁻⁴⁵: rounds to zero
+    } else {
+        let (q, rem, half) = (n >> k, n & ((1u128 << k) - 1), 1u128 << (k - 1));
+        q + u128::from(rem > half || (rem == half && q & 1 == 1))
+    };
+    // Whole part and `D` digits of fraction; the whole part is below 1e15.
+    let (whole, mut frac) = match u64::try_from(q) {
+        Ok(q) => (q / scale as u64, q % scale as u64), // the common case: 64-bit division
+        Err(_) => ((q / scale) as u64, (q % scale) as u64),
+    };
+    let mut b = [b'0'; 32];
+    let mut i = b.len();
+    for _ in 0..D {
+        i -= 1;
+        b[i] = b'0' + (frac % 10) as u8;
+        frac /= 10;
+    }
+    if D > 0 {
+        i -= 1;
+        b[i] = b'.';
+    }
+    let mut whole_digits = itoa::Buffer::new();
+    let w = whole_digits.format(whole).as_bytes();
+    i -= w.len();
+    b[i..i + w.len()].copy_from_slice(w);
+    if x.is_sign_negative() {
+        i -= 1;
+        b[i] = b'-';
+    }
+    out.push_str(std::str::from_utf8(&b[i..]).unwrap_or("0"));
+}
+
 /// Whether the shortest digits of `x` could be a tie between two neighbours (`x` exactly half
 /// way between them), where `zmij` rounds half to even and `Display` does not: only numbers
 /// whose exact decimal expansion has at most 18 significant digits. Nonzero finite `x` is
@@ -196,8 +250,79 @@ mod tests {
         }
     }
 
+    fn fixed(x: f64, d: usize) -> String {
+        let mut s = String::new();
+        match d {
+            0 => super::push_fixed::<0>(&mut s, x),
+            1 => super::push_fixed::<1>(&mut s, x),
+            2 => super::push_fixed::<2>(&mut s, x),
+            3 => super::push_fixed::<3>(&mut s, x),
+            4 => super::push_fixed::<4>(&mut s, x),
+            5 => super::push_fixed::<5>(&mut s, x),
+            6 => super::push_fixed::<6>(&mut s, x),
+            7 => super::push_fixed::<7>(&mut s, x),
+            8 => super::push_fixed::<8>(&mut s, x),
+            9 => super::push_fixed::<9>(&mut s, x),
+            _ => super::push_fixed::<12>(&mut s, x),
+        }
+        s
+    }
+
+    #[test]
+    fn fixed_edge_values_match_format() {
+        for x in [
+            0.0,
+            -0.0,
+            0.25,
+            0.75,
+            0.125,
+            0.375,
+            0.5,
+            1.5,
+            2.5,
+            -2.5,
+            -1e-9,
+            5e-7,
+            2.5e-6,
+            1e-10,
+            9.81,
+            -9.81,
+            0.001,
+            123456.7890125,
+            999999.9999995,
+            1e15,
+            -1e16,
+            5e-324,
+            f64::NAN,
+            f64::INFINITY,
+            0.0000005,
+            1.0000005,
+            4503599627370495.5,
+        ] {
+            for d in [0, 1, 2, 6, 9, 12] {
+                assert_eq!(fixed(x, d), format!("{x:.d$}"), "{x:e} to {d} places");
+            }
+        }
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(20_000))]
+        #[test]
+        fn fixed_matches_format_for_any_bit_pattern(bits in any::<u64>(), d in 0usize..=9) {
+            let x = f64::from_bits(bits);
+            prop_assert_eq!(fixed(x, d), format!("{x:.d$}"));
+        }
+
+        #[test]
+        fn fixed_matches_format_for_ordinary_magnitudes(x in -1e4f64..1e4, e in -12i32..6, d in 0usize..=9) {
+            let x = x * 10f64.powi(e);
+            prop_assert_eq!(fixed(x, d), format!("{x:.d$}"));
+            // Values on a tie: k/2·10^-d exactly representable for small k.
+            let tie = (x * 10f64.powi(d as i32)).trunc() + 0.5;
+            let t = tie / 10f64.powi(d as i32);
+            prop_assert_eq!(fixed(t, d), format!("{t:.d$}"));
+        }
+
         #[test]
         fn any_bit_pattern_matches_display(bits in any::<u64>()) {
             let x = f64::from_bits(bits);

@@ -5,7 +5,7 @@
 
 use super::mapping::ChannelMap;
 use super::packet::ServoPacket;
-use super::reply::{format, SitlState};
+use super::reply::{format_into, SitlState};
 use crate::model::{Disturbance, Vehicle};
 
 /// Step-size policy.
@@ -49,7 +49,9 @@ pub struct Lockstep {
     step: StepSize,
     no_time_sync: bool,
     last: Option<u32>,
-    cached: Option<String>,
+    /// The last reply (its allocation reused for the next), valid once a step has been taken.
+    cached: String,
+    has_reply: bool,
     /// Counters.
     pub stats: LockstepStats,
 }
@@ -64,7 +66,8 @@ impl Lockstep {
             step,
             no_time_sync,
             last: None,
-            cached: None,
+            cached: String::with_capacity(320),
+            has_reply: false,
             stats: LockstepStats::default(),
         }
     }
@@ -80,9 +83,9 @@ impl Lockstep {
         };
         self.stats.packets += 1;
         match self.last {
-            Some(last) if pkt.frame_count == last && self.cached.is_some() => {
+            Some(last) if pkt.frame_count == last && self.has_reply => {
                 self.stats.duplicates += 1;
-                return self.cached.as_deref();
+                return Some(&self.cached);
             }
             Some(last) if pkt.frame_count < last => {
                 self.stats.resets += 1;
@@ -102,8 +105,10 @@ impl Lockstep {
         self.vehicle.step_dt(&cmd, &Disturbance::default(), dt);
         self.stats.steps += 1;
         self.last = Some(pkt.frame_count);
-        self.cached = Some(format(&self.state(), self.no_time_sync));
-        self.cached.as_deref()
+        let state = self.state();
+        format_into(&mut self.cached, &state, self.no_time_sync);
+        self.has_reply = true;
+        Some(&self.cached)
     }
 
     /// The vehicle's state in SITL's frames.

@@ -2,7 +2,7 @@
 //! trailing newline, compact (no space after a colon: SITL reads vectors with
 //! `sscanf("[%f, %f, %f]")` right after `"key":`), `no_time_sync` as the integer 1.
 
-use std::fmt::Write;
+use crate::record::number::push_fixed;
 
 /// The state SITL needs, in its frames.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -31,7 +31,7 @@ fn vec(out: &mut String, v: &[f64]) {
         }
         // Non-finite numbers are not JSON; SITL would reject the frame. Never send them.
         let x = if x.is_finite() { *x } else { 0.0 };
-        let _ = write!(out, "{x:.6}");
+        push_fixed::<6>(out, x); // as `{x:.6}` writes it
     }
     out.push(']');
 }
@@ -39,27 +39,31 @@ fn vec(out: &mut String, v: &[f64]) {
 /// The framed reply text.
 pub fn format(s: &SitlState, no_time_sync: bool) -> String {
     let mut o = String::with_capacity(320);
-    let _ = write!(
-        o,
-        "\n{{\"timestamp\":{:.9},\"imu\":{{\"gyro\":",
-        s.timestamp
-    );
-    vec(&mut o, &s.gyro);
+    format_into(&mut o, s, no_time_sync);
+    o
+}
+
+/// The framed reply text, in place of what `o` held (its allocation reused).
+pub fn format_into(o: &mut String, s: &SitlState, no_time_sync: bool) {
+    o.clear();
+    o.push_str("\n{\"timestamp\":");
+    push_fixed::<9>(o, s.timestamp);
+    o.push_str(",\"imu\":{\"gyro\":");
+    vec(o, &s.gyro);
     o.push_str(",\"accel_body\":");
-    vec(&mut o, &s.accel_body);
+    vec(o, &s.accel_body);
     o.push_str("},\"position\":");
-    vec(&mut o, &s.position);
+    vec(o, &s.position);
     o.push_str(",\"velocity\":");
-    vec(&mut o, &s.velocity);
+    vec(o, &s.velocity);
     o.push_str(",\"quaternion\":");
-    vec(&mut o, &s.quaternion);
+    vec(o, &s.quaternion);
     o.push_str(",\"attitude\":");
-    vec(&mut o, &s.attitude);
+    vec(o, &s.attitude);
     if no_time_sync {
         o.push_str(",\"no_time_sync\":1");
     }
     o.push_str("}\n");
-    o
 }
 
 #[cfg(test)]
@@ -84,5 +88,42 @@ mod tests {
         assert!(!t.contains(": ") && t.contains("\"no_time_sync\":1"));
         let v: serde_json::Value = serde_json::from_str(t.trim()).unwrap();
         assert_eq!(v["imu"]["accel_body"][2], -9.81);
+    }
+
+    #[test]
+    fn numbers_are_written_as_format_writes_them_and_the_buffer_is_reused() {
+        let s = SitlState {
+            timestamp: 12.345_678_912_5,
+            gyro: [1e-9, -1e-9, 0.5e-6],
+            accel_body: [0.012_345_65, -0.0, -9.806_65],
+            position: [1_234.567_890_5, -0.000_000_5, -7.0],
+            velocity: [2.5e-6, -3.5e-6, 1e300],
+            quaternion: [0.999_999_999_9, 1e-7, -0.25, 0.125],
+            attitude: [f64::NAN, f64::INFINITY, std::f64::consts::PI],
+        };
+        let v = |a: &[f64]| {
+            let t: Vec<String> = a
+                .iter()
+                .map(|x| format!("{:.6}", if x.is_finite() { *x } else { 0.0 }))
+                .collect();
+            format!("[{}]", t.join(","))
+        };
+        let expected = format!(
+            "\n{{\"timestamp\":{:.9},\"imu\":{{\"gyro\":{},\"accel_body\":{}}},\"position\":{},\
+             \"velocity\":{},\"quaternion\":{},\"attitude\":{}}}\n",
+            s.timestamp,
+            v(&s.gyro),
+            v(&s.accel_body),
+            v(&s.position),
+            v(&s.velocity),
+            v(&s.quaternion),
+            v(&s.attitude)
+        );
+        let mut o = String::with_capacity(512);
+        format_into(&mut o, &s, false);
+        assert_eq!(o, expected);
+        let cap = o.capacity();
+        format_into(&mut o, &s, false);
+        assert_eq!((o.as_str(), o.capacity()), (expected.as_str(), cap));
     }
 }
