@@ -47,8 +47,8 @@ fn do_nothing(sock: UdpSocket, reply: String, waiting: Waiting, stop: &AtomicBoo
     let (mut blocking, mut busy, mut buf) = (true, Duration::ZERO, [0u8; 2048]);
     while !stop.load(Ordering::Relaxed) {
         match next_datagram(&sock, &mut buf, busy, &mut blocking) {
-            Some((_, from)) => {
-                let _ = sock.send_to(reply.as_bytes(), from);
+            Some(r) => {
+                let _ = sock.send_to(reply.as_bytes(), r.from);
                 busy = waiting.busy_poll;
             }
             None => busy = Duration::ZERO,

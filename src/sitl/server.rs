@@ -76,6 +76,23 @@ pub fn serve(
     serve_with(sock, ls, requests, status, stop, Waiting::default())
 }
 
+/// A datagram received by [`next_datagram`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Received {
+    /// Its length, bytes.
+    pub len: usize,
+    /// Its sender.
+    pub from: SocketAddr,
+    /// A poll found the socket empty at most [`FRESH`] before this datagram was read: whatever
+    /// else is queued came within that window, so there is no stale backlog to skip.
+    pub fresh: bool,
+}
+
+/// How soon after a poll that found the socket empty a datagram counts as
+/// [`Received::fresh`]: far less than the autopilot's resend time, so a stall of this thread
+/// between the poll and the read (when a backlog could build) is not taken for freshness.
+pub const FRESH: Duration = Duration::from_micros(200);
+
 /// Receives the next datagram: polled for `busy` after the last reply, then blocking with a
 /// 100 ms timeout (so that `stop` and requests are looked at). `blocking` tracks the socket's
 /// mode, so a mode change costs a system call only when the poll window runs out.
@@ -84,20 +101,26 @@ pub fn next_datagram(
     buf: &mut [u8],
     busy: Duration,
     blocking: &mut bool,
-) -> Option<(usize, std::net::SocketAddr)> {
+) -> Option<Received> {
     if !busy.is_zero() {
         if *blocking {
             let _ = sock.set_nonblocking(true);
             *blocking = false;
         }
-        let until = Instant::now() + busy;
+        let start = Instant::now();
+        let mut empty_at = None;
         loop {
             match sock.recv_from(buf) {
-                Ok(r) => return Some(r),
+                Ok((len, from)) => {
+                    let fresh = empty_at.is_some_and(|t: Instant| t.elapsed() <= FRESH);
+                    return Some(Received { len, from, fresh });
+                }
                 Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                    if Instant::now() >= until {
+                    let now = Instant::now();
+                    if now >= start + busy {
                         break;
                     }
+                    empty_at = Some(now);
                     // Let a peer on the same core run (a no-op when the core is ours).
                     std::thread::yield_now();
                 }
@@ -109,7 +132,12 @@ pub fn next_datagram(
         let _ = sock.set_nonblocking(false);
         *blocking = true;
     }
-    sock.recv_from(buf).ok()
+    let (len, from) = sock.recv_from(buf).ok()?;
+    Some(Received {
+        len,
+        from,
+        fresh: false,
+    })
 }
 
 /// [`serve`], waiting as `waiting` says: the stepping loop over the paired vehicle, paced by
@@ -183,20 +211,22 @@ struct Packets {
 
 impl Pacer<Datagram> for Packets {
     fn tick(&mut self, _: u64, _: f64, _: &Receiver<Addressed>) -> Tick<Datagram> {
-        let Some((n, from)) =
-            next_datagram(&self.sock, &mut self.buf, self.busy, &mut self.blocking)
+        let Some(r) = next_datagram(&self.sock, &mut self.buf, self.busy, &mut self.blocking)
         else {
             self.busy = Duration::ZERO; // idle: block
             return Tick::Idle;
         };
         self.busy = self.waiting.busy_poll;
-        // Act on the newest datagram only (a backlog after a stall is stale).
         let mut d = Datagram {
             data: self.buf,
-            len: n,
-            from,
+            len: r.len,
+            from: r.from,
             malformed: 0,
         };
+        if r.fresh {
+            return Tick::External(d); // it came to an empty socket: nothing queued behind it
+        }
+        // Act on the newest datagram only (a backlog after a stall is stale).
         if self.blocking {
             let _ = self.sock.set_nonblocking(true);
             self.blocking = false;
@@ -336,5 +366,87 @@ mod tests {
             rtf > 0.5 * achieved && rtf < 2.0 * achieved,
             "published {rtf}, achieved {achieved}"
         );
+    }
+
+    fn packet(k: u32) -> Vec<u8> {
+        ServoPacket {
+            frame_rate: 1000,
+            frame_count: k,
+            pwm: [0; 32],
+            channels: 16,
+        }
+        .encode()
+    }
+
+    fn frame_of(d: &Datagram) -> u32 {
+        ServoPacket::parse(&d.data[..d.len]).unwrap().frame_count
+    }
+
+    fn pacer(sock: UdpSocket, busy: Duration) -> Packets {
+        sock.set_read_timeout(Some(Duration::from_secs(1))).unwrap();
+        Packets {
+            sock,
+            waiting: Waiting { busy_poll: busy },
+            blocking: true,
+            busy,
+            buf: [0u8; 2048],
+        }
+    }
+
+    #[test]
+    fn a_backlog_is_answered_once_for_its_newest_packet() {
+        let (_tx, rx) = std::sync::mpsc::channel();
+        for busy in [Duration::ZERO, Duration::from_millis(5)] {
+            let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+            let addr = sock.local_addr().unwrap();
+            let c = UdpSocket::bind("127.0.0.1:0").unwrap();
+            for k in 1..=5 {
+                c.send_to(&packet(k), addr).unwrap();
+            }
+            c.send_to(b"garbage", addr).unwrap();
+            std::thread::sleep(Duration::from_millis(20)); // all queued before the first read
+            let mut p = pacer(sock, busy);
+            match p.tick(0, 0.0, &rx) {
+                Tick::External(d) => {
+                    assert_eq!((frame_of(&d), d.malformed), (5, 1), "busy {busy:?}")
+                }
+                _ => panic!("no datagram"),
+            }
+        }
+    }
+
+    #[test]
+    fn a_packet_to_an_empty_socket_is_fresh_and_taken_alone() {
+        let (_tx, rx) = std::sync::mpsc::channel();
+        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let addr = sock.local_addr().unwrap();
+        let mut p = pacer(sock, Duration::from_millis(500));
+        // A stall of this thread of more than FRESH between its last poll and the read makes a
+        // packet not fresh (rightly); on a noisy host allow a few tries.
+        let fresh = (0..5).any(|k| {
+            let sender = std::thread::spawn(move || {
+                let c = UdpSocket::bind("127.0.0.1:0").unwrap();
+                std::thread::sleep(Duration::from_millis(10));
+                c.send_to(&packet(k), addr).unwrap();
+            });
+            let (mut buf, mut blocking) = ([0u8; 2048], true);
+            let r = next_datagram(&p.sock, &mut buf, Duration::from_millis(500), &mut blocking);
+            sender.join().unwrap();
+            p.blocking = blocking;
+            r.is_some_and(|r| r.fresh && r.len == packet(k).len())
+        });
+        assert!(fresh, "a packet sent while polling was never fresh");
+        // Through the pacer: the lone packet, with nothing drained after it.
+        let addr = p.sock.local_addr().unwrap();
+        let sender = std::thread::spawn(move || {
+            let c = UdpSocket::bind("127.0.0.1:0").unwrap();
+            std::thread::sleep(Duration::from_millis(10));
+            c.send_to(&packet(8), addr).unwrap();
+        });
+        match p.tick(0, 0.0, &rx) {
+            Tick::External(d) => assert_eq!((frame_of(&d), d.malformed), (8, 0)),
+            _ => panic!("no datagram"),
+        }
+        sender.join().unwrap();
     }
 }
