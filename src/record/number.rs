@@ -117,14 +117,7 @@ pub fn push_fixed<const D: usize>(out: &mut String, x: f64) {
         return;
     }
     // |x| = m·2^e exactly, m < 2⁵³; below 1e15 < 2⁵⁰ the exponent is negative.
-    let bits = x.to_bits();
-    let biased = ((bits >> 52) & 0x7ff) as i32;
-    let frac = bits & ((1 << 52) - 1);
-    let (m, e) = if biased == 0 {
-        (frac, -1074)
-    } else {
-        (frac | (1 << 52), biased - 1075)
-    };
+    let (m, e) = mantissa_exponent(x);
     let scale = 10u128.pow(D as u32);
     let n = u128::from(m) * scale; // < 2⁸³
     let k = -e; // ≥ 3
@@ -161,20 +154,25 @@ pub fn push_fixed<const D: usize>(out: &mut String, x: f64) {
     out.push_str(std::str::from_utf8(&b[i..]).unwrap_or("0"));
 }
 
+/// `(m, e)` with |x| = m·2^e exactly and m < 2⁵³ (finite `x`).
+fn mantissa_exponent(x: f64) -> (u64, i32) {
+    let bits = x.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let frac = bits & ((1 << 52) - 1);
+    if biased == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1 << 52), biased - 1075)
+    }
+}
+
 /// Whether the shortest digits of `x` could be a tie between two neighbours (`x` exactly half
 /// way between them), where `zmij` rounds half to even and `Display` does not: only numbers
 /// whose exact decimal expansion has at most 18 significant digits. Nonzero finite `x` is
 /// m·2^e with m odd; for e < 0 its expansion has as many significant digits as m·5^(−e), at
 /// least 19 when −e ≥ 26; for e ≥ 0 it is an integer, exact in 16 digits below 2^53.
 fn may_tie(x: f64) -> bool {
-    let bits = x.to_bits();
-    let biased = ((bits >> 52) & 0x7ff) as i32;
-    let frac = bits & ((1 << 52) - 1);
-    let (m, e) = if biased == 0 {
-        (frac, -1074)
-    } else {
-        (frac | (1 << 52), biased - 1075)
-    };
+    let (m, e) = mantissa_exponent(x);
     let tz = m.trailing_zeros() as i32;
     let e = e + tz;
     if e >= 0 {
