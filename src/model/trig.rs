@@ -8,8 +8,8 @@
 //! `libm::sincos(x)` to the bit for every `x` (the tests check it), within 1 ulp of the exact
 //! value.
 
-/// Largest |x|, rad, served by the inlined kernels (the largest double below π/4 whose high
-/// word is `0x3fe921fb`, as in `libm::sincos`); beyond it `libm::sincos` reduces the argument.
+/// The inlined kernels serve every |x| whose high word is at most this (|x| ≲ 0.7853982, just
+/// under π/4, as in `libm::sincos`); beyond it `libm::sincos` reduces the argument.
 const KERNEL_MAX_HIGH_WORD: u32 = 0x3fe9_21fb;
 
 /// High word of 2⁻²⁷·√2, below which sin x = x and cos x = 1 in double precision.

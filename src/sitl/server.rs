@@ -224,7 +224,7 @@ impl Pacer<Datagram> for Packets {
             malformed: 0,
         };
         if r.fresh {
-            return Tick::External(d); // it came to an empty socket: nothing queued behind it
+            return Tick::External(d); // it came to an empty socket: no stale backlog to skip
         }
         // Act on the newest datagram only (a backlog after a stall is stale).
         if self.blocking {
