@@ -49,9 +49,8 @@ pub struct Lockstep {
     step: StepSize,
     no_time_sync: bool,
     last: Option<u32>,
-    /// The last reply (its allocation reused for the next), valid once a step has been taken.
+    /// The last reply (its allocation reused for the next); empty until a step has been taken.
     cached: String,
-    has_reply: bool,
     /// Counters.
     pub stats: LockstepStats,
 }
@@ -67,7 +66,6 @@ impl Lockstep {
             no_time_sync,
             last: None,
             cached: String::with_capacity(320),
-            has_reply: false,
             stats: LockstepStats::default(),
         }
     }
@@ -83,7 +81,7 @@ impl Lockstep {
         };
         self.stats.packets += 1;
         match self.last {
-            Some(last) if pkt.frame_count == last && self.has_reply => {
+            Some(last) if pkt.frame_count == last && !self.cached.is_empty() => {
                 self.stats.duplicates += 1;
                 return Some(&self.cached);
             }
@@ -107,7 +105,6 @@ impl Lockstep {
         self.last = Some(pkt.frame_count);
         let state = self.state();
         format_into(&mut self.cached, &state, self.no_time_sync);
-        self.has_reply = true;
         Some(&self.cached)
     }
 

@@ -36,14 +36,7 @@ fn vec(out: &mut String, v: &[f64]) {
     out.push(']');
 }
 
-/// The framed reply text.
-pub fn format(s: &SitlState, no_time_sync: bool) -> String {
-    let mut o = String::with_capacity(320);
-    format_into(&mut o, s, no_time_sync);
-    o
-}
-
-/// The framed reply text, in place of what `o` held (its allocation reused).
+/// The framed reply text (never empty), in place of what `o` held (its allocation reused).
 pub fn format_into(o: &mut String, s: &SitlState, no_time_sync: bool) {
     o.clear();
     o.push_str("\n{\"timestamp\":");
@@ -81,7 +74,8 @@ mod tests {
             quaternion: [1.0, 0.0, 0.0, 0.0],
             attitude: [0.0; 3],
         };
-        let t = format(&s, true);
+        let mut t = String::new();
+        format_into(&mut t, &s, true);
         assert!(
             t.starts_with("\n{\"timestamp\":0.001000000,\"imu\":{\"gyro\":[") && t.ends_with("}\n")
         );
