@@ -6,8 +6,6 @@
 //! the same bits as one integrated every step; physics engines call this putting a body to
 //! sleep, and here it wakes the moment any input bit changes.
 
-use nalgebra::Vector3;
-
 use super::rigid::{BodyLoads, RigidModel, RigidState};
 
 /// Words of the key: state 13, loads 16, step 1, model constants 10, and a spare zero.
@@ -91,22 +89,21 @@ pub fn same_bits(a: &RigidState, b: &RigidState) -> bool {
         .all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
-/// A step that left the state where it was: its key, and the end-state acceleration (NED,
-/// m/s²) and ground normal force (N) it gave.
+/// A step that left the state where it was: its key and the ground normal force (N) at the
+/// state (the end-state acceleration follows from the state and the loads).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rest {
     /// What the step took.
     pub key: Key,
-    /// Acceleration of the centre of mass at the state, NED, m/s².
-    pub accel_n: Vector3<f64>,
     /// Ground normal force at the state, N.
     pub normal_n: f64,
 }
 
-/// [`RigidModel::step_loads`] from `s` and the end-state acceleration (NED, m/s²) and normal
-/// force (N), taken from `memo` when it holds this very step of a body at rest, and kept in it
-/// when the step leaves the body where it was. The key is formed only for a body that was at
-/// rest or has just come to rest: a flying one pays one comparison of its state.
+/// [`RigidModel::step_loads`] from `s`, taken from `memo` when it holds this very step of a
+/// body at rest, and kept in it when the step leaves the body where it was; with the end
+/// state's ground normal force (N) when it was evaluated for the memo (`None`: not evaluated,
+/// the caller evaluates it if it needs it). The key is formed only for a body that was at rest
+/// or has just come to rest: a flying one pays one comparison of its state.
 #[inline]
 pub fn step(
     memo: &mut Option<Box<Rest>>,
@@ -114,29 +111,27 @@ pub fn step(
     s: &RigidState,
     loads: &BodyLoads,
     dt: f64,
-) -> (RigidState, Vector3<f64>, f64) {
+) -> (RigidState, Option<f64>) {
     let key = memo.as_ref().map(|_| Key::of(model, s, loads, dt));
     if let (Some(r), Some(k)) = (memo.as_deref(), key.as_ref()) {
         if r.key == *k {
-            return (*s, r.accel_n, r.normal_n); // the step would give this state again
+            return (*s, Some(r.normal_n)); // the step would give this state again
         }
     }
     let next = model.step_loads(s, loads, dt);
-    let e = model.evaluate_loads(&next, loads);
-    if same_bits(&next, s) {
-        let r = Rest {
-            key: key.unwrap_or_else(|| Key::of(model, s, loads, dt)),
-            accel_n: e.deriv.v_n,
-            normal_n: e.normal_n,
-        };
-        match memo.as_deref_mut() {
-            Some(old) => *old = r, // the allocation stays while the body stays at rest
-            None => *memo = Some(Box::new(r)),
-        }
-    } else {
+    if !same_bits(&next, s) {
         *memo = None;
+        return (next, None);
     }
-    (next, e.deriv.v_n, e.normal_n)
+    let r = Rest {
+        key: key.unwrap_or_else(|| Key::of(model, s, loads, dt)),
+        normal_n: model.evaluate_loads(&next, loads).normal_n,
+    };
+    match memo.as_deref_mut() {
+        Some(old) => *old = r, // the allocation stays while the body stays at rest
+        None => *memo = Some(Box::new(r)),
+    }
+    (next, Some(r.normal_n))
 }
 
 #[cfg(test)]

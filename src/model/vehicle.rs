@@ -8,7 +8,7 @@ pub use super::actuators::{Command, Throttle};
 use super::battery::BatteryState;
 use super::params::Params;
 use super::rest::{self, Rest};
-use super::rigid::{Disturbance, RigidModel, RigidState};
+use super::rigid::{BodyLoads, Disturbance, RigidModel, RigidState};
 use nalgebra::Vector3;
 
 /// The 6-DOF vehicle and everything it carries.
@@ -32,12 +32,22 @@ pub struct Vehicle {
     pub steps: u64,
     /// On the ground and held by it.
     pub landed: bool,
-    /// Acceleration of the centre of mass at the end of the last step, NED, m/s² (None before
-    /// the first step); the IMU's specific force is derived from it on demand.
-    accel_n: Option<Vector3<f64>>,
+    /// What the acceleration of the centre of mass at the end of the last step follows from
+    /// (None before the first step); the IMU's specific force is derived from it on demand.
+    end: Option<End>,
     /// The last step, when it left the body exactly where it was ([`super::rest`]).
     /// Boxed: it is large and rarely there, and the vehicle stays small in the cache.
     rest: Option<Box<Rest>>,
+}
+
+/// What the end-of-step acceleration follows from.
+#[derive(Debug, Clone, Copy)]
+enum End {
+    /// The loads of the last step: the acceleration is the model's at the state under them,
+    /// evaluated when asked for (telemetry asks far less often than the vehicle steps).
+    Loads(BodyLoads),
+    /// The acceleration itself, NED, m/s² (kept when the model changed since the step).
+    Accel(Vector3<f64>),
 }
 
 impl Vehicle {
@@ -61,7 +71,7 @@ impl Vehicle {
             time_s: 0.0,
             steps: 0,
             landed: true,
-            accel_n: None,
+            end: None,
             rest: None,
             params,
         }
@@ -69,6 +79,8 @@ impl Vehicle {
 
     /// Replaces the parameters (already validated), keeping the state.
     pub fn set_params(&mut self, params: Params) {
+        // The last step's end acceleration is the old model's: fix it before the model goes.
+        self.end = self.end_accel().map(End::Accel);
         self.model = RigidModel::new(&params);
         self.actuators = Actuators::new(&params);
         self.params = params;
@@ -100,19 +112,30 @@ impl Vehicle {
         w.wind_n += Vector3::from(self.params.environment.wind_ned);
         // The inputs are held over the step: one set of loads for the step and the end state.
         let loads = self.model.body_loads(&self.act.out, &w);
-        let (state, accel_n, normal_n) =
-            rest::step(&mut self.rest, &self.model, &self.state, &loads, dt);
+        let (state, normal_n) = rest::step(&mut self.rest, &self.model, &self.state, &loads, dt);
         self.state = state;
-        self.landed = self.state.p_n.z >= -1e-6 && normal_n > 0.0 && self.state.v_n.z.abs() < 0.05;
-        self.accel_n = Some(accel_n);
+        // The end state's normal force is evaluated only near the ground, where it can be > 0.
+        self.landed = self.state.p_n.z >= -1e-6
+            && normal_n.unwrap_or_else(|| self.model.evaluate_loads(&state, &loads).normal_n) > 0.0
+            && self.state.v_n.z.abs() < 0.05;
+        self.end = Some(End::Loads(loads));
         self.battery = self.battery.step(&self.params, self.act.out.thrust_n, dt);
         self.steps += 1;
+    }
+
+    /// Acceleration of the centre of mass at the end of the last step, NED, m/s² (None before
+    /// the first step).
+    fn end_accel(&self) -> Option<Vector3<f64>> {
+        Some(match self.end.as_ref()? {
+            End::Accel(a) => *a,
+            End::Loads(l) => self.model.evaluate_loads(&self.state, l).deriv.v_n,
+        })
     }
 
     /// Specific force measured by an IMU at the centre of mass, body FRD, m/s²: `Rᵀ(a − g)`
     /// after the last step, `[0, 0, −g]` before the first.
     pub fn accel_b(&self) -> Vector3<f64> {
-        match self.accel_n {
+        match self.end_accel() {
             None => Vector3::new(0.0, 0.0, -self.model.g),
             Some(a) => {
                 let g = Vector3::new(0.0, 0.0, self.model.g);
@@ -182,6 +205,41 @@ mod tests {
                 assert!(!w.is_finite(), "word {i} = {bad}");
             }
         }
+    }
+
+    #[test]
+    fn the_end_acceleration_is_the_step_s_even_after_new_parameters() {
+        let mut v = Vehicle::new(Params::default());
+        v.state.p_n.z = -5.0;
+        v.landed = false;
+        let cmd = Command {
+            throttle: Throttle::Thrust {
+                thrust_n: 12.0,
+                yaw_torque_nm: 0.0,
+            },
+            gimbal_rad: [0.05, -0.03],
+        };
+        for _ in 0..400 {
+            v.step(&cmd, &Disturbance::default());
+        }
+        // Evaluated from the loads on demand: the model's acceleration at the end state.
+        let loads = v.model.body_loads(&v.act.out, &Disturbance::default());
+        let a = v.model.evaluate_loads(&v.state, &loads).deriv.v_n;
+        let g = Vector3::new(0.0, 0.0, v.model.g);
+        let expected = super::super::rigid::rotation(&v.state.q_nb).transpose() * (a - g);
+        assert_eq!(v.accel_b(), expected);
+        assert!(
+            v.accel_b().z < -9.0,
+            "the rotors up to 12 N: {}",
+            v.accel_b()
+        );
+        // A heavier vehicle from now on: the last step's acceleration stays what it was.
+        let mut p = v.params.clone();
+        p.vehicle.mass *= 2.0;
+        v.set_params(p);
+        assert_eq!(v.accel_b(), expected);
+        v.step(&cmd, &Disturbance::default());
+        assert!(v.accel_b().z > expected.z, "the next step feels the mass");
     }
 
     #[test]
