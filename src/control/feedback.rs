@@ -100,10 +100,18 @@ pub struct Controller6 {
     pub gravity: f64,
 }
 
-/// Wraps an angle to (−π, π].
+/// Wraps an angle to [−π, π): `(a + π) mod 2π − π`.
 pub fn wrap_pi(a: f64) -> f64 {
-    let t = (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU);
-    t - std::f64::consts::PI
+    use std::f64::consts::{PI, TAU};
+    let s = a + PI;
+    // The remainder of a value already in [0, 2π) is that value, bit for bit (`-0.0`
+    // included): only an angle outside pays for the division.
+    let t = if (0.0..TAU).contains(&s) {
+        s
+    } else {
+        s.rem_euclid(TAU)
+    };
+    t - PI
 }
 
 impl Controller6 {
@@ -171,5 +179,45 @@ impl Controller6 {
             },
             gimbal_rad: [clamp_finite(-psi_r, -g, g), clamp_finite(psi_f, -g, g)],
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wrap_pi;
+    use proptest::prelude::*;
+    use std::f64::consts::{PI, TAU};
+
+    /// The wrap as the remainder alone computes it.
+    fn by_remainder(a: f64) -> f64 {
+        (a + PI).rem_euclid(TAU) - PI
+    }
+
+    proptest! {
+        #[test]
+        fn the_wrap_is_the_remainder_bit_for_bit(a in -20.0f64..20.0, bits in any::<u64>()) {
+            for x in [a, f64::from_bits(bits)] {
+                prop_assert_eq!(wrap_pi(x).to_bits(), by_remainder(x).to_bits(), "{}", x);
+            }
+        }
+    }
+
+    #[test]
+    fn the_edges_of_the_fast_path_wrap_as_the_remainder() {
+        for x in [
+            -PI,
+            PI,
+            TAU - PI,
+            -0.0,
+            0.0,
+            -PI - 1e-300,
+            PI - f64::EPSILON,
+            3.0 * PI,
+            f64::NAN,
+            f64::INFINITY,
+        ] {
+            assert_eq!(wrap_pi(x).to_bits(), by_remainder(x).to_bits(), "{x}");
+        }
+        assert!((wrap_pi(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-15);
     }
 }

@@ -137,8 +137,9 @@ impl Trajectory {
         // The acceleration moves toward it at most by the jerk limit.
         let mut da = a_des - self.acc;
         let step = j * dt;
-        if da.norm() > step {
-            da *= step / da.norm();
+        let change = da.norm();
+        if change > step {
+            da *= step / change;
         }
         self.jerk = da / dt;
         let a0 = self.acc;
