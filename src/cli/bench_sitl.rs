@@ -16,7 +16,8 @@ use coaxsim::model::{Params, Vehicle};
 use coaxsim::sitl::lockstep::{Lockstep, StepSize};
 use coaxsim::sitl::mapping::ChannelMap;
 use coaxsim::sitl::packet::ServoPacket;
-use coaxsim::sitl::server::{initial_status, next_datagram, serve_with, Waiting};
+use coaxsim::sitl::receive::next_datagram;
+use coaxsim::sitl::server::{initial_status, serve_with, Waiting};
 use serde_json::json;
 
 /// ArduCopter SITL's physics rate, Hz.
@@ -44,9 +45,9 @@ fn lockstep() -> Lockstep {
 /// Answers every datagram on `sock` with `reply` until `stop`, waiting as `waiting` says.
 fn do_nothing(sock: UdpSocket, reply: String, waiting: Waiting, stop: &AtomicBool) {
     let _ = sock.set_read_timeout(Some(Duration::from_millis(100)));
-    let (mut blocking, mut busy, mut buf) = (true, Duration::ZERO, [0u8; 2048]);
+    let (mut busy, mut buf) = (Duration::ZERO, [0u8; 2048]);
     while !stop.load(Ordering::Relaxed) {
-        match next_datagram(&sock, &mut buf, busy, &mut blocking) {
+        match next_datagram(&sock, &mut buf, busy) {
             Some(r) => {
                 let _ = sock.send_to(reply.as_bytes(), r.from);
                 busy = waiting.busy_poll;

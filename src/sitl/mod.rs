@@ -5,6 +5,7 @@ pub mod lockstep;
 pub mod mapping;
 pub mod packet;
 pub mod parm;
+pub mod receive;
 pub mod reply;
 pub mod server;
 pub mod tune;

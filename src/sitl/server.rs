@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use tokio::sync::watch;
 
 use super::lockstep::{Lockstep, LockstepStats};
+use super::receive::{next_datagram, try_recv_from};
 use crate::sim::flight::Refusal;
 use crate::sim::port::{Addressed, Fleet, Request, Status};
 use crate::sim::stepping::{self, Measured, Pacer, Publish, Rate, Tick, World};
@@ -46,7 +47,7 @@ pub fn initial_status(ls: &Lockstep) -> Fleet {
 pub struct Waiting {
     /// Poll the socket without blocking for up to this long after each reply before blocking
     /// (the autopilot's next packet usually comes within a few hundred µs: a wake-up from a
-    /// blocking receive costs more than that). Zero: always block.
+    /// blocking receive costs more than that). Zero: one poll, then block.
     pub busy_poll: Duration,
 }
 
@@ -76,70 +77,6 @@ pub fn serve(
     serve_with(sock, ls, requests, status, stop, Waiting::default())
 }
 
-/// A datagram received by [`next_datagram`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Received {
-    /// Its length, bytes.
-    pub len: usize,
-    /// Its sender.
-    pub from: SocketAddr,
-    /// A poll found the socket empty at most [`FRESH`] before this datagram was read: whatever
-    /// else is queued came within that window, so there is no stale backlog to skip.
-    pub fresh: bool,
-}
-
-/// How soon after a poll that found the socket empty a datagram counts as
-/// [`Received::fresh`]: far less than the autopilot's resend time, so a stall of this thread
-/// between the poll and the read (when a backlog could build) is not taken for freshness.
-pub const FRESH: Duration = Duration::from_micros(200);
-
-/// Receives the next datagram: polled for `busy` after the last reply, then blocking with a
-/// 100 ms timeout (so that `stop` and requests are looked at). `blocking` tracks the socket's
-/// mode, so a mode change costs a system call only when the poll window runs out.
-pub fn next_datagram(
-    sock: &UdpSocket,
-    buf: &mut [u8],
-    busy: Duration,
-    blocking: &mut bool,
-) -> Option<Received> {
-    if !busy.is_zero() {
-        if *blocking {
-            let _ = sock.set_nonblocking(true);
-            *blocking = false;
-        }
-        let start = Instant::now();
-        let mut empty_at = None;
-        loop {
-            match sock.recv_from(buf) {
-                Ok((len, from)) => {
-                    let fresh = empty_at.is_some_and(|t: Instant| t.elapsed() <= FRESH);
-                    return Some(Received { len, from, fresh });
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
-                    let now = Instant::now();
-                    if now >= start + busy {
-                        break;
-                    }
-                    empty_at = Some(now);
-                    // Let a peer on the same core run (a no-op when the core is ours).
-                    std::thread::yield_now();
-                }
-                Err(_) => return None,
-            }
-        }
-    }
-    if !*blocking {
-        let _ = sock.set_nonblocking(false);
-        *blocking = true;
-    }
-    let (len, from) = sock.recv_from(buf).ok()?;
-    Some(Received {
-        len,
-        from,
-        fresh: false,
-    })
-}
-
 /// [`serve`], waiting as `waiting` says: the stepping loop over the paired vehicle, paced by
 /// the autopilot's packets.
 pub fn serve_with(
@@ -167,7 +104,6 @@ pub fn serve_with(
     let mut pacer = Packets {
         sock,
         waiting,
-        blocking: true,
         busy: Duration::ZERO, // block until the first packet
         buf: [0u8; 2048],
     };
@@ -204,15 +140,13 @@ pub struct Datagram {
 struct Packets {
     sock: UdpSocket,
     waiting: Waiting,
-    blocking: bool,
     busy: Duration,
     buf: [u8; 2048],
 }
 
 impl Pacer<Datagram> for Packets {
     fn tick(&mut self, _: u64, _: f64, _: &Receiver<Addressed>) -> Tick<Datagram> {
-        let Some(r) = next_datagram(&self.sock, &mut self.buf, self.busy, &mut self.blocking)
-        else {
+        let Some(r) = next_datagram(&self.sock, &mut self.buf, self.busy) else {
             self.busy = Duration::ZERO; // idle: block
             return Tick::Idle;
         };
@@ -227,11 +161,7 @@ impl Pacer<Datagram> for Packets {
             return Tick::External(d); // it came to an empty socket: no stale backlog to skip
         }
         // Act on the newest datagram only (a backlog after a stall is stale).
-        if self.blocking {
-            let _ = self.sock.set_nonblocking(true);
-            self.blocking = false;
-        }
-        while let Ok((n, f)) = self.sock.recv_from(&mut self.buf) {
+        while let Ok(Some((n, f))) = try_recv_from(&self.sock, &mut self.buf) {
             if super::packet::ServoPacket::parse(&self.buf[..n]).is_ok() {
                 d.data[..n].copy_from_slice(&self.buf[..n]);
                 (d.len, d.from) = (n, f);
@@ -387,7 +317,6 @@ mod tests {
         Packets {
             sock,
             waiting: Waiting { busy_poll: busy },
-            blocking: true,
             busy,
             buf: [0u8; 2048],
         }
@@ -429,10 +358,9 @@ mod tests {
                 std::thread::sleep(Duration::from_millis(10));
                 c.send_to(&packet(k), addr).unwrap();
             });
-            let (mut buf, mut blocking) = ([0u8; 2048], true);
-            let r = next_datagram(&p.sock, &mut buf, Duration::from_millis(500), &mut blocking);
+            let mut buf = [0u8; 2048];
+            let r = next_datagram(&p.sock, &mut buf, Duration::from_millis(500));
             sender.join().unwrap();
-            p.blocking = blocking;
             r.is_some_and(|r| r.fresh && r.len == packet(k).len())
         });
         assert!(fresh, "a packet sent while polling was never fresh");
