@@ -1,6 +1,7 @@
 //! The `coaxsim` binary's commands, run as a user would.
 
 mod common;
+mod support;
 
 use std::process::Command;
 
@@ -45,8 +46,7 @@ fn params_prints_the_embedded_file() {
 
 #[test]
 fn a_bad_params_file_is_refused_with_key_and_reason() {
-    let dir = std::env::temp_dir().join(format!("coaxsim-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = support::tmp("cli-params");
     let path = dir.join("bad.toml");
     let text =
         coaxsim::model::params::DEFAULT_TOML.replace("thrust_arm = 0.14", "thrust_arm = 7.0");
@@ -63,8 +63,7 @@ fn a_bad_params_file_is_refused_with_key_and_reason() {
 
 #[test]
 fn run_refuses_a_malformed_mission_file_with_its_line() {
-    let dir = std::env::temp_dir().join(format!("coaxsim-cli-m-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = support::tmp("cli-mission");
     let f = dir.join("bad.waypoints");
     std::fs::write(
         &f,
@@ -273,8 +272,7 @@ fn tlog_record_survives_sigterm_and_sigkill() {
     use coaxsim::record::tlog::read;
     use mavlink::dialects::ardupilotmega::*;
     use mavlink::MavConnection;
-    let dir = std::env::temp_dir().join(format!("coaxsim-tlog-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = support::tmp("tlog");
     for signal in ["-TERM", "-KILL"] {
         let port = std::net::TcpListener::bind("127.0.0.1:0")
             .unwrap()

@@ -90,7 +90,7 @@ fn same_sweep_on_one_and_two_threads_is_identical() {
 #[test]
 fn cli_writes_csv_plot_and_summary_and_shards_merge_back() {
     let bin = env!("CARGO_BIN_EXE_coaxsim");
-    let dir = std::env::temp_dir().join(format!("coaxsim-sweep-{}", std::process::id()));
+    let dir = support::tmp("sweep");
     let run = |extra: &[&str], out: &std::path::Path| {
         let mut args: Vec<std::ffi::OsString> = [
             "sweep",
@@ -157,8 +157,7 @@ fn cli_writes_csv_plot_and_summary_and_shards_merge_back() {
 
 #[test]
 fn controllers_can_come_from_a_file() {
-    let dir = std::env::temp_dir().join(format!("coaxsim-sweep-gains-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = support::tmp("sweep-gains");
     let f = dir.join("gains.txt");
     std::fs::write(
         &f,

@@ -27,11 +27,33 @@ pub fn rows(sc: &Scenario) -> Vec<Row> {
     out
 }
 
-/// A fresh scratch directory for this test process.
-pub fn tmp(name: &str) -> PathBuf {
+/// A scratch directory of this test process, removed when it goes out of scope unless the
+/// test is failing (then it stays for a look).
+#[derive(Debug)]
+pub struct Scratch(PathBuf);
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+/// A fresh scratch directory for this test process (`coaxsim-test-PID-name` in the system's
+/// temporary directory).
+pub fn tmp(name: &str) -> Scratch {
     let d = std::env::temp_dir().join(format!("coaxsim-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    d
+    Scratch(d)
 }
 
 /// Runs the `coaxsim` binary with `args` and asserts that it succeeds (showing its stderr if
