@@ -9,7 +9,9 @@ pub fn push_f64(out: &mut Vec<u8>, x: f64) {
         out.extend_from_slice(if x.is_sign_negative() { b"-0" } else { b"0" });
         return;
     }
-    if x.abs() < EXACT_INT_MAX && x == x.trunc() {
+    // Below 2⁵³ the conversion to `i64` is exact for an integer and truncates anything else
+    // (one instruction each way, where `trunc` is a library call on baseline x86-64).
+    if x.abs() < EXACT_INT_MAX && x == (x as i64) as f64 {
         // An integer below 2⁵³ converts exactly, and `Display` writes its digits alone.
         out.extend_from_slice(itoa::Buffer::new().format(x as i64).as_bytes());
         return;
