@@ -374,6 +374,34 @@ fn replay_csv_survives_sigkill_with_whole_rows() {
 }
 
 #[test]
+fn replay_onto_a_full_disk_names_the_file_and_fails() {
+    if !std::path::Path::new("/dev/full").exists() {
+        return;
+    }
+    let dir = support::tmp("cli-full");
+    // The CSV's name leads to a device on which every write fails with ENOSPC.
+    std::os::unix::fs::symlink("/dev/full", dir.join("telemetry.csv")).unwrap();
+    let err = failure(coaxsim().args([
+        "replay",
+        support::shipped("thesis_fig4_1.toml").to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]));
+    let csv = dir.join("telemetry.csv");
+    assert_eq!(
+        err.trim_end(),
+        format!(
+            "error: writing {}: No space left on device (os error 28)",
+            csv.display()
+        )
+    );
+    assert!(
+        !dir.join("summary.json").exists(),
+        "no summary of a lost run"
+    );
+}
+
+#[test]
 fn bench_fleet_measures_every_group_from_live_clients() {
     // 260 vehicles: two endpoint groups, each read by its own client; the figures come from
     // what those clients received (a debug build need not hold real time, so only the

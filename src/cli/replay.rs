@@ -41,7 +41,8 @@ pub fn run_replay(args: &ReplayArgs, base: Option<Params>) -> Result<u8> {
     let csv_path = args.out.join("telemetry.csv");
     let file = std::fs::File::create(&csv_path)
         .with_context(|| format!("creating {}", csv_path.display()))?;
-    let mut csv = CsvWriter::new(file)?;
+    let mut csv =
+        CsvWriter::new(file).with_context(|| format!("writing {}", csv_path.display()))?;
     let (t0, target) = sc
         .events
         .iter()
