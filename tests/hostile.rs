@@ -114,26 +114,37 @@ fn out_of_file_descriptors_the_accept_loop_backs_off() {
         std::thread::sleep(Duration::from_millis(50));
     }
     let first = first.expect("the daemon listens");
+    first
+        .set_read_timeout(Some(Duration::from_millis(200)))
+        .unwrap();
+    // The daemon's CPU while it serves the first client, and the bytes that client reads, over
+    // `secs` (the same work before and at the limit: only the accept loop differs).
+    let serve = |secs: u64| {
+        let (c0, t0) = (cpu_seconds(pid), Instant::now());
+        let mut got = 0;
+        let mut buf = [0u8; 4096];
+        while t0.elapsed() < Duration::from_secs(secs) {
+            use std::io::Read;
+            if let Ok(n) = (&first).read(&mut buf) {
+                got += n;
+            }
+        }
+        ((cpu_seconds(pid) - c0) / t0.elapsed().as_secs_f64(), got)
+    };
+    std::thread::sleep(Duration::from_millis(300));
+    let (before, _) = serve(2);
     // 100 more connections: past 64 descriptors, accept fails with EMFILE.
     let extra: Vec<_> = (0..100)
         .filter_map(|_| std::net::TcpStream::connect(("127.0.0.1", port)).ok())
         .collect();
     std::thread::sleep(Duration::from_millis(500));
-    let c0 = cpu_seconds(pid);
-    let t0 = Instant::now();
     // The first client is still served meanwhile.
-    first
-        .set_read_timeout(Some(Duration::from_millis(200)))
-        .unwrap();
-    let mut got = 0;
-    let mut buf = [0u8; 4096];
-    while t0.elapsed() < Duration::from_secs(3) {
-        use std::io::Read;
-        if let Ok(n) = (&first).read(&mut buf) {
-            got += n;
-        }
-    }
-    let cpu = (cpu_seconds(pid) - c0) / t0.elapsed().as_secs_f64();
+    let (cpu, got) = serve(3);
+    eprintln!(
+        "CPU {:.1} % of a core before the limit, {:.1} % at it",
+        before * 100.0,
+        cpu * 100.0
+    );
     drop(extra);
     child.kill().unwrap();
     let out = child.wait_with_output().unwrap();
@@ -142,10 +153,14 @@ fn out_of_file_descriptors_the_accept_loop_backs_off() {
         got > 1000,
         "the first client still gets telemetry ({got} bytes)"
     );
+    // An accept loop that retried at once would take a whole core (112 % before the back-off).
+    // Backing off, the daemon costs what it cost before the limit plus the clients it accepted
+    // up to it (about 50, streaming telemetry until their buffers fill: 4–6 % of a core here).
     assert!(
-        cpu < 0.10,
-        "CPU {:.0} % of a core at the descriptor limit",
-        cpu * 100.0
+        cpu < before + 0.25,
+        "CPU {:.0} % of a core at the descriptor limit, {:.0} % before it",
+        cpu * 100.0,
+        before * 100.0
     );
     assert_eq!(
         log.matches("TCP accept failed").count(),
