@@ -11,9 +11,10 @@ pub fn push_f64(out: &mut Vec<u8>, x: f64) {
     }
     // Below 2⁵³ the conversion to `i64` is exact for an integer and truncates anything else
     // (one instruction each way, where `trunc` is a library call on baseline x86-64).
-    if x.abs() < EXACT_INT_MAX && x == (x as i64) as f64 {
+    let int = x as i64;
+    if x.abs() < EXACT_INT_MAX && x == int as f64 {
         // An integer below 2⁵³ converts exactly, and `Display` writes its digits alone.
-        out.extend_from_slice(itoa::Buffer::new().format(x as i64).as_bytes());
+        out.extend_from_slice(itoa::Buffer::new().format(int).as_bytes());
         return;
     }
     if !x.is_finite() || may_tie(x) {
