@@ -327,8 +327,7 @@ fn tlog_record_survives_sigterm_and_sigkill() {
 
 #[test]
 fn replay_csv_survives_sigkill_with_whole_rows() {
-    let dir = std::env::temp_dir().join(format!("coaxsim-kill-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = support::tmp("replay-kill");
     let scen = dir.join("long.toml");
     std::fs::write(
         &scen,
@@ -370,7 +369,6 @@ fn replay_csv_survives_sigkill_with_whole_rows() {
     for l in &lines[1..whole] {
         assert_eq!(l.split(',').count(), cols, "whole row: {l}");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -464,8 +462,7 @@ fn user_errors_are_one_line_without_a_backtrace() {
     // A flag that only SITL pairing reads is refused without it, not ignored.
     let e = one_line_error(&["run", "--dt", "0.002"]);
     assert!(e.contains("--dt") && e.contains("--sitl"), "{e}");
-    let dir = std::env::temp_dir().join(format!("coaxsim-cli-neg-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = support::tmp("cli-neg");
     let neg = dir.join("neg.toml");
     std::fs::write(
         &neg,
@@ -480,7 +477,6 @@ fn user_errors_are_one_line_without_a_backtrace() {
     std::fs::write(&syntax, "[vehicle]\nmass = \"heavy\"\n").unwrap();
     let e = one_line_error(&["--params", syntax.to_str().unwrap(), "params"]);
     assert!(e.contains("syntax.toml") && e.contains("line 2"), "{e}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -517,7 +513,7 @@ fn a_closed_stdout_pipe_ends_quietly() {
         assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
     }
     // replay into `head -2`: its first lines are read, then the pipe closes.
-    let dir = std::env::temp_dir().join(format!("coaxsim-pipe-{}", std::process::id()));
+    let dir = support::tmp("pipe");
     let scen = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/scripts/scenarios/thesis_fig4_1.toml"
@@ -535,7 +531,6 @@ fn a_closed_stdout_pipe_ends_quietly() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{err}");
     assert!(!err.contains("panicked"), "{err}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -544,8 +539,7 @@ fn replay_reads_its_params_flag() {
         env!("CARGO_MANIFEST_DIR"),
         "/scripts/scenarios/thesis_fig4_1.toml"
     );
-    let dir = std::env::temp_dir().join(format!("coaxsim-replay-params-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = support::tmp("replay-params");
     let e = one_line_error(&["--params", "/nonexistent/missing.toml", "replay", scen]);
     assert!(e.contains("missing.toml"), "{e}");
     // A heavier inertia (not overridden by the scenario) changes the flight.
@@ -577,7 +571,6 @@ fn replay_reads_its_params_flag() {
     // bench does not use a parameter file, and says so rather than ignoring it.
     let e = one_line_error(&["--params", heavy.to_str().unwrap(), "bench"]);
     assert!(e.contains("--params"), "{e}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
