@@ -6,6 +6,8 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
+mod support;
+
 use coaxsim::link::codec::{decode_frame, encode};
 use coaxsim::record::tlog::read;
 use mavlink::dialects::ardupilotmega::*;
@@ -66,10 +68,6 @@ fn stop(child: Child, signal: &str) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
-fn scratch(name: &str) -> std::path::PathBuf {
-    std::env::temp_dir().join(format!("coaxsim-rec-{}-{name}", std::process::id()))
-}
-
 /// The system ids of the recorded frames.
 fn senders(path: &Path) -> Vec<u8> {
     read(&std::fs::read(path).unwrap())
@@ -80,7 +78,8 @@ fn senders(path: &Path) -> Vec<u8> {
 
 #[test]
 fn an_unsigned_flood_is_counted_not_recorded() {
-    let (port, path) = (free_udp_port(), scratch("unsigned.tlog"));
+    let dir = support::tmp("rec-unsigned");
+    let (port, path) = (free_udp_port(), dir.join("unsigned.tlog"));
     let child = daemon(
         port,
         &[
@@ -103,12 +102,12 @@ fn an_unsigned_flood_is_counted_not_recorded() {
     assert!(size < 1_000_000, "{size} bytes");
     assert_eq!(from_flood, 0, "refused frames are not recorded");
     assert!(log.contains("refused"), "{log}");
-    let _ = std::fs::remove_file(&path);
 }
 
 #[test]
 fn the_record_is_capped_and_the_cap_is_announced() {
-    let (port, path) = (free_udp_port(), scratch("capped.tlog"));
+    let dir = support::tmp("rec-capped");
+    let (port, path) = (free_udp_port(), dir.join("capped.tlog"));
     let child = daemon(
         port,
         &["--record-max-mb", "1", "--record", path.to_str().unwrap()],
@@ -141,7 +140,6 @@ fn the_record_is_capped_and_the_cap_is_announced() {
     // Every record whole.
     let records = read(&std::fs::read(&path).unwrap());
     assert!(records.iter().all(|(_, f)| decode_frame(f).is_some()));
-    let _ = std::fs::remove_file(&path);
 }
 
 /// Frames a ground station on `port` receives until `until`, with the wall time of each, µs.
@@ -176,7 +174,8 @@ fn a_sigkill_loses_at_most_a_tenth_of_a_second() {
     // loss is the time from the first of them to the kill.
     let mut lost = Vec::new();
     for round in 0..3 {
-        let (port, path) = (free_udp_port(), scratch(&format!("kill{round}.tlog")));
+        let dir = support::tmp(&format!("rec-kill{round}"));
+        let (port, path) = (free_udp_port(), dir.join("kill.tlog"));
         let child = daemon(port, &["--record", path.to_str().unwrap()]);
         std::thread::sleep(Duration::from_millis(300));
         let run = Duration::from_millis(1500 + 137 * round);
@@ -197,7 +196,6 @@ fn a_sigkill_loses_at_most_a_tenth_of_a_second() {
             .min()
             .unwrap_or(kill_us);
         lost.push((kill_us - first_missing) as f64 / 1e6);
-        let _ = std::fs::remove_file(&path);
     }
     eprintln!("SIGKILL lost the last {lost:.3?} s of frames sent");
     assert!(lost.iter().all(|s| *s < 0.1), "{lost:?}");

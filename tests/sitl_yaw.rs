@@ -212,8 +212,7 @@ fn the_shipped_parm_file_is_the_generated_one() {
 
 #[test]
 fn the_command_derives_the_file_from_the_vehicle_given() {
-    let dir = std::env::temp_dir().join(format!("coaxsim-apparm-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = support::tmp("apparm");
     let base = std::fs::read_to_string(
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("params/coaxuav_v2.toml"),
     )
@@ -256,7 +255,6 @@ fn the_command_derives_the_file_from_the_vehicle_given() {
         value("ATC_RAT_YAW_P")
     );
     assert_eq!(value("FRAME_CLASS"), 9.0);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -2,6 +2,8 @@
 //! parallel and deterministically, the CLI's per-vehicle outputs, bad `[swarm]` sections, and the
 //! daemon's `[swarm]` layout.
 
+mod support;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -79,7 +81,7 @@ fn swarm_results_do_not_depend_on_the_thread_count() {
 
 #[test]
 fn the_cli_writes_one_csv_per_vehicle_and_a_summary() {
-    let out = std::env::temp_dir().join(format!("coaxsim-swarm-{}", std::process::id()));
+    let out = support::tmp("swarm-cli");
     let o = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
         .args([
             "replay",
@@ -87,7 +89,7 @@ fn the_cli_writes_one_csv_per_vehicle_and_a_summary() {
             "--json",
             "--out",
         ])
-        .arg(&out)
+        .arg(&*out)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .unwrap();
@@ -101,7 +103,6 @@ fn the_cli_writes_one_csv_per_vehicle_and_a_summary() {
         let text = std::fs::read_to_string(out.join(format!("vehicle_{i:03}.csv"))).unwrap();
         assert_eq!(text.lines().count(), 1 + 2001, "header + 40 s at 50 Hz");
     }
-    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]

@@ -2,6 +2,7 @@
 //! a stalled client against the physics' real-time factor, many clients at 30 Hz, bad input.
 
 mod common;
+mod support;
 
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
@@ -181,8 +182,7 @@ fn a_stalled_client_costs_the_physics_nothing_and_twenty_pages_get_30_hz() {
 
 #[test]
 fn a_recorded_replay_is_served_as_columns() {
-    let dir = std::env::temp_dir().join(format!("coaxsim-web-replay-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = support::tmp("web-replay");
     let csv = "t,north,east,down,vn,ve,vd,roll,pitch,yaw,p,q,r,thrust,gimbal_roll,gimbal_pitch,\
 rpm_upper,rpm_lower,mode,landed,batt_voltage,batt_current,batt_remaining\n\
 0,0,0,0,0,0,0,0,0,0,0,0,0,9,0,0,3000,3000,feedback,1,12,0,100\n\
@@ -197,7 +197,6 @@ rpm_upper,rpm_lower,mode,landed,batt_voltage,batt_current,batt_remaining\n\
     std::fs::write(dir.join("telemetry.csv"), "t,north\n0,0\n").unwrap();
     let e = coaxsim::web::replay::load(&dir).unwrap_err().to_string();
     assert!(e.contains("telemetry.csv line 1"), "{e}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Sends `cmd` and returns the answer's `result` (frames in between are skipped).
