@@ -93,6 +93,7 @@ fn fly<S: Subject>(
         k: 0,
         end: steps,
         every,
+        next_row: 0,
         contact: GroundContact::default(),
         sink,
         each,
@@ -130,7 +131,11 @@ struct Replay<'a, 'e, S, F> {
     k: u64,
     /// The last step's number.
     end: u64,
+    /// Steps between output rows (≥ 1).
     every: u64,
+    /// The number of the next step that gives a row: the multiples of `every`, counted rather
+    /// than found by a division in every step.
+    next_row: u64,
     contact: GroundContact,
     sink: F,
     each: Option<&'e mut dyn FnMut(&Sample)>,
@@ -183,7 +188,11 @@ impl<S: Subject, F: FnMut(&Row)> Replay<'_, '_, S, F> {
         let mode = s.mode(tl);
         let crashed = self.stop_at_ground_contact && self.contact.touched(s.altitude());
         let last = k == self.end || !s.is_finite() || crashed;
-        let row = k.is_multiple_of(self.every) || crashed;
+        let on_rate = k == self.next_row;
+        if on_rate {
+            self.next_row += self.every;
+        }
+        let row = on_rate || crashed;
         if last && !row && self.each.is_none() {
             return true; // nothing more to show
         }
