@@ -9,6 +9,7 @@ pub mod mode;
 pub mod nav;
 pub mod pacing;
 pub mod plant;
+pub mod pool;
 pub mod port;
 pub mod safety;
 pub mod sequence;

@@ -14,6 +14,7 @@ use super::craft::Craft;
 use super::flight::{Flight, FlightEvent};
 use super::pacing::{AsFast, RealTime};
 use super::plant::Plant;
+use super::pool::on_own_pool;
 use super::port::{Addressed, Fleet, Pacing, Request, Status};
 use super::stepping::{self, Measured, Publish, Rate, World};
 use crate::model::{Params, Vehicle};
@@ -117,8 +118,18 @@ impl Stepper {
         (stepper, rx)
     }
 
-    /// Runs until `stop` returns true (checked between batches) or every receiver is gone.
-    pub fn run(mut self, stop: impl Fn() -> bool) {
+    /// Runs until `stop` returns true (checked between batches) or every receiver is gone. A
+    /// fleet stepped in parallel runs its loop on a pool of its own ([`on_own_pool`]).
+    pub fn run(self, stop: impl Fn() -> bool + Send) {
+        if self.world.crafts.len() >= PARALLEL_FROM {
+            on_own_pool("physics", move || self.run_here(stop));
+        } else {
+            self.run_here(stop);
+        }
+    }
+
+    /// [`Stepper::run`] on this thread.
+    fn run_here(mut self, stop: impl Fn() -> bool) {
         // Telemetry needs at most a few hundred Hz per vehicle: large fleets publish less often.
         let every_steps = (self.world.crafts.len() as u64 / 8).clamp(1, 5);
         let rate = Rate::Window(Duration::from_secs(1));
