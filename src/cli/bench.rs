@@ -236,8 +236,8 @@ fn codec_msgs_per_s() -> f64 {
 }
 
 /// Physics-only fleet throughput: ns per vehicle-step for 1000 vehicles stepped as the daemon
-/// does (in parallel on all cores), hovering in LOITER (`flying`) or standing disarmed on the
-/// ground (where the bodies take the exact rest, `model::rest`).
+/// does (in parallel on all cores, the loop on a pool thread), hovering in LOITER (`flying`) or
+/// standing disarmed on the ground (where the bodies take the exact rest, `model::rest`).
 fn fleet_ns_per_vehicle_step(flying: bool) -> f64 {
     use coaxsim::sim::craft::Craft;
     use rayon::prelude::*;
@@ -249,12 +249,15 @@ fn fleet_ns_per_vehicle_step(flying: bool) -> f64 {
         let _ = c.flight.set_mode(coaxsim::sim::Mode::Loiter, &c.vehicle);
     }
     let steps = 500;
-    let t = Instant::now();
-    for _ in 0..steps {
-        fleet.par_iter_mut().for_each(Craft::step);
-    }
+    let elapsed = coaxsim::sim::pool::on_own_pool("bench", || {
+        let t = Instant::now();
+        for _ in 0..steps {
+            fleet.par_iter_mut().for_each(Craft::step);
+        }
+        t.elapsed()
+    });
     black_box(&fleet);
-    t.elapsed().as_nanos() as f64 / (steps * fleet.len()) as f64
+    elapsed.as_nanos() as f64 / (steps * fleet.len()) as f64
 }
 
 /// Runs every measurement and prints the figures.
