@@ -39,7 +39,10 @@ mod tests {
         });
         assert!(index.is_some());
         assert!(name.is_some_and(|n| n.starts_with("unit-")));
-        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
         let threads = one.install(|| on_own_pool("unit", rayon::current_num_threads));
         assert_eq!(threads, 1);
         let sum: u64 = on_own_pool("unit", || (1..=1000u64).into_par_iter().sum());
