@@ -5,21 +5,13 @@
 use coaxsim::model::Params;
 use coaxsim::sim::craft::Craft;
 use coaxsim::sim::pool::on_own_pool;
-use coaxsim::sim::Mode;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
 fn fleet(c: &mut Criterion) {
     let mut fleet: Vec<Craft> = (0..1000)
-        .map(|_| {
-            let mut c = Craft::new(Params::default());
-            c.vehicle.state.p_n.z = -5.0;
-            c.vehicle.landed = false;
-            c.flight.arm(true, false, &c.vehicle).expect("arms");
-            c.flight.set_mode(Mode::Loiter, &c.vehicle).expect("loiter");
-            c
-        })
+        .map(|_| Craft::hovering(Params::default(), 5.0).expect("hovers"))
         .collect();
     let mut g = c.benchmark_group("fleet");
     g.throughput(Throughput::Elements(fleet.len() as u64));

@@ -5,21 +5,13 @@
 
 use coaxsim::model::Params;
 use coaxsim::sim::craft::Craft;
-use coaxsim::sim::Mode;
 
 fn main() {
     let mut args = std::env::args().skip(1).map(|a| a.parse::<usize>().ok());
     let vehicles = args.next().flatten().unwrap_or(100);
     let steps = args.next().flatten().unwrap_or(1000);
     let mut fleet: Vec<Craft> = (0..vehicles)
-        .map(|_| {
-            let mut c = Craft::new(Params::default());
-            c.vehicle.state.p_n.z = -5.0;
-            c.vehicle.landed = false;
-            c.flight.arm(true, false, &c.vehicle).expect("arms");
-            c.flight.set_mode(Mode::Loiter, &c.vehicle).expect("loiter");
-            c
-        })
+        .map(|_| Craft::hovering(Params::default(), 5.0).expect("hovers"))
         .collect();
     for _ in 0..steps {
         fleet.iter_mut().for_each(Craft::step);

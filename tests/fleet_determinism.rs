@@ -3,7 +3,6 @@
 
 use coaxsim::model::Params;
 use coaxsim::sim::craft::Craft;
-use coaxsim::sim::Mode;
 use rayon::prelude::*;
 
 /// 5,000 vehicles, each armed in LOITER at 5 m with a different small initial tilt rate so that
@@ -15,12 +14,8 @@ fn fly(threads: usize) -> Vec<u64> {
         .expect("pool");
     let mut fleet: Vec<Craft> = (0..5000)
         .map(|i| {
-            let mut c = Craft::new(Params::default());
-            c.vehicle.state.p_n.z = -5.0;
+            let mut c = Craft::hovering(Params::default(), 5.0).expect("hovers");
             c.vehicle.state.w_b.x = 1e-4 * (i % 97) as f64;
-            c.vehicle.landed = false;
-            c.flight.arm(true, false, &c.vehicle).expect("arms");
-            c.flight.set_mode(Mode::Loiter, &c.vehicle).expect("loiter");
             c
         })
         .collect();

@@ -238,16 +238,18 @@ fn codec_msgs_per_s() -> f64 {
 /// Physics-only fleet throughput: ns per vehicle-step for 1000 vehicles stepped as the daemon
 /// does (in parallel on all cores, the loop on a pool thread), hovering in LOITER (`flying`) or
 /// standing disarmed on the ground (where the bodies take the exact rest, `model::rest`).
-fn fleet_ns_per_vehicle_step(flying: bool) -> f64 {
+fn fleet_ns_per_vehicle_step(flying: bool) -> Result<f64> {
     use coaxsim::sim::craft::Craft;
     use rayon::prelude::*;
-    let mut fleet: Vec<Craft> = (0..1000).map(|_| Craft::new(Params::default())).collect();
-    for c in fleet.iter_mut().filter(|_| flying) {
-        c.vehicle.state.p_n.z = -5.0;
-        c.vehicle.landed = false;
-        let _ = c.flight.arm(true, false, &c.vehicle);
-        let _ = c.flight.set_mode(coaxsim::sim::Mode::Loiter, &c.vehicle);
-    }
+    let craft = || {
+        if flying {
+            Craft::hovering(Params::default(), 5.0)
+                .map_err(|e| anyhow::anyhow!("the benchmark's fleet does not take off: {e}"))
+        } else {
+            Ok(Craft::new(Params::default()))
+        }
+    };
+    let mut fleet = (0..1000).map(|_| craft()).collect::<Result<Vec<Craft>>>()?;
     let steps = 500;
     let elapsed = coaxsim::sim::pool::on_own_pool("bench", || {
         let t = Instant::now();
@@ -257,7 +259,7 @@ fn fleet_ns_per_vehicle_step(flying: bool) -> f64 {
         t.elapsed()
     });
     black_box(&fleet);
-    elapsed.as_nanos() as f64 / (steps * fleet.len()) as f64
+    Ok(elapsed.as_nanos() as f64 / (steps * fleet.len()) as f64)
 }
 
 /// Runs every measurement and prints the figures.
@@ -311,9 +313,9 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
     out["client_jitter"] = bench_jitter::jitter_figures(&quick, 1, args.seconds)?;
     // The SITL lock-step, one round (`--sitl` runs five).
     extend(&mut out, super::bench_sitl::sitl_figures(args.seconds, 1)?);
-    let per = fleet_ns_per_vehicle_step(true);
+    let per = fleet_ns_per_vehicle_step(true)?;
     out["fleet_ns_per_vehicle_step"] = json!(per);
-    out["fleet_ns_per_vehicle_step_resting"] = json!(fleet_ns_per_vehicle_step(false));
+    out["fleet_ns_per_vehicle_step_resting"] = json!(fleet_ns_per_vehicle_step(false)?);
     out["physics_vehicles_at_1khz"] = json!((1e6 / per).floor());
     if !args.skip_fleet {
         let (n, fig) = max_realtime_vehicles()?;

@@ -4,6 +4,7 @@
 use super::flight::Flight;
 use super::port::Request;
 use super::safety::Safety;
+use super::{Mode, Refusal};
 use crate::control::gains::resolve;
 use crate::control::{Controller6, GainSpec};
 use crate::model::{Disturbance, Params, Vehicle};
@@ -26,6 +27,18 @@ impl Craft {
             flight,
             vehicle: Vehicle::new(params),
         }
+    }
+
+    /// A craft `height_m` above its home, off the ground, armed in LOITER (what the fleet
+    /// benchmarks step). Its rotors start from rest, so it sags while they spin up (about 0.2 m
+    /// with the default vehicle) and climbs back. Refused as arming or LOITER would refuse it.
+    pub fn hovering(params: Params, height_m: f64) -> Result<Craft, Refusal> {
+        let mut c = Craft::new(params);
+        c.vehicle.state.p_n.z = -height_m;
+        c.vehicle.landed = false;
+        c.flight.arm(true, false, &c.vehicle)?;
+        c.flight.set_mode(Mode::Loiter, &c.vehicle)?;
+        Ok(c)
     }
 
     /// One physics step of the flight logic and the airframe.
@@ -87,4 +100,25 @@ pub fn controller_for(p: &Params) -> Controller6 {
     let k =
         resolve(&GainSpec::Computed, p).unwrap_or_else(|_| crate::control::gains::thesis_matlab());
     Controller6::new(k, p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_hovering_craft_is_armed_in_loiter_off_the_ground_and_holds_its_height() {
+        let mut c = Craft::hovering(Params::default(), 5.0).expect("hovers");
+        assert!(c.flight.armed && c.flight.mode == Mode::Loiter && !c.vehicle.landed);
+        // Its rotors start from rest: it sags while they spin up, then climbs back.
+        let mut z = Vec::new();
+        for _ in 0..10_000 {
+            c.step();
+            z.push(c.vehicle.state.p_n.z);
+        }
+        let sag = z.iter().fold(0.0f64, |m, z| m.max(z + 5.0));
+        assert!(sag > 0.0 && sag < 0.25, "sagged {sag} m");
+        let after_5_s = z[5000..].iter().fold(0.0f64, |m, z| m.max((z + 5.0).abs()));
+        assert!(after_5_s < 0.01, "{after_5_s} m off after 5 s");
+    }
 }
