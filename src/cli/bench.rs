@@ -240,7 +240,6 @@ fn codec_msgs_per_s() -> f64 {
 /// standing disarmed on the ground (where the bodies take the exact rest, `model::rest`).
 fn fleet_ns_per_vehicle_step(flying: bool) -> Result<f64> {
     use coaxsim::sim::craft::Craft;
-    use rayon::prelude::*;
     let craft = || {
         if flying {
             Craft::hovering(Params::default(), 5.0)
@@ -251,15 +250,9 @@ fn fleet_ns_per_vehicle_step(flying: bool) -> Result<f64> {
     };
     let mut fleet = (0..1000).map(|_| craft()).collect::<Result<Vec<Craft>>>()?;
     let steps = 500;
-    let elapsed = coaxsim::sim::pool::on_own_pool("bench", || {
-        let t = Instant::now();
-        for _ in 0..steps {
-            fleet.par_iter_mut().for_each(Craft::step);
-        }
-        t.elapsed()
-    });
+    let elapsed = coaxsim::sim::stepper::time_parallel_steps(&mut fleet, steps);
     black_box(&fleet);
-    Ok(elapsed.as_nanos() as f64 / (steps * fleet.len()) as f64)
+    Ok(elapsed.as_nanos() as f64 / (steps as usize * fleet.len()) as f64)
 }
 
 /// Runs every measurement and prints the figures.

@@ -23,6 +23,19 @@ use crate::model::{Params, Vehicle};
 /// so the result does not depend on the thread count.
 pub const PARALLEL_FROM: usize = 16;
 
+/// Steps `fleet` `steps` times as the daemon's physics steps a parallel fleet (its vehicles in
+/// parallel, the loop on a pool of its own) and returns the wall time the steps took, without
+/// the pool's start (for the benchmarks).
+pub fn time_parallel_steps(fleet: &mut [Craft], steps: u64) -> Duration {
+    on_own_pool("physics", || {
+        let t = std::time::Instant::now();
+        for _ in 0..steps {
+            fleet.par_iter_mut().for_each(Craft::step);
+        }
+        t.elapsed()
+    })
+}
+
 /// The fleet as the stepping loop sees it.
 pub struct Crafts {
     crafts: Vec<Craft>,
@@ -176,5 +189,27 @@ pub(crate) fn status_of(v: &Vehicle, f: &Flight, rtf: f64, overruns: u64) -> Sta
         finite: true,
         external: false,
         target_n: [f.goal.pos_n.x, f.goal.pos_n.y, f.goal.pos_n.z],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn timed_parallel_steps_step_every_craft_as_the_serial_loop_does() {
+        let mut parallel: Vec<Craft> = (0..20)
+            .map(|_| Craft::hovering(Params::default(), 5.0).expect("hovers"))
+            .collect();
+        let mut serial = parallel.clone();
+        time_parallel_steps(&mut parallel, 50);
+        for _ in 0..50 {
+            serial.iter_mut().for_each(Craft::step);
+        }
+        for (p, s) in parallel.iter().zip(&serial) {
+            assert_eq!(p.vehicle.steps, 50);
+            assert_eq!(p.vehicle.state.p_n, s.vehicle.state.p_n);
+            assert_eq!(p.vehicle.state.q_nb, s.vehicle.state.q_nb);
+        }
     }
 }
