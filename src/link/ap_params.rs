@@ -7,6 +7,7 @@
 //! |---|---|---|---|
 //! | `SYSID_THISMAV` | | read-only | our system id (`--sysid`) |
 //! | `FRAME_CLASS` | | read-only 9 | coax (ArduCopter's `FRAME_CLASS` 9) |
+//! | `FRAME_TYPE` | | read-only 1 | ArduCopter's default (X); its coax frame ignores it, and so do we |
 //! | `FS_GCS_ENABLE` | | 0–7 | 0: link-loss failsafe off; any other value: on (hold, then land) |
 //! | `FS_GCS_TIMEOUT` | s | 2–120 | link-loss timeout (`--gcs-failsafe`) |
 //! | `WPNAV_SPEED` | cm/s | 20–2000 | horizontal reference speed (default 300) |
@@ -20,6 +21,7 @@
 //! | `FENCE_RADIUS` | m | 30–10000 | farthest a target may be from home (default 1000) |
 //! | `FENCE_ALT_MAX` | m | 10–1000 | highest a target may be above home (default 500) |
 //! | `FS_CRASH_CHECK` | | 0–1 | 1: disarm a vehicle tilted past 60° for 2 s (default 1) |
+//! | `BATT_MONITOR` | | read-only 4 | the simulated battery's monitor: ArduPilot's 4, analog voltage and current |
 //! | `BATT_LOW_MAH` | mAh | 0–100000 | low-battery failsafe threshold, remaining charge (default 20 % of `BATT_CAPACITY`; 0 off) |
 //! | `BATT_CRT_MAH` | mAh | 0–100000 | critical-battery threshold (default 10 %; 0 off) |
 //! | `BATT_FS_LOW_ACT` | | 0–2 | low action: 0 warn, 1 land, 2 RTL (default 2) |
@@ -140,6 +142,8 @@ macro_rules! ap {
 pub static AP_SPECS: &[ApSpec] = &[
     ap!("SYSID_THISMAV", [1.0, 254.0], ro, |v| f64::from(v.sysid)),
     ap!("FRAME_CLASS", [9.0, 9.0], ro, |_v| 9.0),
+    // QGroundControl dereferences FRAME_TYPE whenever FRAME_CLASS exists (its airframe page).
+    ap!("FRAME_TYPE", [1.0, 1.0], ro, |_v| 1.0),
     ap!("FS_GCS_ENABLE", [0.0, 7.0], rw, |v| v.fs_gcs_enable, |v, x| v.fs_gcs_enable = x.round()),
     ap!("FS_GCS_TIMEOUT", [2.0, 120.0], rw, |v| v.fs_gcs_timeout, |v, x| v.fs_gcs_timeout = x),
     ap!("WPNAV_SPEED", [20.0, 2000.0], rw, |v| v.limits.horizontal * 100.0, |v, x| v.limits.horizontal = x / 100.0),
@@ -153,6 +157,8 @@ pub static AP_SPECS: &[ApSpec] = &[
     ap!("FENCE_RADIUS", [30.0, 10000.0], rw, |v| v.fence.radius_m, |v, x| v.fence.radius_m = x),
     ap!("FENCE_ALT_MAX", [10.0, 1000.0], rw, |v| v.fence.alt_max_m, |v, x| v.fence.alt_max_m = x),
     ap!("FS_CRASH_CHECK", [0.0, 1.0], rw, |v| f64::from(u8::from(v.safety.crash_check)), |v, x| v.safety.crash_check = x >= 0.5),
+    // QGroundControl's power and safety pages read it with BATT_CAPACITY and the failsafe actions.
+    ap!("BATT_MONITOR", [4.0, 4.0], ro, |_v| 4.0),
     ap!("BATT_LOW_MAH", [0.0, 100000.0], rw, |v| v.safety.low_mah, |v, x| v.safety.low_mah = x),
     ap!("BATT_CRT_MAH", [0.0, 100000.0], rw, |v| v.safety.critical_mah, |v, x| v.safety.critical_mah = x),
     ap!("BATT_FS_LOW_ACT", [0.0, 2.0], rw, |v| v.safety.low_action.number(), |v, x| v.safety.low_action = BattAction::from_number(x)),
