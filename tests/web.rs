@@ -4,109 +4,11 @@
 mod common;
 mod support;
 
-use std::io::{Read, Write};
-use std::net::{SocketAddr, TcpListener, TcpStream};
-use std::sync::mpsc;
 use std::thread;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use coaxsim::daemon::{self, DaemonConfig, Report};
-use coaxsim::link::endpoint::{bind, Endpoint};
-use coaxsim::model::Params;
-use coaxsim::sim::port::Pacing;
-use tungstenite::{connect, Message};
-
-/// A daemon of `vehicles` in real time with the view on a free port.
-struct Served {
-    web: SocketAddr,
-    stop: Option<tokio::sync::oneshot::Sender<()>>,
-    thread: Option<thread::JoinHandle<Report>>,
-}
-
-impl Served {
-    fn start(vehicles: usize) -> Served {
-        Served::start_with(vehicles, false)
-    }
-
-    fn start_with(vehicles: usize, control: bool) -> Served {
-        let web = TcpListener::bind("127.0.0.1:0").unwrap();
-        let addr = web.local_addr().unwrap();
-        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-        let (ready_tx, ready_rx) = mpsc::channel();
-        let thread = thread::spawn(move || {
-            let rt = common::runtime();
-            rt.block_on(async move {
-                let tcp = bind(Endpoint::TcpIn("127.0.0.1:0".parse().unwrap()))
-                    .await
-                    .unwrap();
-                ready_tx.send(()).unwrap();
-                let cfg = DaemonConfig {
-                    vehicles,
-                    web: Some(daemon::WebSetup {
-                        listener: web,
-                        control,
-                    }),
-                    ..DaemonConfig::new(Params::default(), Pacing::Speedup(1.0))
-                };
-                daemon::run(cfg, vec![tcp], async move {
-                    let _ = stop_rx.await;
-                })
-                .await
-                .unwrap()
-            })
-        });
-        ready_rx.recv_timeout(Duration::from_secs(10)).unwrap();
-        Served {
-            web: addr,
-            stop: Some(stop_tx),
-            thread: Some(thread),
-        }
-    }
-
-    fn stop(mut self) -> Report {
-        let _ = self.stop.take().unwrap().send(());
-        self.thread.take().unwrap().join().unwrap()
-    }
-}
-
-/// GET `path`: status code and body.
-fn get(addr: SocketAddr, path: &str) -> (u16, String) {
-    let mut s = TcpStream::connect(addr).unwrap();
-    s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
-    write!(
-        s,
-        "GET {path} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
-    )
-    .unwrap();
-    let mut out = String::new();
-    s.read_to_string(&mut out).unwrap();
-    let code = out[9..12].parse().unwrap();
-    let body = out.split_once("\r\n\r\n").map_or("", |x| x.1).to_string();
-    (code, body)
-}
-
-type Ws = tungstenite::WebSocket<tungstenite::stream::MaybeTlsStream<TcpStream>>;
-
-fn ws(addr: SocketAddr) -> Ws {
-    let (mut w, _) = connect(format!("ws://{addr}/ws")).expect("WebSocket");
-    if let tungstenite::stream::MaybeTlsStream::Plain(s) = w.get_mut() {
-        s.set_read_timeout(Some(Duration::from_secs(3))).unwrap();
-    }
-    w
-}
-
-/// Frames received on `w` over `secs`, and the last one.
-fn frames(w: &mut Ws, secs: f64) -> (usize, serde_json::Value) {
-    let end = Instant::now() + Duration::from_secs_f64(secs);
-    let (mut n, mut last) = (0, serde_json::Value::Null);
-    while Instant::now() < end {
-        if let Ok(Message::Text(t)) = w.read() {
-            last = serde_json::from_str(&t).expect("frames are JSON");
-            n += 1;
-        }
-    }
-    (n, last)
-}
+use common::web::{command, frames, get, ws, Served, Ws};
+use tungstenite::Message;
 
 #[test]
 fn the_page_and_its_state_stream_at_the_rate_asked() {
@@ -197,21 +99,6 @@ rpm_upper,rpm_lower,mode,landed,batt_voltage,batt_current,batt_remaining\n\
     std::fs::write(dir.join("telemetry.csv"), "t,north\n0,0\n").unwrap();
     let e = coaxsim::web::replay::load(&dir).unwrap_err().to_string();
     assert!(e.contains("telemetry.csv line 1"), "{e}");
-}
-
-/// Sends `cmd` and returns the answer's `result` (frames in between are skipped).
-fn command(w: &mut Ws, cmd: &str) -> String {
-    w.send(Message::Text(cmd.into())).unwrap();
-    let end = Instant::now() + Duration::from_secs(5);
-    while Instant::now() < end {
-        if let Ok(Message::Text(t)) = w.read() {
-            let v: serde_json::Value = serde_json::from_str(&t).unwrap();
-            if let Some(r) = v.get("result") {
-                return r.as_str().unwrap().to_string();
-            }
-        }
-    }
-    panic!("no answer to {cmd}");
 }
 
 #[test]

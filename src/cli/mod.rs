@@ -16,3 +16,4 @@ pub mod stats;
 pub mod sweep;
 pub mod thrust;
 pub mod view;
+pub mod web_access;

@@ -83,6 +83,10 @@ pub struct RunArgs {
     /// with --web on a loopback address: the page's commands are not signed.
     #[arg(long, requires = "web")]
     pub web_control: bool,
+    /// Who may use the view: other origins and host names it accepts, the control token, the
+    /// most pages at once.
+    #[command(flatten)]
+    pub web_access: super::web_access::WebAccessArgs,
     /// SITL pairing (`--sitl ardupilot` and the options only it reads).
     #[command(flatten)]
     pub pairing: SitlArgs,
@@ -150,10 +154,17 @@ pub async fn run(args: &RunArgs, params: Params) -> Result<()> {
     // Bound first: a port in use fails before any other opens.
     let web = match &args.web {
         None => None,
-        Some(spec) => Some(daemon::WebSetup {
-            listener: bind_web(spec, shift)?,
-            control: args.web_control,
-        }),
+        Some(spec) => {
+            let listener = bind_web(spec, shift)?;
+            let access = args
+                .web_access
+                .access(listener.local_addr()?, args.web_control)?;
+            Some(daemon::WebSetup {
+                listener,
+                control: args.web_control,
+                access,
+            })
+        }
     };
     let mut groups = Vec::new();
     for g in 0..daemon::groups_needed(vehicles, sysid) {

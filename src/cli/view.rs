@@ -20,6 +20,12 @@ pub async fn run(args: &ViewArgs) -> Result<()> {
     let json = coaxsim::web::replay::load(&args.dir)?;
     let listener = super::run::bind_web(&args.web, 0)?;
     let source = coaxsim::web::Source::Replay(std::sync::Arc::new(json));
-    coaxsim::web::serve(listener, source, super::run::shutdown_signal()).await?;
+    coaxsim::web::serve(
+        listener,
+        source,
+        coaxsim::web::Access::default(),
+        super::run::shutdown_signal(),
+    )
+    .await?;
     Ok(())
 }

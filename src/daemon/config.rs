@@ -82,6 +82,8 @@ pub struct WebSetup {
     pub listener: std::net::TcpListener,
     /// The page may arm, disarm, change mode and take off (`--web-control`).
     pub control: bool,
+    /// Who may use it: accepted hosts and origins, the control token, the most pages.
+    pub access: crate::web::Access,
 }
 
 /// Bounds on what peers and records may take.

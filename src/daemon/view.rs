@@ -40,12 +40,14 @@ pub fn spawn(
             Arc::new(each.collect())
         }),
     };
-    let listener = web.listener;
+    let (listener, access) = (web.listener, web.access);
     let stop = async move {
         let _ = shutdown.wait_for(|s| *s).await;
     };
     let task = tokio::spawn(async move {
-        if let Err(e) = crate::web::serve(listener, crate::web::Source::Live(live), stop).await {
+        if let Err(e) =
+            crate::web::serve(listener, crate::web::Source::Live(live), access, stop).await
+        {
             tracing::error!("web view: {e}");
         }
     });

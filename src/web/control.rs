@@ -1,7 +1,8 @@
 //! Commands from the page, with `--web-control` only: arm, disarm, a mode change, a take-off.
 //! They go to the physics as MAVLink commands do (the same requests and verdicts) and are
 //! answered on the WebSocket with `{"command": …, "id": …, "result": "ACCEPTED" | "DENIED" |
-//! …}`. Without `--web-control` every command is answered `"result": "READ_ONLY"` and logged.
+//! …}`. Without `--web-control` every command is answered `"result": "READ_ONLY"` and logged;
+//! off loopback, a page that has not given the token is answered `"UNAUTHORIZED"`.
 
 use std::net::SocketAddr;
 
@@ -54,6 +55,11 @@ pub async fn answer(live: &Live, c: &Command, peer: SocketAddr) -> String {
             }
         }
     };
+    refused(c, &result)
+}
+
+/// The answer to `c` with `result` (`UNAUTHORIZED` when the page has not given the token).
+pub fn refused(c: &Command, result: &str) -> String {
     serde_json::json!({"command": c.command, "id": c.id, "result": result}).to_string()
 }
 

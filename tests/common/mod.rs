@@ -2,6 +2,8 @@
 //! on the `mavlink` crate's own connections.
 #![allow(dead_code)]
 
+pub mod web;
+
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};
 
