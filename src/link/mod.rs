@@ -34,6 +34,7 @@ pub mod physics;
 pub mod power;
 #[allow(deprecated)]
 pub mod protocol;
+pub mod restamp;
 pub mod routes;
 #[allow(deprecated)]
 pub mod signing;

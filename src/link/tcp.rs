@@ -11,6 +11,7 @@ use tokio::sync::{broadcast, mpsc};
 
 use super::broadcast::{Broadcast, Gaps};
 use super::codec::Decoder;
+use super::restamp::LinkSeq;
 use super::routes::{LinkFrame, LinkId};
 use super::transport::{drain, Wiring, TCP_SEND_BUFFER, TCP_SEND_DEADLINE};
 
@@ -108,6 +109,8 @@ async fn writer(
     let mut shutdown = w.shutdown.clone();
     let mut batch = Vec::with_capacity(TCP_BATCH_BYTES);
     let mut gaps = Gaps::default();
+    // This connection's own sequence numbers (each sender's), stamped as frames go out.
+    let mut seqs = LinkSeq::default();
     loop {
         let frames = tokio::select! {
             biased;
@@ -133,6 +136,7 @@ async fn writer(
                 Err(broadcast::error::RecvError::Closed) => break,
             },
         };
+        seqs.stamp_all(&mut batch, w.signer.as_deref());
         match tokio::time::timeout(TCP_SEND_DEADLINE, wr.write_all(&batch)).await {
             Ok(Ok(())) => {
                 w.stats.tx_packets.fetch_add(frames, Ordering::Relaxed);

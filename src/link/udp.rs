@@ -11,6 +11,7 @@ use tokio::sync::broadcast;
 
 use super::broadcast::Gaps;
 use super::codec::Decoder;
+use super::restamp::LinkSeq;
 use super::routes::{LinkId, Routes};
 use super::transport::{drain, Wiring, PEER_TIMEOUT};
 
@@ -28,6 +29,8 @@ pub const UDP_ADMISSIONS_PER_S: u32 = 20;
 #[derive(Debug)]
 struct UdpPeers {
     seen: HashMap<SocketAddr, Instant>,
+    /// Each peer's own sequence numbers (and the `udpout` target's), kept while it is a peer.
+    seqs: HashMap<SocketAddr, LinkSeq>,
     /// When idle peers were last looked for.
     swept: Option<Instant>,
     window: Option<Instant>,
@@ -41,6 +44,7 @@ impl UdpPeers {
     fn new(max: usize, routes: Arc<Routes>, link: LinkId) -> UdpPeers {
         UdpPeers {
             seen: HashMap::new(),
+            seqs: HashMap::new(),
             swept: None,
             window: None,
             admitted: 0,
@@ -104,13 +108,25 @@ impl UdpPeers {
 
     fn drop_peer(&mut self, a: SocketAddr) {
         self.seen.remove(&a);
+        self.seqs.remove(&a);
         self.routes.unbind_peer(a, self.link);
     }
 }
 
-/// Sends `frame` to `to`, counted.
-async fn send(sock: &UdpSocket, frame: &[u8], to: SocketAddr, w: &Wiring) {
-    let _ = sock.send_to(frame, to).await;
+/// Sends `frame` to `to`, counted, stamped with the next sequence numbers of `to`
+/// (each peer counts its own: [`LinkSeq`]).
+async fn send(
+    sock: &UdpSocket,
+    frame: &[u8],
+    to: SocketAddr,
+    seqs: &mut HashMap<SocketAddr, LinkSeq>,
+    w: &Wiring,
+) {
+    let mut f = frame.to_vec();
+    seqs.entry(to)
+        .or_default()
+        .stamp(&mut f, w.signer.as_deref());
+    let _ = sock.send_to(&f, to).await;
     w.stats.tx_packets.fetch_add(1, Ordering::Relaxed);
 }
 
@@ -124,10 +140,10 @@ async fn send_all(
 ) {
     table.sweep(Instant::now());
     if let Some(t) = target.filter(|t| !table.seen.contains_key(t)) {
-        send(sock, frame, t, w).await;
+        send(sock, frame, t, &mut table.seqs, w).await;
     }
     for p in table.seen.keys() {
-        send(sock, frame, *p, w).await;
+        send(sock, frame, *p, &mut table.seqs, w).await;
     }
 }
 
@@ -162,7 +178,7 @@ pub async fn udp(sock: UdpSocket, target: Option<SocketAddr>, w: Wiring) {
             }
             Some((to, frame)) = own.recv() => match to {
                 // A reply: only to its requester while it is a peer (or the target).
-                Some(p) if table.seen.contains_key(&p) || Some(p) == target => send(&sock, &frame, p, &w).await,
+                Some(p) if table.seen.contains_key(&p) || Some(p) == target => send(&sock, &frame, p, &mut table.seqs, &w).await,
                 Some(_) => {}
                 None => send_all(&sock, &frame, target, &mut table, &w).await,
             },
