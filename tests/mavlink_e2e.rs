@@ -151,7 +151,7 @@ fn modes_commands_and_bad_values() {
             _ => None,
         })
         .unwrap();
-    assert_eq!((m.mode_index, m.number_modes, m.custom_mode), (3, 6, 4));
+    assert_eq!((m.mode_index, m.number_modes, m.custom_mode), (3, 8, 4));
     assert_eq!(
         m.mode_name.to_str().unwrap().trim_end_matches('\0'),
         "GUIDED"

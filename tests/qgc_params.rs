@@ -159,6 +159,78 @@ const GROUPS: &[Group] = &[
     },
 ];
 
+/// Parameters QGroundControl's ArduPilot plugin reads without asking whether they exist: each
+/// missing one is reported ("Parameters are missing from firmware…", then the setup pages go
+/// red). The list a real QGC master build (October 2025) reported against the daemon, and the
+/// ones its v5 sources read the same way (`APMRadioComponent.cc`, `APMSensorsComponent.cc`,
+/// `APMFlightModesComponent.qml`, `APMSafetyComponentSummary.qml`, `APMPowerComponentSummary.qml`,
+/// `APMSafetyComponentCopter.qml`).
+const UNCONDITIONAL: &[&str] = &[
+    "RCMAP_ROLL",
+    "RCMAP_PITCH",
+    "RCMAP_YAW",
+    "RCMAP_THROTTLE",
+    "RC1_MIN",
+    "RC1_MAX",
+    "RC1_TRIM",
+    "RC2_MIN",
+    "RC2_MAX",
+    "RC2_TRIM",
+    "RC3_MIN",
+    "RC3_MAX",
+    "RC3_TRIM",
+    "RC4_MIN",
+    "RC4_MAX",
+    "RC4_TRIM",
+    "COMPASS_DEV_ID",
+    "COMPASS_DEV_ID2",
+    "COMPASS_DEV_ID3",
+    "COMPASS_PRIMARY",
+    "COMPASS_OFS_X",
+    "COMPASS_OFS_Y",
+    "COMPASS_OFS_Z",
+    "COMPASS_OFS2_X",
+    "COMPASS_OFS2_Y",
+    "COMPASS_OFS2_Z",
+    "COMPASS_OFS3_X",
+    "COMPASS_OFS3_Y",
+    "COMPASS_OFS3_Z",
+    "COMPASS_DEC",
+    "INS_ACCOFFS_X",
+    "INS_ACCOFFS_Y",
+    "INS_ACCOFFS_Z",
+    "FLTMODE1",
+    "FLTMODE2",
+    "FLTMODE3",
+    "FLTMODE4",
+    "FLTMODE5",
+    "FLTMODE6",
+    "FLTMODE_CH",
+    "SIMPLE",
+    "SUPER_SIMPLE",
+    "BATT_MONITOR",
+    "BATT_CAPACITY",
+    "FS_THR_ENABLE",
+    "FS_OPTIONS",
+    "FS_GCS_ENABLE",
+    "FENCE_ENABLE",
+    "FENCE_TYPE",
+    "FENCE_ACTION",
+    "FENCE_ALT_MAX",
+    "FENCE_RADIUS",
+    "ARMING_CHECK",
+    "BATT_LOW_VOLT",
+    "BATT_CRT_VOLT",
+    "BATT_LOW_MAH",
+    "BATT_CRT_MAH",
+    "BATT_FS_LOW_ACT",
+    "BATT_FS_CRT_ACT",
+    "RTL_ALT",
+    "LAND_SPEED",
+    "FRAME_CLASS",
+    "FRAME_TYPE",
+];
+
 /// Every parameter the daemon lists, by name, downloaded as a ground station does.
 fn download(d: &Daemon) -> HashMap<String, f32> {
     let c = d.tcp_client();
@@ -222,6 +294,50 @@ fn the_daemon_exposes_every_qgc_parameter_group_whole_or_not_at_all() {
         "partial QGroundControl groups:\n{}",
         broken.join("\n")
     );
+}
+
+#[test]
+fn every_parameter_qgc_reads_unconditionally_exists_and_its_setup_pages_are_green() {
+    let d = Daemon::start(1.0);
+    let p = download(&d);
+    d.stop();
+    let missing: Vec<_> = UNCONDITIONAL
+        .iter()
+        .filter(|n| !p.contains_key(**n))
+        .collect();
+    assert!(missing.is_empty(), "missing: {missing:?}");
+    // APMRadioComponent::setupComplete: every RCMAP_* > 0, and the mapped channels not all
+    // at QGC's defaults 1100/1900/1500.
+    let calibrated = ["RCMAP_ROLL", "RCMAP_PITCH", "RCMAP_YAW", "RCMAP_THROTTLE"]
+        .iter()
+        .any(|m| {
+            let ch = p[*m] as i32;
+            assert!(ch > 0, "{m} = {ch}");
+            p[&format!("RC{ch}_MIN")] != 1100.0
+                || p[&format!("RC{ch}_MAX")] != 1900.0
+                || p[&format!("RC{ch}_TRIM")] != 1500.0
+        });
+    assert!(calibrated, "the radio looks uncalibrated to QGC");
+    // APMSensorsComponent: accelerometer offsets not all zero; a used compass with offsets.
+    assert!(["INS_ACCOFFS_X", "INS_ACCOFFS_Y", "INS_ACCOFFS_Z"]
+        .iter()
+        .any(|n| p[*n] != 0.0));
+    for (id, used, ofs) in [
+        ("COMPASS_DEV_ID", "COMPASS_USE", "COMPASS_OFS"),
+        ("COMPASS_DEV_ID2", "COMPASS_USE2", "COMPASS_OFS2"),
+        ("COMPASS_DEV_ID3", "COMPASS_USE3", "COMPASS_OFS3"),
+    ] {
+        if p[id] != 0.0 && p[used] != 0.0 {
+            for ax in ["X", "Y", "Z"] {
+                assert_ne!(
+                    p[&format!("{ofs}_{ax}")],
+                    0.0,
+                    "{ofs}_{ax} of a used compass"
+                );
+            }
+        }
+    }
+    assert_ne!(p["COMPASS_DEV_ID"], 0.0, "one simulated compass");
 }
 
 #[test]

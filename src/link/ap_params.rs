@@ -27,10 +27,29 @@
 //! | `BATT_FS_LOW_ACT` | | 0–2 | low action: 0 warn, 1 land, 2 RTL (default 2) |
 //! | `BATT_FS_CRT_ACT` | | 0–2 | critical action: 0 warn, 1 land, 2 RTL (default 1) |
 //!
+//! | `BATT_LOW_VOLT` / `BATT_CRT_VOLT` | V | 0–50 | voltage failsafe thresholds, held 10 s (10.5 / 0 = off) |
+//! | `ARMING_CHECK` | | 0–1048575 | 0: no pre-arm checks; otherwise battery and fence checked before arming (default 1) |
+//! | `FENCE_ENABLE` | | 0–1 | 1: leaving the fence acts (`FENCE_ACTION`) and arming needs the vehicle inside (0) |
+//! | `FENCE_TYPE` | | 0–15 | bits: 1 ceiling `FENCE_ALT_MAX`, 2 circle `FENCE_RADIUS`, 4 uploaded zones (8 floor: accepted, not applied) (7) |
+//! | `FENCE_ACTION` | | 0–5 | 0 report, 1 RTL (3, 5 too), 2 land, 4 brake (LOITER) (1) |
+//! | `RCMAP_ROLL` / `_PITCH` / `_THROTTLE` / `_YAW` | | 1–8 | RC_CHANNELS_OVERRIDE channel of each control (1, 2, 3, 4) |
+//! | `RC1_MIN` … `RC8_TRIM` | µs | 800–2200 | each channel's calibration: stick fraction from PWM (1000, 2000, 1500) |
+//! | `FLTMODE_CH` | | 0–8 | channel whose position picks the mode as ArduCopter does (5; 0 none) |
+//! | `FLTMODE1` … `FLTMODE6` | | modes we fly | mode of each switch position (0, 9, 6, 3, 5, 4) |
+//! | `FS_THR_ENABLE` | | 0–6 | radio failsafe when the throttle PWM falls below `FS_THR_VALUE`: 0 off, 1/2/4/6 RTL, 3/5 land (1) |
+//! | `FS_THR_VALUE` | µs | 910–1100 | throttle PWM of a failed radio (975) |
+//! | `FS_OPTIONS` | | 0–255 | bit 0: a mission in AUTO carries on through a radio failsafe (0) |
+//! | `SIMPLE`, `SUPER_SIMPLE` | | read-only 0 | simple modes: not simulated |
+//! | `INS_ACCOFFS_X/Y/Z` | m/s² | read-only 0.001 | the simulated IMU is calibrated (changes nothing) |
+//! | `COMPASS_DEV_ID`, `_USE`, `_OFS_X/Y/Z` | | read-only | one simulated compass, calibrated (97539; 1; 5, 13, −18 mGauss; changes nothing) |
+//! | `COMPASS_DEV_ID2/3`, `_USE2/3`, `_OFS2/3_*`, `_PRIMARY`, `_DEC` | | read-only | no second or third compass (0), primary 0, declination 0 |
+//!
 //! `BATT_CAPACITY` (mAh) is already one of ours under the same name. There is no `ANGLE_MAX`:
 //! the state feedback has no tilt limit; the gimbal's is `LIM_GIMBAL_DEG`.
 
+use super::rc::Radio;
 use crate::sim::flight::Fence;
+use crate::sim::nav::FenceAction;
 use crate::sim::safety::{BattAction, Safety};
 use crate::sim::trajectory::Limits;
 
@@ -49,8 +68,10 @@ pub struct ApValues {
     pub rtl_alt_m: f64,
     /// Bounds on position targets.
     pub fence: Fence,
-    /// Crash check and battery failsafe.
+    /// Crash check, battery failsafe, pre-arm checks.
     pub safety: Safety,
+    /// The radio: channel mapping, calibration, mode switch, throttle failsafe.
+    pub radio: Radio,
 }
 
 impl ApValues {
@@ -66,6 +87,7 @@ impl ApValues {
             rtl_alt_m: crate::sim::flight::RTL_ALT_M,
             fence: Fence::default(),
             safety: Safety::for_capacity(capacity_mah),
+            radio: Radio::default(),
         }
     }
 
@@ -163,11 +185,85 @@ pub static AP_SPECS: &[ApSpec] = &[
     ap!("BATT_CRT_MAH", [0.0, 100000.0], rw, |v| v.safety.critical_mah, |v, x| v.safety.critical_mah = x),
     ap!("BATT_FS_LOW_ACT", [0.0, 2.0], rw, |v| v.safety.low_action.number(), |v, x| v.safety.low_action = BattAction::from_number(x)),
     ap!("BATT_FS_CRT_ACT", [0.0, 2.0], rw, |v| v.safety.critical_action.number(), |v, x| v.safety.critical_action = BattAction::from_number(x)),
+    // Read by QGroundControl's setup pages: calibrated simulated sensors (they change nothing).
+    ap!("INS_ACCOFFS_X", [0.001, 0.001], ro, |_v| 0.001),
+    ap!("INS_ACCOFFS_Y", [0.001, 0.001], ro, |_v| 0.001),
+    ap!("INS_ACCOFFS_Z", [0.001, 0.001], ro, |_v| 0.001),
+    ap!("COMPASS_DEV_ID", [97539.0, 97539.0], ro, |_v| 97539.0),
+    ap!("COMPASS_DEV_ID2", [0.0, 0.0], ro, |_v| 0.0),
+    ap!("COMPASS_DEV_ID3", [0.0, 0.0], ro, |_v| 0.0),
+    ap!("COMPASS_USE", [1.0, 1.0], ro, |_v| 1.0),
+    ap!("COMPASS_USE2", [0.0, 0.0], ro, |_v| 0.0),
+    ap!("COMPASS_USE3", [0.0, 0.0], ro, |_v| 0.0),
+    ap!("COMPASS_PRIMARY", [0.0, 0.0], ro, |_v| 0.0),
+    ap!("COMPASS_OFS_X", [5.0, 5.0], ro, |_v| 5.0),
+    ap!("COMPASS_OFS_Y", [13.0, 13.0], ro, |_v| 13.0),
+    ap!("COMPASS_OFS_Z", [-18.0, -18.0], ro, |_v| -18.0),
+    ap!("COMPASS_OFS2_X", [0.0, 0.0], ro, |_v| 0.0),
+    ap!("COMPASS_OFS2_Y", [0.0, 0.0], ro, |_v| 0.0),
+    ap!("COMPASS_OFS2_Z", [0.0, 0.0], ro, |_v| 0.0),
+    ap!("COMPASS_OFS3_X", [0.0, 0.0], ro, |_v| 0.0),
+    ap!("COMPASS_OFS3_Y", [0.0, 0.0], ro, |_v| 0.0),
+    ap!("COMPASS_OFS3_Z", [0.0, 0.0], ro, |_v| 0.0),
+    ap!("COMPASS_DEC", [0.0, 0.0], ro, |_v| 0.0),
+    ap!("SIMPLE", [0.0, 0.0], ro, |_v| 0.0),
+    ap!("SUPER_SIMPLE", [0.0, 0.0], ro, |_v| 0.0),
+    // Settings that act.
+    ap!("ARMING_CHECK", [0.0, 1048575.0], rw, |v| f64::from(u8::from(v.safety.arming_check)), |v, x| v.safety.arming_check = x != 0.0),
+    ap!("BATT_LOW_VOLT", [0.0, 50.0], rw, |v| v.safety.low_volt, |v, x| v.safety.low_volt = x),
+    ap!("BATT_CRT_VOLT", [0.0, 50.0], rw, |v| v.safety.critical_volt, |v, x| v.safety.critical_volt = x),
+    ap!("FENCE_ENABLE", [0.0, 1.0], rw, |v| f64::from(u8::from(v.fence.enabled)), |v, x| v.fence.enabled = x >= 0.5),
+    ap!("FENCE_TYPE", [0.0, 15.0], rw, |v| f64::from(v.fence.types), |v, x| v.fence.types = x.round() as u8),
+    ap!("FENCE_ACTION", [0.0, 5.0], rw, |v| v.fence.action.number(), |v, x| v.fence.action = FenceAction::from_number(x)),
+    ap!("FS_THR_ENABLE", [0.0, 6.0], rw, |v| f64::from(v.radio.fs_thr_enable), |v, x| v.radio.fs_thr_enable = x.round() as u8),
+    ap!("FS_THR_VALUE", [910.0, 1100.0], rw, |v| v.radio.fs_thr_value, |v, x| v.radio.fs_thr_value = x),
+    ap!("FS_OPTIONS", [0.0, 255.0], rw, |v| f64::from(v.radio.fs_options), |v, x| v.radio.fs_options = x.round() as u32),
+    ap!("RCMAP_ROLL", [1.0, 8.0], rw, |v| f64::from(v.radio.map[0]), |v, x| v.radio.map[0] = x.round() as u8),
+    ap!("RCMAP_PITCH", [1.0, 8.0], rw, |v| f64::from(v.radio.map[1]), |v, x| v.radio.map[1] = x.round() as u8),
+    ap!("RCMAP_THROTTLE", [1.0, 8.0], rw, |v| f64::from(v.radio.map[2]), |v, x| v.radio.map[2] = x.round() as u8),
+    ap!("RCMAP_YAW", [1.0, 8.0], rw, |v| f64::from(v.radio.map[3]), |v, x| v.radio.map[3] = x.round() as u8),
+    ap!("FLTMODE_CH", [0.0, 8.0], rw, |v| f64::from(v.radio.mode_channel), |v, x| v.radio.mode_channel = x.round() as u8),
+    ap!("FLTMODE1", [0.0, 21.0], rw, |v| f64::from(v.radio.modes[0]), |v, x| v.radio.modes[0] = x.round() as u32),
+    ap!("FLTMODE2", [0.0, 21.0], rw, |v| f64::from(v.radio.modes[1]), |v, x| v.radio.modes[1] = x.round() as u32),
+    ap!("FLTMODE3", [0.0, 21.0], rw, |v| f64::from(v.radio.modes[2]), |v, x| v.radio.modes[2] = x.round() as u32),
+    ap!("FLTMODE4", [0.0, 21.0], rw, |v| f64::from(v.radio.modes[3]), |v, x| v.radio.modes[3] = x.round() as u32),
+    ap!("FLTMODE5", [0.0, 21.0], rw, |v| f64::from(v.radio.modes[4]), |v, x| v.radio.modes[4] = x.round() as u32),
+    ap!("FLTMODE6", [0.0, 21.0], rw, |v| f64::from(v.radio.modes[5]), |v, x| v.radio.modes[5] = x.round() as u32),
+    ap!("RC1_MIN", [800.0, 2200.0], rw, |v| v.radio.range[0].min, |v, x| v.radio.range[0].min = x),
+    ap!("RC1_MAX", [800.0, 2200.0], rw, |v| v.radio.range[0].max, |v, x| v.radio.range[0].max = x),
+    ap!("RC1_TRIM", [800.0, 2200.0], rw, |v| v.radio.range[0].trim, |v, x| v.radio.range[0].trim = x),
+    ap!("RC2_MIN", [800.0, 2200.0], rw, |v| v.radio.range[1].min, |v, x| v.radio.range[1].min = x),
+    ap!("RC2_MAX", [800.0, 2200.0], rw, |v| v.radio.range[1].max, |v, x| v.radio.range[1].max = x),
+    ap!("RC2_TRIM", [800.0, 2200.0], rw, |v| v.radio.range[1].trim, |v, x| v.radio.range[1].trim = x),
+    ap!("RC3_MIN", [800.0, 2200.0], rw, |v| v.radio.range[2].min, |v, x| v.radio.range[2].min = x),
+    ap!("RC3_MAX", [800.0, 2200.0], rw, |v| v.radio.range[2].max, |v, x| v.radio.range[2].max = x),
+    ap!("RC3_TRIM", [800.0, 2200.0], rw, |v| v.radio.range[2].trim, |v, x| v.radio.range[2].trim = x),
+    ap!("RC4_MIN", [800.0, 2200.0], rw, |v| v.radio.range[3].min, |v, x| v.radio.range[3].min = x),
+    ap!("RC4_MAX", [800.0, 2200.0], rw, |v| v.radio.range[3].max, |v, x| v.radio.range[3].max = x),
+    ap!("RC4_TRIM", [800.0, 2200.0], rw, |v| v.radio.range[3].trim, |v, x| v.radio.range[3].trim = x),
+    ap!("RC5_MIN", [800.0, 2200.0], rw, |v| v.radio.range[4].min, |v, x| v.radio.range[4].min = x),
+    ap!("RC5_MAX", [800.0, 2200.0], rw, |v| v.radio.range[4].max, |v, x| v.radio.range[4].max = x),
+    ap!("RC5_TRIM", [800.0, 2200.0], rw, |v| v.radio.range[4].trim, |v, x| v.radio.range[4].trim = x),
+    ap!("RC6_MIN", [800.0, 2200.0], rw, |v| v.radio.range[5].min, |v, x| v.radio.range[5].min = x),
+    ap!("RC6_MAX", [800.0, 2200.0], rw, |v| v.radio.range[5].max, |v, x| v.radio.range[5].max = x),
+    ap!("RC6_TRIM", [800.0, 2200.0], rw, |v| v.radio.range[5].trim, |v, x| v.radio.range[5].trim = x),
+    ap!("RC7_MIN", [800.0, 2200.0], rw, |v| v.radio.range[6].min, |v, x| v.radio.range[6].min = x),
+    ap!("RC7_MAX", [800.0, 2200.0], rw, |v| v.radio.range[6].max, |v, x| v.radio.range[6].max = x),
+    ap!("RC7_TRIM", [800.0, 2200.0], rw, |v| v.radio.range[6].trim, |v, x| v.radio.range[6].trim = x),
+    ap!("RC8_MIN", [800.0, 2200.0], rw, |v| v.radio.range[7].min, |v, x| v.radio.range[7].min = x),
+    ap!("RC8_MAX", [800.0, 2200.0], rw, |v| v.radio.range[7].max, |v, x| v.radio.range[7].max = x),
+    ap!("RC8_TRIM", [800.0, 2200.0], rw, |v| v.radio.range[7].trim, |v, x| v.radio.range[7].trim = x),
 ];
 
 /// Index of `name` in [`AP_SPECS`].
 pub fn find(name: &str) -> Option<usize> {
     AP_SPECS.iter().position(|s| s.name == name)
+}
+
+/// Why the settings as a whole cannot be (a radio mapped twice, a calibration the wrong way
+/// round, a flight mode we do not fly).
+pub fn check_all(v: &ApValues) -> Result<(), String> {
+    v.radio.check()
 }
 
 /// Why a set was refused.

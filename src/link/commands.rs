@@ -58,6 +58,8 @@ pub struct Commands<'a> {
     pub params: &'a Params,
     /// Stream schedules (SET_MESSAGE_INTERVAL changes the command's link's).
     pub streams: &'a mut Schedules,
+    /// The settings behind ArduPilot's names (DO_CHANGE_SPEED changes the speeds).
+    pub ap: &'a mut super::ap_params::ApValues,
     /// The link the command arrived on.
     pub link: Option<LinkId>,
     /// When it arrived.
@@ -219,6 +221,8 @@ impl Commands<'_> {
                 self.physics.ask(|r| Request::SetCurrent(seq, r)).await
             }
             MAV_CMD_DO_REPOSITION => self.reposition(c).await,
+            MAV_CMD_CONDITION_YAW => self.condition_yaw(c).await,
+            MAV_CMD_DO_CHANGE_SPEED => self.change_speed(p1, p2),
             MAV_CMD_SET_MESSAGE_INTERVAL => {
                 if !is_meaningful(p1) || !is_meaningful(p2) || p1 < 0.0 {
                     return MAV_RESULT_DENIED;
@@ -283,6 +287,62 @@ impl Commands<'_> {
                 MAV_RESULT_UNSUPPORTED
             }
         }
+    }
+
+    /// CONDITION_YAW in GUIDED: param1 the heading (deg), param3 the direction of a relative
+    /// turn (−1 counter-clockwise, 1 clockwise), param4 1 relative, 0 absolute (param2, the
+    /// rate, is the trajectory's).
+    async fn condition_yaw(&mut self, c: Cmd) -> MavResult {
+        let [angle, _rate, dir, relative] = c.p;
+        let s = self.physics.status();
+        if !(angle.is_finite() && (0.0..=360.0).contains(&angle))
+            || s.mode != Mode::Guided
+            || !s.armed
+        {
+            return MavResult::MAV_RESULT_DENIED;
+        }
+        let yaw = if relative == 1.0 {
+            let sign = if dir < 0.0 { -1.0 } else { 1.0 };
+            s.snap.euler[2] + sign * f64::from(angle).to_radians()
+        } else {
+            f64::from(angle).to_radians()
+        };
+        let target = s.target_n;
+        self.physics
+            .ask(|r| Request::Goto(target, Some(yaw), r))
+            .await
+    }
+
+    /// DO_CHANGE_SPEED: param1 0/1 the horizontal speed (as `WPNAV_SPEED`), 2 the climb, 3 the
+    /// descent; param2 the speed, m/s (−1 no change, −2 the default).
+    fn change_speed(&mut self, kind: f32, speed: f32) -> MavResult {
+        use crate::sim::trajectory::Limits;
+        let d = Limits::default();
+        let (field, default, range) = match kind as i32 {
+            0 | 1 => (&mut self.ap.limits.horizontal, d.horizontal, 0.2..=20.0),
+            2 => (&mut self.ap.limits.up, d.up, 0.1..=10.0),
+            3 => (&mut self.ap.limits.down, d.down, 0.1..=5.0),
+            _ => return MavResult::MAV_RESULT_DENIED,
+        };
+        let v = f64::from(speed);
+        if speed == -1.0 {
+            return MavResult::MAV_RESULT_ACCEPTED;
+        }
+        *field = if speed == -2.0 {
+            default
+        } else if range.contains(&v) {
+            v
+        } else {
+            return MavResult::MAV_RESULT_DENIED;
+        };
+        let ap = &self.ap;
+        self.physics.tell(Request::Guidance(
+            ap.limits,
+            ap.rtl_alt_m,
+            ap.fence,
+            ap.safety,
+        ));
+        MavResult::MAV_RESULT_ACCEPTED
     }
 
     async fn reposition(&mut self, c: Cmd) -> MavResult {

@@ -42,6 +42,7 @@ pub fn say(e: FlightEvent, id: &Identity, status: Status) -> Vec<Say> {
             MAV_SEVERITY_WARNING,
             &format!("Skipped item {seq}: command {cmd} not flown"),
         )],
+        FlightEvent::PreArm(why) => vec![text(MAV_SEVERITY_CRITICAL, &format!("PreArm: {why}"))],
         FlightEvent::Alarm(a) => {
             let t = crate::sim::safety::alarm_text(a);
             tracing::warn!("system {}: {t}", id.sysid);

@@ -33,6 +33,8 @@ pub struct Upload {
     pub asked: Instant,
     /// Requests sent for the current item.
     pub tries: u32,
+    /// What is being uploaded: the mission, the fence or the rally points.
+    pub mission_type: MavMissionType,
 }
 
 /// The mission and any transfer in progress.
@@ -44,13 +46,18 @@ pub struct MissionStore {
     pub upload: Option<Upload>,
 }
 
-/// A request for item `seq` of an upload.
+/// A request for item `seq` of a mission upload.
 pub fn request(seq: u16, peer: (u8, u8)) -> MavMessage {
+    request_of(seq, peer, MavMissionType::MAV_MISSION_TYPE_MISSION)
+}
+
+/// A request for item `seq` of an upload of `mission_type`.
+pub fn request_of(seq: u16, peer: (u8, u8), mission_type: MavMissionType) -> MavMessage {
     MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
         seq,
         target_system: peer.0,
         target_component: peer.1,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        mission_type,
     })
 }
 

@@ -1,7 +1,9 @@
 //! The mission transfer handler: upload (vehicle-driven requests with retries), download and
-//! clear, as a struct that owns the store and returns what to send. It takes the time as an
+//! clear of the mission, the fence and the rally points, as a struct that owns the store and
+//! returns what to send. It takes the time as an
 //! argument, so tests drive its timeouts with a fake clock.
 
+use std::sync::Arc;
 use std::time::Instant;
 
 use mavlink::dialects::ardupilotmega::*;
@@ -10,6 +12,7 @@ use super::mission::{self, MissionStore};
 use super::modes::AutopilotKind;
 use crate::sim::flight::Fence;
 use crate::sim::geo::Home;
+use crate::sim::geofence::Shapes;
 use crate::sim::{MissionEntry, NavItem};
 
 use super::outbox::Say;
@@ -24,12 +27,20 @@ pub struct Outcome {
     pub warnings: Vec<String>,
     /// A new mission for the physics (empty: cleared).
     pub mission: Option<Vec<MissionEntry>>,
+    /// New fence zones and rally points for the physics.
+    pub plan: Option<Plan>,
 }
+
+/// The fence's zones and the rally points (north, east, altitude above home, m).
+pub type Plan = (Arc<Shapes>, Arc<[[f64; 3]]>);
 
 impl Outcome {
     /// Whether it says nothing and changes no mission (most ticks).
     pub fn is_empty(&self) -> bool {
-        self.send.is_empty() && self.warnings.is_empty() && self.mission.is_none()
+        self.send.is_empty()
+            && self.warnings.is_empty()
+            && self.mission.is_none()
+            && self.plan.is_none()
     }
 
     /// What to say (messages, then warnings to the requester) and the mission for the physics.
@@ -63,11 +74,19 @@ pub struct MissionTransfer {
     pub store: MissionStore,
     /// Counts changes of the stored mission (for views that redraw it).
     pub generation: u64,
+    /// The fence's items, as uploaded.
+    pub fence_items: Vec<MISSION_ITEM_INT_DATA>,
+    /// The rally points' items, as uploaded.
+    pub rally_items: Vec<MISSION_ITEM_INT_DATA>,
+    /// What they mean.
+    pub plan: Plan,
     home: Home,
     autopilot: AutopilotKind,
 }
 
 const MISSION: MavMissionType = MavMissionType::MAV_MISSION_TYPE_MISSION;
+const FENCE: MavMissionType = MavMissionType::MAV_MISSION_TYPE_FENCE;
+const RALLY: MavMissionType = MavMissionType::MAV_MISSION_TYPE_RALLY;
 
 impl MissionTransfer {
     /// An empty store (with home as item 0 for the ArduPilot personality).
@@ -79,6 +98,9 @@ impl MissionTransfer {
         MissionTransfer {
             store,
             generation: 0,
+            fence_items: Vec::new(),
+            rally_items: Vec::new(),
+            plan: (Arc::new(Shapes::default()), Arc::from(Vec::new())),
             home,
             autopilot,
         }
@@ -113,7 +135,7 @@ impl MissionTransfer {
     /// MISSION_COUNT from `peer` at `now`: starts an upload (or refuses it).
     pub fn count(&mut self, c: &MISSION_COUNT_DATA, peer: (u8, u8), now: Instant) -> Outcome {
         let refuse = |r| Outcome::reply(mission::ack(peer, r, c.mission_type));
-        if c.mission_type != MISSION {
+        if ![MISSION, FENCE, RALLY].contains(&c.mission_type) {
             return refuse(MavMissionResult::MAV_MISSION_UNSUPPORTED);
         }
         if c.count > mission::MAX_ITEMS {
@@ -132,8 +154,9 @@ impl MissionTransfer {
             peer,
             asked: now,
             tries: 1,
+            mission_type: c.mission_type,
         });
-        Outcome::reply(mission::request(0, peer))
+        Outcome::reply(mission::request_of(0, peer, c.mission_type))
     }
 
     /// MISSION_ITEM_INT from `peer` at `now`; the last item ends the upload, checked against
@@ -148,20 +171,23 @@ impl MissionTransfer {
         let Some(up) = self.store.upload.as_mut() else {
             return Outcome::default();
         };
-        if up.peer != peer || it.mission_type != MISSION {
+        if up.peer != peer || it.mission_type != up.mission_type {
             return Outcome::default();
         }
-        let expected = up.items.len() as u16;
+        let (expected, t) = (up.items.len() as u16, up.mission_type);
         if it.seq != expected {
-            return Outcome::reply(mission::request(expected, peer));
+            return Outcome::reply(mission::request_of(expected, peer, t));
         }
         up.items.push(it);
         if up.items.len() < up.count as usize {
             up.asked = now;
             up.tries = 1;
-            return Outcome::reply(mission::request(up.items.len() as u16, peer));
+            return Outcome::reply(mission::request_of(up.items.len() as u16, peer, t));
         }
         let up = self.store.upload.take().expect("checked above");
+        if t != MISSION {
+            return self.plan_uploaded(t, up.items, peer);
+        }
         let ack = |r| (To::Requester, mission::ack(peer, r, MISSION));
         match mission::to_entries(&up.items, &self.home, self.autopilot) {
             Ok(entries) => match entries.iter().find(|e| !fence.admits(&e.item)) {
@@ -171,15 +197,15 @@ impl MissionTransfer {
                         "Mission refused: item {} lies beyond FENCE_RADIUS {} m / FENCE_ALT_MAX {} m",
                         e.seq, fence.radius_m, fence.alt_max_m
                     )],
-                    mission: None,
+                    ..Outcome::default()
                 },
                 None => {
                     self.store.items = up.items;
                     self.generation += 1;
                     Outcome {
                         send: vec![ack(MavMissionResult::MAV_MISSION_ACCEPTED)],
-                        warnings: Vec::new(),
                         mission: Some(entries),
+                        ..Outcome::default()
                     }
                 }
             },
@@ -193,7 +219,7 @@ impl MissionTransfer {
                 Outcome {
                     send: vec![ack(result)],
                     warnings: vec![format!("Mission refused: {e}")],
-                    mission: None,
+                    ..Outcome::default()
                 }
             }
         }
@@ -208,19 +234,19 @@ impl MissionTransfer {
         if now.duration_since(up.asked) < mission::ITEM_TIMEOUT {
             return Outcome::default();
         }
-        let peer = up.peer;
+        let (peer, t) = (up.peer, up.mission_type);
         if up.tries >= mission::MAX_RETRIES {
             self.store.upload = None;
             let cancelled = MavMissionResult::MAV_MISSION_OPERATION_CANCELLED;
             return Outcome {
-                send: vec![(To::All, mission::ack(peer, cancelled, MISSION))],
+                send: vec![(To::All, mission::ack(peer, cancelled, t))],
                 ..Outcome::default()
             };
         }
         up.tries += 1;
         up.asked = now;
         Outcome {
-            send: vec![(To::All, mission::request(up.items.len() as u16, peer))],
+            send: vec![(To::All, mission::request_of(up.items.len() as u16, peer, t))],
             ..Outcome::default()
         }
     }
@@ -241,11 +267,7 @@ impl MissionTransfer {
 
     /// MISSION_REQUEST_LIST: the count (0 for other mission types).
     pub fn request_list(&self, t: MavMissionType, peer: (u8, u8)) -> Outcome {
-        let count = if t == MISSION {
-            self.store.items.len() as u16
-        } else {
-            0
-        };
+        let count = self.items_of(t).map_or(0, |i| i.len() as u16);
         Outcome::reply(MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
             count,
             target_system: peer.0,
@@ -257,9 +279,14 @@ impl MissionTransfer {
 
     /// MISSION_REQUEST(_INT) for `seq`; `current` is the item in progress.
     pub fn request(&self, seq: u16, t: MavMissionType, peer: (u8, u8), current: u16) -> Outcome {
-        if t != MISSION || seq as usize >= self.store.items.len() {
+        let Some(items) = self.items_of(t).filter(|i| (seq as usize) < i.len()) else {
             let invalid = MavMissionResult::MAV_MISSION_INVALID_SEQUENCE;
             return Outcome::reply(mission::ack(peer, invalid, t));
+        };
+        if t != MISSION {
+            let mut it = items[seq as usize].clone();
+            (it.target_system, it.target_component, it.current) = (peer.0, peer.1, 0);
+            return Outcome::reply(MavMessage::MISSION_ITEM_INT(it));
         }
         let mut it = if seq == 0 && self.autopilot == AutopilotKind::ArduPilot {
             mission::home_item(&self.home, peer)
@@ -296,14 +323,76 @@ impl MissionTransfer {
             MavMissionResult::MAV_MISSION_ACCEPTED,
             t,
         ));
-        if t == MISSION || t == MavMissionType::MAV_MISSION_TYPE_ALL {
+        let all = t == MavMissionType::MAV_MISSION_TYPE_ALL;
+        if t == MISSION || all {
             let keep = usize::from(self.autopilot == AutopilotKind::ArduPilot);
             self.store.items.truncate(keep);
             self.generation += 1;
             self.store.upload = None;
             out.mission = Some(Vec::new());
         }
+        if t == FENCE || all {
+            self.fence_items.clear();
+            self.plan.0 = Arc::new(Shapes::default());
+            out.plan = Some(self.plan.clone());
+        }
+        if t == RALLY || all {
+            self.rally_items.clear();
+            self.plan.1 = Arc::from(Vec::new());
+            out.plan = Some(self.plan.clone());
+        }
         out
+    }
+
+    /// The stored items of type `t` (None for types not offered).
+    fn items_of(&self, t: MavMissionType) -> Option<&Vec<MISSION_ITEM_INT_DATA>> {
+        match t {
+            MISSION => Some(&self.store.items),
+            FENCE => Some(&self.fence_items),
+            RALLY => Some(&self.rally_items),
+            _ => None,
+        }
+    }
+
+    /// A whole fence or rally upload: read into zones or points (refused with the item and
+    /// the reason), stored, and handed to the physics.
+    fn plan_uploaded(
+        &mut self,
+        t: MavMissionType,
+        items: Vec<MISSION_ITEM_INT_DATA>,
+        peer: (u8, u8),
+    ) -> Outcome {
+        let read = if t == FENCE {
+            super::plan_items::shapes(&items, &self.home).map(|s| self.plan.0 = Arc::new(s))
+        } else {
+            super::plan_items::rally(&items, &self.home).map(|r| self.plan.1 = Arc::from(r))
+        };
+        let what = if t == FENCE { "Fence" } else { "Rally points" };
+        match read {
+            Ok(()) => {
+                if t == FENCE {
+                    self.fence_items = items;
+                } else {
+                    self.rally_items = items;
+                }
+                Outcome {
+                    send: vec![(
+                        To::Requester,
+                        mission::ack(peer, MavMissionResult::MAV_MISSION_ACCEPTED, t),
+                    )],
+                    plan: Some(self.plan.clone()),
+                    ..Outcome::default()
+                }
+            }
+            Err((seq, why)) => Outcome {
+                send: vec![(
+                    To::Requester,
+                    mission::ack(peer, MavMissionResult::MAV_MISSION_INVALID, t),
+                )],
+                warnings: vec![format!("{what} refused: item {seq}: {why}")],
+                ..Outcome::default()
+            },
+        }
     }
 
     /// Loads a mission (for `--mission FILE`): items with seq 0..n as the personality expects.

@@ -31,9 +31,11 @@ pub mod modes;
 pub mod outbox;
 pub mod param_table;
 pub mod physics;
+pub mod plan_items;
 pub mod power;
 #[allow(deprecated)]
 pub mod protocol;
+pub mod rc;
 pub mod restamp;
 pub mod routes;
 #[allow(deprecated)]

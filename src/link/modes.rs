@@ -33,7 +33,9 @@ pub fn standard_mode(m: Mode) -> MavStandardMode {
         Mode::Auto => MavStandardMode::MAV_STANDARD_MODE_MISSION,
         Mode::Land => MavStandardMode::MAV_STANDARD_MODE_LAND,
         Mode::Rtl => MavStandardMode::MAV_STANDARD_MODE_SAFE_RECOVERY,
-        Mode::Stabilize | Mode::Guided => MavStandardMode::MAV_STANDARD_MODE_NON_STANDARD,
+        Mode::Stabilize | Mode::Guided | Mode::Brake | Mode::SmartRtl => {
+            MavStandardMode::MAV_STANDARD_MODE_NON_STANDARD
+        }
     }
 }
 
@@ -46,7 +48,13 @@ pub fn heartbeat(id: &Identity, s: &Status) -> MavMessage {
         | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
     if matches!(
         s.mode,
-        Mode::Guided | Mode::Auto | Mode::Loiter | Mode::Rtl | Mode::Land
+        Mode::Guided
+            | Mode::Auto
+            | Mode::Loiter
+            | Mode::Rtl
+            | Mode::Land
+            | Mode::Brake
+            | Mode::SmartRtl
     ) {
         base |= MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED;
     }
@@ -110,6 +118,8 @@ pub fn capabilities() -> MavProtocolCapability {
         | C::MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
         | C::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
         | C::MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+        | C::MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+        | C::MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
 }
 
 /// AUTOPILOT_VERSION.
@@ -236,7 +246,7 @@ mod tests {
         assert!(available_mode(Mode::ALL.len() + 1).is_none());
         match available_mode(1) {
             Some(MavMessage::AVAILABLE_MODES(m)) => {
-                assert_eq!((m.mode_index, m.number_modes, m.custom_mode), (1, 6, 0));
+                assert_eq!((m.mode_index, m.number_modes, m.custom_mode), (1, 8, 0));
                 assert_eq!(m.mode_name.to_str().unwrap(), "STABILIZE");
             }
             other => panic!("{other:?}"),

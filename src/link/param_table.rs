@@ -142,9 +142,14 @@ impl ParamTable {
         let x = p.param_value as f64;
         if let Some(k) = ap_params::find(&name) {
             let spec = &AP_SPECS[k];
-            let refused = ap_params::check(spec, x).err();
+            let mut refused = ap_params::check(spec, x).err();
             if refused.is_none() {
+                let before = self.ap;
                 (spec.set)(&mut self.ap, x);
+                if let Err(why) = ap_params::check_all(&self.ap) {
+                    self.ap = before;
+                    refused = Some(why);
+                }
             }
             return SetOutcome {
                 echo: self.value(SPECS.len() + k),

@@ -69,5 +69,6 @@ pub fn result_of(r: Result<(), Refusal>) -> MavResult {
         Ok(()) => MavResult::MAV_RESULT_ACCEPTED,
         Err(Refusal::Denied) => MavResult::MAV_RESULT_DENIED,
         Err(Refusal::Temporary) => MavResult::MAV_RESULT_TEMPORARILY_REJECTED,
+        Err(Refusal::PreArm(_)) => MavResult::MAV_RESULT_FAILED,
     }
 }

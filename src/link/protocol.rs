@@ -59,6 +59,15 @@ pub struct Protocol {
     pub failsafe: GcsFailsafe,
     /// Per-peer budget on requests that cost many replies.
     budget: Budget,
+    /// What the radio's overrides last showed.
+    radio: RadioSeen,
+}
+
+/// The mode-switch position last seen and whether a radio failsafe is in force.
+#[derive(Debug, Default)]
+struct RadioSeen {
+    switch: Option<usize>,
+    failsafe: bool,
 }
 
 impl Protocol {
@@ -80,6 +89,7 @@ impl Protocol {
             commands_acked: 0,
             failsafe: GcsFailsafe::new(None),
             budget: Budget::default(),
+            radio: RadioSeen::default(),
         }
     }
 
@@ -187,12 +197,21 @@ impl Protocol {
             return;
         }
         let reply = Dest::Peer(from);
+        if let MavMessage::MISSION_ITEM_INT(it) = &msg {
+            if it.current == 2 || it.current == 3 {
+                let ack = self.guided_item(it, peer).await;
+                return self.out.push(reply, ack);
+            }
+        }
         let (fence, physics) = (&self.table.ap.fence, &self.physics);
         let current = || physics.status().mission_seq;
         if let Some(o) = self.missions.on_message(&msg, peer, now, fence, current) {
             return self.apply(o, Some(from));
         }
-        if let Some(input) = manual::input(&msg, self.id.sysid) {
+        if let MavMessage::RC_CHANNELS_OVERRIDE(rc) = &msg {
+            self.radio_modes(rc).await;
+        }
+        if let Some(input) = manual::input(&msg, self.id.sysid, &self.table.ap.radio) {
             return self.physics.tell(Request::Manual(input));
         }
         let mut replies = Vec::new();
@@ -246,8 +265,84 @@ impl Protocol {
             home: self.home,
             params: &self.table.params,
             streams: &mut self.emitter.streams,
+            ap: &mut self.table.ap,
             link: Some(link),
             now,
+        }
+    }
+
+    /// A MISSION_ITEM_INT with `current` 2 (fly there: QGroundControl's "Go to location" for
+    /// ArduPilot) or 3 (change altitude only), in GUIDED as ArduCopter takes it; answered by
+    /// MISSION_ACK (ACCEPTED, or ERROR outside GUIDED or for a bad position).
+    async fn guided_item(&mut self, it: &MISSION_ITEM_INT_DATA, peer: (u8, u8)) -> MavMessage {
+        use MavMissionResult::*;
+        let t = it.mission_type;
+        let s = self.physics.status();
+        let amsl = matches!(
+            it.frame,
+            MavFrame::MAV_FRAME_GLOBAL | MavFrame::MAV_FRAME_GLOBAL_INT
+        );
+        let relative = matches!(
+            it.frame,
+            MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT | MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+        );
+        if s.mode != crate::sim::Mode::Guided || !(amsl || relative) || !it.z.is_finite() {
+            return mission::ack(peer, MAV_MISSION_ERROR, t);
+        }
+        let mut pos = s.target_n;
+        if it.current == 2 {
+            let (lat, lon) = (f64::from(it.x) * 1e-7, f64::from(it.y) * 1e-7);
+            if lat.abs() > 90.0 || lon.abs() > 180.0 {
+                return mission::ack(peer, MAV_MISSION_INVALID_PARAM5_X, t);
+            }
+            let ned = self.home.to_ned(lat, lon, self.home.alt_m);
+            pos[0] = ned[0];
+            pos[1] = ned[1];
+        }
+        pos[2] = if amsl {
+            self.home.alt_m - f64::from(it.z)
+        } else {
+            -f64::from(it.z)
+        };
+        let r = self.physics.ask(|r| Request::Goto(pos, None, r)).await;
+        let result = if r == MavResult::MAV_RESULT_ACCEPTED {
+            MAV_MISSION_ACCEPTED
+        } else {
+            MAV_MISSION_ERROR
+        };
+        mission::ack(peer, result, t)
+    }
+
+    /// What an override's mode switch and throttle ask, as ArduCopter reads them: a new switch
+    /// position selects its `FLTMODEn`; a throttle below `FS_THR_VALUE` while flying is a radio
+    /// failsafe (once, until the throttle is back).
+    async fn radio_modes(&mut self, rc: &RC_CHANNELS_OVERRIDE_DATA) {
+        let radio = self.table.ap.radio;
+        let s = self.physics.status();
+        if radio.throttle_failed(rc) {
+            if !self.radio.failsafe && s.armed && !s.snap.landed {
+                self.radio.failsafe = true;
+                self.statustext(MavSeverity::MAV_SEVERITY_CRITICAL, "Radio Failsafe");
+                if let Some(m) = radio.failsafe_mode(s.mode) {
+                    let _ = self.physics.ask(|r| Request::SetMode(m, r)).await;
+                }
+            }
+            return;
+        }
+        self.radio.failsafe = false;
+        let Some(pos) = radio.switch_position(rc) else {
+            return;
+        };
+        if self.radio.switch == Some(pos) {
+            return;
+        }
+        self.radio.switch = Some(pos);
+        if let Some(m) = radio.mode_at(pos) {
+            if self.physics.ask(|r| Request::SetMode(m, r)).await != MavResult::MAV_RESULT_ACCEPTED
+            {
+                let text = format!("Flight mode change failed: {}", m.name());
+                self.statustext(MavSeverity::MAV_SEVERITY_WARNING, &text);
+            }
         }
     }
 
@@ -286,7 +381,10 @@ impl Protocol {
     }
 
     /// Sends what the mission handler produced while answering `from` (`None`: nobody).
-    fn apply(&mut self, o: Outcome, from: Option<SocketAddr>) {
+    fn apply(&mut self, mut o: Outcome, from: Option<SocketAddr>) {
+        if let Some((shapes, rally)) = o.plan.take() {
+            self.physics.tell(Request::Plan(shapes, rally));
+        }
         let (said, mission) = o.say();
         self.say(said, from);
         if let Some(entries) = mission {

@@ -87,6 +87,10 @@ impl Craft {
                 f.fence = fence;
                 f.safety = safety;
             }
+            Request::Plan(shapes, rally) => {
+                f.shapes = shapes;
+                f.rally = rally;
+            }
             Request::Params(p) => {
                 f.controller = controller_for(&p);
                 self.vehicle.set_params(*p);

@@ -35,8 +35,12 @@ pub struct Flight {
     pub limits: Limits,
     /// Lowest altitude of the return to launch, m.
     pub rtl_alt_m: f64,
-    /// Bounds on position targets.
+    /// Bounds on position targets, and the geofence's settings.
     pub fence: Fence,
+    /// The uploaded fence's polygons and circles (applied with `FENCE_TYPE` bit 4).
+    pub shapes: std::sync::Arc<super::geofence::Shapes>,
+    /// Rally points, north, east and altitude above home, m: RTL goes to the nearest.
+    pub rally: std::sync::Arc<[[f64; 3]]>,
     /// Crash check and battery failsafe settings.
     pub safety: Safety,
     monitor: Monitor,
@@ -64,6 +68,8 @@ impl Flight {
             limits: Limits::default(),
             rtl_alt_m: RTL_ALT_M,
             fence: Fence::default(),
+            shapes: Default::default(),
+            rally: std::sync::Arc::from(Vec::new()),
             safety,
             monitor: Monitor::default(),
             mission: Sequence::default(),
@@ -95,6 +101,14 @@ impl Flight {
             return Ok(());
         }
         if arm {
+            if !force {
+                let p = v.state.p_n;
+                let inside = self.inside_fence(&[p.x, p.y, p.z]);
+                if let Some(why) = safety::pre_arm(&self.safety, self.fence.enabled && !inside, v) {
+                    self.events.push(FlightEvent::PreArm(why));
+                    return Err(Refusal::PreArm(why));
+                }
+            }
             self.armed = true;
             self.manual[0] = 0.0;
             self.hold_here(v);
@@ -122,6 +136,18 @@ impl Flight {
         self.goal = self.reference;
     }
 
+    /// Whether the uploaded zones admit `p` (NED from home, m): always with `FENCE_TYPE`'s
+    /// polygon bit off or no zones.
+    fn shapes_admit(&self, p: &[f64; 3]) -> bool {
+        self.fence.types & super::nav::FENCE_POLYGON == 0 || self.shapes.admits([p[0], p[1]])
+    }
+
+    /// Whether the vehicle at `p` is inside the fence: ceiling, circle and zones as
+    /// `FENCE_TYPE` selects them.
+    fn inside_fence(&self, p: &[f64; 3]) -> bool {
+        self.fence.inside(p) && self.shapes_admit(p)
+    }
+
     /// Changes mode. AUTO needs a mission.
     pub fn set_mode(&mut self, mode: Mode, v: &Vehicle) -> Result<(), Refusal> {
         if mode == Mode::Auto && self.mission.entries.is_empty() {
@@ -135,9 +161,14 @@ impl Flight {
         self.hold_here(v);
         match mode {
             Mode::Land => self.start_landing(v, None),
-            Mode::Rtl => {
-                let alt = v.state.p_n.z.min(-self.rtl_alt_m);
-                self.goal = Setpoint::hold(Vector3::new(0.0, 0.0, alt), self.goal.yaw);
+            Mode::Rtl | Mode::SmartRtl => {
+                let here = [v.state.p_n.x, v.state.p_n.y];
+                let (to, rally_alt) = super::geofence::return_point(&self.rally, here);
+                let alt = match rally_alt {
+                    Some(a) => -a.max(self.rtl_alt_m),
+                    None => v.state.p_n.z.min(-self.rtl_alt_m),
+                };
+                self.goal = Setpoint::hold(Vector3::new(to[0], to[1], alt), self.goal.yaw);
             }
             Mode::Auto => self.mission.activate(),
             _ => {}
@@ -174,7 +205,7 @@ impl Flight {
 
     /// Flies to `pos_n` (NED) in GUIDED; `yaw` keeps the heading when `None`. Needs arming.
     pub fn goto(&mut self, pos_n: [f64; 3], yaw: Option<f64>, v: &Vehicle) -> Result<(), Refusal> {
-        if !self.armed || !self.fence.contains(&pos_n) {
+        if !self.armed || !self.fence.contains(&pos_n) || !self.shapes_admit(&pos_n) {
             return Err(Refusal::Denied);
         }
         if self.mode != Mode::Guided {
@@ -239,6 +270,19 @@ impl Flight {
                         let _ = self.set_mode(m, v);
                     }
                 }
+                Alarm::Fence(_) => {}
+            }
+        }
+        if self.fence.enabled && !v.landed {
+            let p = v.state.p_n;
+            let inside = self.inside_fence(&[p.x, p.y, p.z]);
+            if let Some(a) = self.monitor.check_fence(&self.fence, inside) {
+                self.events.push(FlightEvent::Alarm(a));
+                if let Alarm::Fence(act) = a {
+                    if let Some(m) = safety::mode_for_fence(act, self.mode, self.landing) {
+                        let _ = self.set_mode(m, v);
+                    }
+                }
             }
         }
         if !self.mode.uses_feedback() {
@@ -247,10 +291,11 @@ impl Flight {
         if self.mode == Mode::Auto {
             self.run_mission(v);
         }
-        if self.mode == Mode::Rtl && !self.landing {
+        if self.mode.returns() && !self.landing {
             let d = self.goal.pos_n - v.state.p_n;
             if (d.x * d.x + d.y * d.y).sqrt() < 1.0 {
-                self.start_landing(v, Some([0.0, 0.0]));
+                let at = [self.goal.pos_n.x, self.goal.pos_n.y];
+                self.start_landing(v, Some(at));
             }
         }
         let limits = if self.landing && -v.state.p_n.z < LAND_ALT_LOW_M {

@@ -25,6 +25,8 @@ pub enum FlightEvent {
     Skipped(u16, u16),
     /// A safety check acted (see [`super::safety`]).
     Alarm(super::safety::Alarm),
+    /// Arming was refused by a pre-arm check (its reason, as ArduCopter words it).
+    PreArm(&'static str),
 }
 
 /// Why a request was refused.
@@ -36,6 +38,9 @@ pub enum Refusal {
     /// Not possible now, may be later.
     #[error("temporarily rejected")]
     Temporary,
+    /// A pre-arm check failed (`ARMING_CHECK`).
+    #[error("PreArm: {0}")]
+    PreArm(&'static str),
 }
 
 /// Manual input in STABILIZE: thrust fraction 0..1, gimbal roll/pitch and yaw as fractions −1..1

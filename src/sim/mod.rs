@@ -5,6 +5,7 @@ pub mod craft;
 pub mod flight;
 pub mod flight_io;
 pub mod geo;
+pub mod geofence;
 pub mod mode;
 pub mod nav;
 pub mod pacing;

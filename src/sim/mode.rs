@@ -18,17 +18,25 @@ pub enum Mode {
     Rtl = 6,
     /// Descends where it is, lands and disarms.
     Land = 9,
+    /// Stops as fast as the trajectory allows and holds there (ArduCopter's BRAKE; here a
+    /// LOITER entered at the current position: the jerk-limited reference brakes).
+    Brake = 17,
+    /// ArduCopter returns along its recorded path; here it returns as RTL does (straight, at
+    /// `RTL_ALT` or higher), then lands: the path is not recorded.
+    SmartRtl = 21,
 }
 
 impl Mode {
     /// Every mode, in AVAILABLE_MODES index order (1-based there).
-    pub const ALL: [Mode; 6] = [
+    pub const ALL: [Mode; 8] = [
         Mode::Stabilize,
         Mode::Auto,
         Mode::Guided,
         Mode::Loiter,
         Mode::Rtl,
         Mode::Land,
+        Mode::Brake,
+        Mode::SmartRtl,
     ];
 
     /// The mode with ArduCopter number `n`.
@@ -45,7 +53,14 @@ impl Mode {
             Mode::Loiter => "LOITER",
             Mode::Rtl => "RTL",
             Mode::Land => "LAND",
+            Mode::Brake => "BRAKE",
+            Mode::SmartRtl => "SMART_RTL",
         }
+    }
+
+    /// Whether this mode flies home and lands (RTL, SMART_RTL).
+    pub fn returns(self) -> bool {
+        matches!(self, Mode::Rtl | Mode::SmartRtl)
     }
 
     /// Whether state feedback flies the vehicle in this mode.

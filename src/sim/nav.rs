@@ -57,22 +57,76 @@ pub enum NavItem {
 pub const RTL_ALT_M: f64 = 5.0;
 
 /// Bounds on every position target (GUIDED targets, take-off, mission items): how far from
-/// home and how high above it the vehicle may be sent. A sanity limit against absurd targets
-/// (1e9 m, 3.4e38 m), not ArduPilot's geofence with its breach actions.
+/// home and how high above it the vehicle may be sent, a limit against absurd targets (1e9 m,
+/// 3.4e38 m); and, when enabled (`FENCE_ENABLE`), ArduCopter's circle-and-ceiling geofence,
+/// whose breach acts (`FENCE_ACTION`) and which the pre-arm check requires the vehicle to be in.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fence {
-    /// Horizontal distance from home, m.
+    /// Horizontal distance from home, m (`FENCE_RADIUS`).
     pub radius_m: f64,
-    /// Altitude above home, m.
+    /// Altitude above home, m (`FENCE_ALT_MAX`).
     pub alt_max_m: f64,
+    /// Which bounds apply (`FENCE_TYPE` bits: [`FENCE_ALT_MAX`], [`FENCE_CIRCLE`],
+    /// [`FENCE_POLYGON`]; the floor bit 8 is accepted and not applied).
+    pub types: u8,
+    /// Breaching it acts (`FENCE_ENABLE`): off, targets are still bounded.
+    pub enabled: bool,
+    /// What a breach does (`FENCE_ACTION`).
+    pub action: FenceAction,
+}
+
+/// `FENCE_TYPE` bit: the altitude ceiling.
+pub const FENCE_ALT_MAX: u8 = 1;
+/// `FENCE_TYPE` bit: the circle about home.
+pub const FENCE_CIRCLE: u8 = 2;
+/// `FENCE_TYPE` bit: the uploaded polygon and circle zones ([`super::geofence::Shapes`]).
+pub const FENCE_POLYGON: u8 = 4;
+
+/// What a fence breach does: ArduCopter's `FENCE_ACTION` numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FenceAction {
+    /// 0: report only.
+    Report,
+    /// 1: RTL (or land if already returning); also 3 and 5 (SmartRTL: RTL here).
+    Rtl,
+    /// 2: land.
+    Land,
+    /// 4: brake (hold here, LOITER) or land.
+    Brake,
+}
+
+impl FenceAction {
+    /// From ArduCopter's number (0–5).
+    pub fn from_number(x: f64) -> FenceAction {
+        match x.round() as i64 {
+            1 | 3 | 5 => FenceAction::Rtl,
+            2 => FenceAction::Land,
+            4 => FenceAction::Brake,
+            _ => FenceAction::Report,
+        }
+    }
+
+    /// ArduCopter's number.
+    pub fn number(self) -> f64 {
+        match self {
+            FenceAction::Report => 0.0,
+            FenceAction::Rtl => 1.0,
+            FenceAction::Land => 2.0,
+            FenceAction::Brake => 4.0,
+        }
+    }
 }
 
 impl Default for Fence {
-    /// 1000 m from home, 500 m above it.
+    /// 1000 m from home, 500 m above it, every bound on (ArduCopter's `FENCE_TYPE` 7), breach
+    /// actions off (`FENCE_ENABLE` 0) with RTL when enabled.
     fn default() -> Self {
         Fence {
             radius_m: 1000.0,
             alt_max_m: 500.0,
+            types: FENCE_ALT_MAX | FENCE_CIRCLE | FENCE_POLYGON,
+            enabled: false,
+            action: FenceAction::Rtl,
         }
     }
 }
@@ -90,11 +144,18 @@ impl Fence {
         }
     }
 
-    /// Whether the NED point (m from home) lies inside (finite, within radius and altitude).
+    /// Whether the NED point (m from home) lies inside the bounds `FENCE_TYPE` selects: a
+    /// target (finite, within radius and altitude).
     pub fn contains(&self, p: &[f64; 3]) -> bool {
-        p.iter().all(|v| v.is_finite())
-            && (p[0] * p[0] + p[1] * p[1]).sqrt() <= self.radius_m
-            && -p[2] <= self.alt_max_m
+        p.iter().all(|v| v.is_finite()) && self.inside(p)
+    }
+
+    /// Whether the vehicle at `p` (NED from home, m) is within the selected bounds.
+    pub fn inside(&self, p: &[f64; 3]) -> bool {
+        let circle = self.types & FENCE_CIRCLE == 0
+            || p[0] * p[0] + p[1] * p[1] <= self.radius_m * self.radius_m;
+        let alt = self.types & FENCE_ALT_MAX == 0 || -p[2] <= self.alt_max_m;
+        circle && alt
     }
 }
 

@@ -81,6 +81,11 @@ pub enum Request {
     /// New guidance settings: trajectory limits, the return-to-launch altitude (m), the
     /// bounds on position targets, and the crash check and battery failsafe.
     Guidance(Limits, f64, Fence, Safety),
+    /// The uploaded fence's zones and rally points (north, east, altitude above home, m).
+    Plan(
+        std::sync::Arc<crate::sim::geofence::Shapes>,
+        std::sync::Arc<[[f64; 3]]>,
+    ),
 }
 
 /// What the physics thread publishes.

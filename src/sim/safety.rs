@@ -1,5 +1,6 @@
 //! Vehicle-level safety, as ArduCopter has it: the crash check (disarm a vehicle that has
-//! tipped over) and the battery failsafe (return or land as the charge runs out).
+//! tipped over), the battery failsafe (return or land as the charge or the voltage runs out),
+//! the geofence breach and the pre-arm checks.
 
 use crate::model::Vehicle;
 
@@ -11,6 +12,10 @@ pub const CRASH_TILT_RAD: f64 = std::f64::consts::FRAC_PI_3;
 
 /// How long the tilt must last, s (ArduCopter: 2 s).
 pub const CRASH_TIME_S: f64 = 2.0;
+
+/// How long the voltage must stay below a threshold before its failsafe acts, s (ArduCopter's
+/// `BATT_LOW_TIMER` default: sag under a burst of thrust is not a low battery).
+pub const VOLT_TIME_S: f64 = 10.0;
 
 /// What a battery failsafe does (ArduCopter's `BATT_FS_LOW_ACT` / `BATT_FS_CRT_ACT` values).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -43,8 +48,8 @@ impl BattAction {
     }
 }
 
-/// The settings (`FS_CRASH_CHECK`, `BATT_LOW_MAH`, `BATT_CRT_MAH`, `BATT_FS_LOW_ACT`,
-/// `BATT_FS_CRT_ACT`).
+/// The settings (`FS_CRASH_CHECK`, `BATT_LOW_MAH`, `BATT_CRT_MAH`, `BATT_LOW_VOLT`,
+/// `BATT_CRT_VOLT`, `BATT_FS_LOW_ACT`, `BATT_FS_CRT_ACT`, `ARMING_CHECK`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Safety {
     /// Disarm on a crash.
@@ -53,24 +58,54 @@ pub struct Safety {
     pub low_mah: f64,
     /// Remaining charge at which the critical failsafe acts, mAh (0 = off).
     pub critical_mah: f64,
+    /// Voltage below which (for [`VOLT_TIME_S`]) the low failsafe acts, V (0 = off).
+    pub low_volt: f64,
+    /// Voltage below which (for [`VOLT_TIME_S`]) the critical failsafe acts, V (0 = off).
+    pub critical_volt: f64,
     /// What the low failsafe does.
     pub low_action: BattAction,
     /// What the critical failsafe does.
     pub critical_action: BattAction,
+    /// Run the pre-arm checks ([`pre_arm`]) before arming (`ARMING_CHECK` ≠ 0).
+    pub arming_check: bool,
 }
 
 impl Safety {
     /// coaxsim's defaults for a battery of `capacity_mah`: crash check on, low at 20 % (RTL),
-    /// critical at 10 % (land). ArduCopter ships the battery thresholds off.
+    /// critical at 10 % (land), low voltage 10.5 V (ArduCopter's default), pre-arm checks on.
+    /// ArduCopter ships the charge thresholds off.
     pub fn for_capacity(capacity_mah: f64) -> Safety {
         Safety {
             crash_check: true,
             low_mah: 0.2 * capacity_mah,
             critical_mah: 0.1 * capacity_mah,
+            low_volt: 10.5,
+            critical_volt: 0.0,
             low_action: BattAction::Rtl,
             critical_action: BattAction::Land,
+            arming_check: true,
         }
     }
+}
+
+/// Why arming was refused by a pre-arm check, in ArduCopter's words (sent as "PreArm: …").
+/// `outside`: the fence is enabled and the vehicle is not inside it.
+pub fn pre_arm(s: &Safety, outside: bool, v: &Vehicle) -> Option<&'static str> {
+    if !s.arming_check {
+        return None;
+    }
+    let left = v.params.battery.capacity_mah - v.battery.consumed_mah;
+    let low = (s.low_mah > 0.0 && left <= s.low_mah)
+        || (s.critical_mah > 0.0 && left <= s.critical_mah)
+        || (s.low_volt > 0.0 && v.battery.voltage < s.low_volt)
+        || (s.critical_volt > 0.0 && v.battery.voltage < s.critical_volt);
+    if low {
+        return Some("Battery below failsafe");
+    }
+    if outside {
+        return Some("Vehicle breaching fence");
+    }
+    None
 }
 
 /// What the monitor found.
@@ -82,6 +117,8 @@ pub enum Alarm {
     BatteryLow(BattAction),
     /// The charge fell to the critical threshold.
     BatteryCritical(BattAction),
+    /// The vehicle left the geofence (its `FENCE_ACTION` follows).
+    Fence(super::nav::FenceAction),
 }
 
 /// The monitor's memory: how long the vehicle has been tipped, which failsafes have acted.
@@ -90,6 +127,9 @@ pub struct Monitor {
     tipped_s: f64,
     low_done: bool,
     critical_done: bool,
+    low_volt_s: f64,
+    critical_volt_s: f64,
+    breached: bool,
 }
 
 /// What the ground station is told of an alarm (ArduCopter's wording for the crash).
@@ -102,6 +142,7 @@ pub fn alarm_text(a: Alarm) -> &'static str {
         Alarm::BatteryCritical(BattAction::Warn) => "Battery failsafe: critical",
         Alarm::BatteryCritical(BattAction::Land) => "Battery failsafe: critical, LAND",
         Alarm::BatteryCritical(BattAction::Rtl) => "Battery failsafe: critical, RTL",
+        Alarm::Fence(_) => "Fence breached",
     }
 }
 
@@ -122,12 +163,19 @@ impl Monitor {
             return Some(Alarm::Crash);
         }
         let left = v.params.battery.capacity_mah - v.battery.consumed_mah;
-        if s.critical_mah > 0.0 && left <= s.critical_mah && !self.critical_done {
+        let volt = v.battery.voltage;
+        let below = |t: f64, held: f64| if t > 0.0 && volt < t { held + dt } else { 0.0 };
+        self.low_volt_s = below(s.low_volt, self.low_volt_s);
+        self.critical_volt_s = below(s.critical_volt, self.critical_volt_s);
+        let critical = (s.critical_mah > 0.0 && left <= s.critical_mah)
+            || self.critical_volt_s >= VOLT_TIME_S - 1e-9;
+        let low = (s.low_mah > 0.0 && left <= s.low_mah) || self.low_volt_s >= VOLT_TIME_S - 1e-9;
+        if critical && !self.critical_done {
             self.critical_done = true;
             self.low_done = true;
             return Some(Alarm::BatteryCritical(s.critical_action));
         }
-        if s.low_mah > 0.0 && left <= s.low_mah && !self.low_done {
+        if low && !self.low_done {
             self.low_done = true;
             return Some(Alarm::BatteryLow(s.low_action));
         }
@@ -138,6 +186,20 @@ impl Monitor {
     /// still low).
     pub fn disarmed(&mut self) {
         self.tipped_s = 0.0;
+        self.breached = false;
+    }
+
+    /// Checks an enabled fence: an alarm when the vehicle has just left it (`inside` false);
+    /// none again until it is back inside.
+    pub fn check_fence(&mut self, fence: &super::nav::Fence, inside: bool) -> Option<Alarm> {
+        if !fence.enabled {
+            self.breached = false;
+            return None;
+        }
+        let outside = !inside;
+        let fresh = outside && !self.breached;
+        self.breached = outside;
+        fresh.then_some(Alarm::Fence(fence.action))
     }
 }
 
@@ -160,8 +222,22 @@ pub fn mode_for(a: BattAction, mode: Mode, landing: bool) -> Option<Mode> {
         BattAction::Warn => None,
         _ if landing || mode == Mode::Land => None,
         BattAction::Land => Some(Mode::Land),
-        BattAction::Rtl if mode == Mode::Rtl => None,
+        BattAction::Rtl if mode.returns() => None,
         BattAction::Rtl => Some(Mode::Rtl),
+    }
+}
+
+/// The mode a fence breach switches to from `mode`, if any (never out of a landing; an RTL
+/// that breaches lands).
+pub fn mode_for_fence(a: super::nav::FenceAction, mode: Mode, landing: bool) -> Option<Mode> {
+    use super::nav::FenceAction as F;
+    match a {
+        F::Report => None,
+        _ if landing || mode == Mode::Land => None,
+        F::Rtl if mode.returns() => Some(Mode::Land),
+        F::Rtl => Some(Mode::Rtl),
+        F::Land => Some(Mode::Land),
+        F::Brake => Some(Mode::Loiter),
     }
 }
 

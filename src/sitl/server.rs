@@ -237,7 +237,7 @@ fn refuse(r: Request, ls: &mut Lockstep) {
         | Request::MissionStart(_, reply)
         | Request::SetCurrent(_, reply) => reply.send(no),
         Request::Params(p) => ls.vehicle.set_params(*p),
-        Request::Mission(_) | Request::Manual(_) | Request::Guidance(..) => {}
+        Request::Mission(_) | Request::Manual(_) | Request::Guidance(..) | Request::Plan(..) => {}
     }
 }
 
