@@ -19,6 +19,8 @@ COPY params params
 COPY benches benches
 # The bench embeds the shipped Fig 4.1 scenario.
 COPY scripts/scenarios scripts/scenarios
+# The build script records the commit for `coaxsim --version` ("unknown" here: no .git).
+COPY build.rs build.rs
 COPY src src
 # Newer than the stubs' build, so cargo rebuilds the crate from the real source.
 RUN touch src/main.rs src/lib.rs \

@@ -16,10 +16,18 @@ use coaxsim::model::{params::DEFAULT_TOML, Params};
 
 mod cli;
 
+/// The version and the git commit the binary was built from (see build.rs).
+const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (commit ",
+    include_str!(concat!(env!("OUT_DIR"), "/commit.txt")),
+    ")"
+);
+
 #[derive(Parser)]
 #[command(
     name = "coaxsim",
-    version,
+    version = VERSION,
     about = "Thrust-vector coaxial UAV simulator and MAVLink vehicle"
 )]
 struct Cli {
@@ -40,7 +48,12 @@ enum Command {
     /// Disturbance-recovery envelopes: critical force/torque against duration, per controller.
     Sweep(cli::sweep::SweepArgs),
     /// Print the parameter file in force (the embedded default, or the validated --params file).
-    Params,
+    Params {
+        /// Print the parameter reference instead (Markdown: every key's unit, range, default,
+        /// meaning, MAVLink and ArduPilot names), as docs/parameters.md holds it.
+        #[arg(long)]
+        reference: bool,
+    },
     /// Print A, B, ranks, a gain K and the closed-loop eigenvalues it gives.
     Gains(cli::gains::GainsArgs),
     /// Run a scenario file as fast as possible; write telemetry CSV, a summary and plots.
@@ -133,7 +146,10 @@ fn dispatch(cli: Cli) -> Result<u8> {
                 .build()?;
             rt.block_on(cli::run::run(&args, p))?;
         }
-        Command::Params => {
+        Command::Params { reference: true } => {
+            cli::out::print(&cli::params_reference::reference())?;
+        }
+        Command::Params { reference: false } => {
             let (_, text) = load_params(&cli.params)?;
             cli::out::print(&text)?;
         }

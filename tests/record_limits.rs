@@ -161,6 +161,32 @@ fn listen(port: u16, until: Instant) -> std::thread::JoinHandle<Vec<(u64, Vec<u8
     })
 }
 
+/// A frame with its sequence number and CRC blanked: the link stamps its own sequence numbers
+/// on what it sends (and so a new CRC), the record keeps the vehicle's.
+fn unsequenced(f: &[u8]) -> Vec<u8> {
+    let mut f = f.to_vec();
+    match f.first() {
+        Some(0xFD) if f.len() >= 12 => {
+            let len = usize::from(f[1]);
+            f[4] = 0;
+            if f.len() >= 12 + len {
+                f[10 + len] = 0;
+                f[11 + len] = 0;
+            }
+        }
+        Some(0xFE) if f.len() >= 8 => {
+            let len = usize::from(f[1]);
+            f[2] = 0;
+            if f.len() >= 8 + len {
+                f[6 + len] = 0;
+                f[7 + len] = 0;
+            }
+        }
+        _ => {}
+    }
+    f
+}
+
 fn wall_us() -> u64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
@@ -186,12 +212,12 @@ fn a_sigkill_loses_at_most_a_tenth_of_a_second() {
         let heard = heard.join().unwrap();
         let recorded: std::collections::HashSet<Vec<u8>> = read(&std::fs::read(&path).unwrap())
             .into_iter()
-            .map(|(_, f)| f)
+            .map(|(_, f)| unsequenced(&f))
             .collect();
         assert!(heard.len() > 50, "telemetry flowed: {}", heard.len());
         let first_missing = heard
             .iter()
-            .filter(|(t, f)| *t <= kill_us && !recorded.contains(f))
+            .filter(|(t, f)| *t <= kill_us && !recorded.contains(&unsequenced(f)))
             .map(|(t, _)| *t)
             .min()
             .unwrap_or(kill_us);

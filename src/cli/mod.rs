@@ -7,6 +7,7 @@ pub mod bench_live;
 pub mod bench_sitl;
 pub mod gains;
 pub mod out;
+pub mod params_reference;
 pub mod read_timeout;
 pub mod replay;
 pub mod replay_swarm;

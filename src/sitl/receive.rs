@@ -46,13 +46,24 @@ pub fn try_recv_from(
 /// Receives the next datagram: polled for `busy` (once when zero), then a blocking receive
 /// (with the socket's read timeout, so that the caller looks at its stop flag and requests).
 pub fn next_datagram(sock: &UdpSocket, buf: &mut [u8], busy: Duration) -> Option<Received> {
+    next_datagram_within(sock, buf, busy, FRESH)
+}
+
+/// [`next_datagram`] with `window` in place of [`FRESH`] (tests widen it: whether a thread is
+/// descheduled for 200 µs between two calls is up to the host, not to the code under test).
+pub fn next_datagram_within(
+    sock: &UdpSocket,
+    buf: &mut [u8],
+    busy: Duration,
+    window: Duration,
+) -> Option<Received> {
     let start = Instant::now();
     let mut empty_at: Option<Instant> = None;
     let empty_at = loop {
         match try_recv_from(sock, buf) {
             Ok(Some((len, from))) => {
                 // Without an empty poll just before it, it may be the head of a backlog.
-                let fresh = empty_at.is_some_and(|t| t.elapsed() <= FRESH);
+                let fresh = empty_at.is_some_and(|t| t.elapsed() <= window);
                 return Some(Received { len, from, fresh });
             }
             Ok(None) => {
@@ -72,12 +83,12 @@ pub fn next_datagram(sock: &UdpSocket, buf: &mut [u8], busy: Duration) -> Option
     Some(Received {
         len,
         from,
-        fresh: waiting_from.duration_since(empty_at) <= FRESH,
+        fresh: waiting_from.duration_since(empty_at) <= window,
     })
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn pair() -> (UdpSocket, UdpSocket) {
@@ -120,30 +131,35 @@ mod tests {
         );
     }
 
+    /// A freshness window no host stall reaches (the default's 200 µs is a scheduling slice).
+    pub(crate) const WIDE: Duration = Duration::from_secs(2);
+
     #[test]
     fn a_datagram_that_a_blocking_receive_waited_for_is_fresh() {
-        // A stall of more than FRESH between the poll and the receive makes it not fresh
-        // (rightly); on a noisy host allow a few tries.
-        let fresh = (0..5).any(|_| {
-            let (server, client) = pair();
-            let addr = server.local_addr().unwrap();
-            let sender = std::thread::spawn(move || {
-                std::thread::sleep(Duration::from_millis(20));
-                client.send_to(b"servo", addr).unwrap();
-            });
-            let mut buf = [0u8; 64];
-            let r = next_datagram(&server, &mut buf, Duration::ZERO);
-            sender.join().unwrap();
-            r.is_some_and(|r| r.fresh && r.len == 5)
+        let (server, client) = pair();
+        let addr = server.local_addr().unwrap();
+        let sender = std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_millis(20));
+            client.send_to(b"servo", addr).unwrap();
         });
-        assert!(fresh, "a datagram waited for was never fresh");
+        let mut buf = [0u8; 64];
+        let r = next_datagram_within(&server, &mut buf, Duration::ZERO, WIDE);
+        sender.join().unwrap();
+        assert!(
+            r.is_some_and(|r| r.fresh && r.len == 5),
+            "a datagram waited for is fresh"
+        );
         // One already queued is not (it may head a backlog).
         let (server, client) = pair();
         client
             .send_to(b"servo", server.local_addr().unwrap())
             .unwrap();
         std::thread::sleep(Duration::from_millis(10));
-        let r = next_datagram(&server, &mut [0u8; 64], Duration::ZERO).expect("queued");
-        assert!(!r.fresh);
+        let r =
+            next_datagram_within(&server, &mut [0u8; 64], Duration::ZERO, WIDE).expect("queued");
+        assert!(
+            !r.fresh,
+            "however wide the window: no empty poll came before it"
+        );
     }
 }

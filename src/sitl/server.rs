@@ -10,6 +10,8 @@ use std::time::{Duration, Instant};
 use tokio::sync::watch;
 
 use super::lockstep::{Lockstep, LockstepStats};
+#[cfg(test)]
+use super::receive::next_datagram_within;
 use super::receive::{next_datagram, try_recv_from};
 use crate::sim::flight::Refusal;
 use crate::sim::port::{Addressed, Fleet, Request, Status};
@@ -350,20 +352,21 @@ mod tests {
         let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
         let addr = sock.local_addr().unwrap();
         let mut p = pacer(sock, Duration::from_millis(500));
-        // A stall of this thread of more than FRESH between its last poll and the read makes a
-        // packet not fresh (rightly); on a noisy host allow a few tries.
-        let fresh = (0..5).any(|k| {
-            let sender = std::thread::spawn(move || {
-                let c = UdpSocket::bind("127.0.0.1:0").unwrap();
-                std::thread::sleep(Duration::from_millis(10));
-                c.send_to(&packet(k), addr).unwrap();
-            });
-            let mut buf = [0u8; 2048];
-            let r = next_datagram(&p.sock, &mut buf, Duration::from_millis(500));
-            sender.join().unwrap();
-            r.is_some_and(|r| r.fresh && r.len == packet(k).len())
+        // Whether this thread is descheduled for more than FRESH (200 µs) between its last poll
+        // and the read is the host's doing: the window is widened, the logic is the same.
+        let sender = std::thread::spawn(move || {
+            let c = UdpSocket::bind("127.0.0.1:0").unwrap();
+            std::thread::sleep(Duration::from_millis(10));
+            c.send_to(&packet(1), addr).unwrap();
         });
-        assert!(fresh, "a packet sent while polling was never fresh");
+        let mut buf = [0u8; 2048];
+        let wide = crate::sitl::receive::tests::WIDE;
+        let r = next_datagram_within(&p.sock, &mut buf, Duration::from_millis(500), wide);
+        sender.join().unwrap();
+        assert!(
+            r.is_some_and(|r| r.fresh && r.len == packet(1).len()),
+            "a packet sent while polling is fresh"
+        );
         // Through the pacer: the lone packet, with nothing drained after it.
         let addr = p.sock.local_addr().unwrap();
         let sender = std::thread::spawn(move || {

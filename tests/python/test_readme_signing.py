@@ -1,4 +1,4 @@
-"""The README's pymavlink signing snippet, run exactly as written (only the port changed)
+"""The pymavlink signing snippet of docs/security.md, run exactly as written (only the port changed)
 against a daemon with the README's passphrase."""
 import re
 import subprocess
@@ -8,7 +8,7 @@ from conftest import ROOT, Daemon
 
 
 def snippet():
-    text = (ROOT / "README.md").read_text()
+    text = (ROOT / "docs" / "security.md").read_text()
     m = re.search(r"<!-- signing-snippet:.*?-->\s*```python\n(.*?)```", text, re.S)
     assert m, "the README's signing snippet"
     return "\n".join(line[2:] if line.startswith("  ") else line for line in m.group(1).splitlines())
