@@ -12,63 +12,34 @@ use mavlink::dialects::ardupilotmega::*;
 
 /// An override of channels 1–8 (0 = unused).
 fn rc(ch: [u16; 8]) -> MavMessage {
-    MavMessage::RC_CHANNELS_OVERRIDE(RC_CHANNELS_OVERRIDE_DATA {
-        target_system: 1,
-        target_component: 1,
-        chan1_raw: ch[0],
-        chan2_raw: ch[1],
-        chan3_raw: ch[2],
-        chan4_raw: ch[3],
-        chan5_raw: ch[4],
-        chan6_raw: ch[5],
-        chan7_raw: ch[6],
-        chan8_raw: ch[7],
-        ..Default::default()
-    })
+    MavMessage::RC_CHANNELS_OVERRIDE(coaxsim::link::rc::override_of(ch))
 }
 
 /// The mode of the latest heartbeat (read for 1.2 s, past what the socket buffered).
 fn mode(c: &Client) -> u32 {
-    let mut last = None;
-    let end = std::time::Instant::now() + Duration::from_millis(1200);
-    c.wait(Duration::from_millis(1300), |h, m| {
-        if let MavMessage::HEARTBEAT(hb) = m {
-            if h.component_id == 1 && hb.mavtype == MavType::MAV_TYPE_COAXIAL {
-                last = Some(hb.custom_mode);
-            }
-        }
-        (std::time::Instant::now() > end).then_some(())
-    });
-    last.expect("heartbeat")
-}
-
-/// The first STATUSTEXT containing `what` within `secs`.
-fn text(c: &Client, what: &str, secs: u64) -> Option<String> {
-    c.wait(Duration::from_secs(secs), |_, m| match m {
-        MavMessage::STATUSTEXT(t) => {
-            let s = t
-                .text
-                .to_str()
-                .unwrap_or("")
-                .trim_end_matches('\0')
-                .to_string();
-            s.contains(what).then_some(s)
+    c.latest(Duration::from_millis(1200), |h, m| match m {
+        MavMessage::HEARTBEAT(hb)
+            if h.component_id == 1 && hb.mavtype == MavType::MAV_TYPE_COAXIAL =>
+        {
+            Some(hb.custom_mode)
         }
         _ => None,
     })
+    .expect("heartbeat")
 }
 
-/// The altitude above home the vehicle reports now, m (what the socket buffered is read first).
+/// Whether a STATUSTEXT containing `what` arrives within `secs`.
+fn text(c: &Client, what: &str, secs: u64) -> Option<()> {
+    c.said(what, secs).then_some(())
+}
+
+/// The altitude above home the vehicle reports now, m.
 fn altitude(c: &Client) -> f64 {
-    let mut last = None;
-    let end = std::time::Instant::now() + Duration::from_millis(600);
-    c.wait(Duration::from_millis(700), |_, m| {
-        if let MavMessage::GLOBAL_POSITION_INT(p) = m {
-            last = Some(f64::from(p.relative_alt) / 1000.0);
-        }
-        (std::time::Instant::now() > end).then_some(())
-    });
-    last.expect("GLOBAL_POSITION_INT")
+    c.latest(Duration::from_millis(600), |_, m| match m {
+        MavMessage::GLOBAL_POSITION_INT(p) => Some(f64::from(p.relative_alt) / 1000.0),
+        _ => None,
+    })
+    .expect("GLOBAL_POSITION_INT")
 }
 
 #[test]

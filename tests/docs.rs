@@ -4,8 +4,9 @@
 //! reference that is the generator's output, and a changelog whose latest version is the one
 //! `coaxsim --version` prints.
 
+mod support;
+
 use std::path::Path;
-use std::process::Command;
 
 fn read(path: &str) -> String {
     std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(path))
@@ -13,16 +14,7 @@ fn read(path: &str) -> String {
 }
 
 fn coaxsim(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
+    String::from_utf8(support::coaxsim_ok(args).stdout).unwrap()
 }
 
 /// The guide's topic files.

@@ -176,19 +176,7 @@ fn an_inclusion_polygon_bounds_targets_and_rtl_lands_at_the_nearest_rally_point(
     c.wait_position(Duration::from_secs(40), |p| north(p) > 24.0)
         .expect("reaches 25 m north");
     assert_eq!(c.set_mode(6), Some(MavResult::MAV_RESULT_ACCEPTED)); // RTL
-    let landed = c
-        .wait(Duration::from_secs(90), |_, m| match m {
-            MavMessage::HEARTBEAT(h)
-                if h.mavtype == MavType::MAV_TYPE_COAXIAL
-                    && !h
-                        .base_mode
-                        .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED) =>
-            {
-                Some(())
-            }
-            _ => None,
-        })
-        .is_some();
+    let landed = c.wait_disarmed(Duration::from_secs(90));
     assert!(landed, "RTL ends disarmed");
     let p = c.wait_position(Duration::from_secs(3), |_| true).unwrap();
     let n = north(&p);

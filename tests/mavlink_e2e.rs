@@ -320,18 +320,10 @@ fn guided_takeoff_hold_and_land() {
         c.command(MavCmd::MAV_CMD_NAV_LAND, [NAN; 7]),
         Some(MavResult::MAV_RESULT_ACCEPTED)
     );
-    let landed = c.wait(Duration::from_secs(30), |_, m| match m {
-        MavMessage::HEARTBEAT(h)
-            if h.mavtype == MavType::MAV_TYPE_COAXIAL
-                && !h
-                    .base_mode
-                    .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED) =>
-        {
-            Some(())
-        }
-        _ => None,
-    });
-    assert!(landed.is_some(), "landed and disarmed itself");
+    assert!(
+        c.wait_disarmed(Duration::from_secs(30)),
+        "landed and disarmed itself"
+    );
     let r = d.stop();
     assert_eq!(r.overruns, 0);
 }

@@ -10,13 +10,7 @@ use mavlink::dialects::ardupilotmega::*;
 
 /// Waits for a STATUSTEXT containing `text`.
 fn said(c: &common::Client, text: &str, secs: u64) -> bool {
-    c.wait(Duration::from_secs(secs), |_, m| match m {
-        MavMessage::STATUSTEXT(t) if String::from_utf8_lossy(&t.text.to_vec()).contains(text) => {
-            Some(())
-        }
-        _ => None,
-    })
-    .is_some()
+    c.said(text, secs)
 }
 
 /// The vehicle's next heartbeat: (armed, custom mode).

@@ -75,6 +75,24 @@ impl Default for Radio {
     }
 }
 
+/// An override of channels 1–8 for system 1, component 1 (0 = unused), as a ground station or
+/// a test sends it.
+pub fn override_of(ch: [u16; 8]) -> RC_CHANNELS_OVERRIDE_DATA {
+    RC_CHANNELS_OVERRIDE_DATA {
+        target_system: 1,
+        target_component: 1,
+        chan1_raw: ch[0],
+        chan2_raw: ch[1],
+        chan3_raw: ch[2],
+        chan4_raw: ch[3],
+        chan5_raw: ch[4],
+        chan6_raw: ch[5],
+        chan7_raw: ch[6],
+        chan8_raw: ch[7],
+        ..Default::default()
+    }
+}
+
 /// The PWM of channel `n` (1–18) of an override; `None` when unused (0 or 65535).
 pub fn channel(rc: &RC_CHANNELS_OVERRIDE_DATA, n: u8) -> Option<u16> {
     let v = match n {
@@ -185,17 +203,7 @@ mod tests {
     use super::*;
 
     fn rc(ch: [u16; 8]) -> RC_CHANNELS_OVERRIDE_DATA {
-        RC_CHANNELS_OVERRIDE_DATA {
-            chan1_raw: ch[0],
-            chan2_raw: ch[1],
-            chan3_raw: ch[2],
-            chan4_raw: ch[3],
-            chan5_raw: ch[4],
-            chan6_raw: ch[5],
-            chan7_raw: ch[6],
-            chan8_raw: ch[7],
-            ..Default::default()
-        }
+        override_of(ch)
     }
 
     #[test]

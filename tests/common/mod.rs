@@ -396,6 +396,53 @@ impl Client {
         })
     }
 
+    /// Whether a STATUSTEXT containing `text` arrives within `secs`.
+    pub fn said(&self, text: &str, secs: u64) -> bool {
+        self.wait(Duration::from_secs(secs), |_, m| match m {
+            MavMessage::STATUSTEXT(t)
+                if String::from_utf8_lossy(&t.text.to_vec()).contains(text) =>
+            {
+                Some(())
+            }
+            _ => None,
+        })
+        .is_some()
+    }
+
+    /// The last value `f` picks from what arrives over `window` (what the socket buffered is
+    /// read first): the state now, not when the buffer filled.
+    pub fn latest<T>(
+        &self,
+        window: Duration,
+        mut f: impl FnMut(&MavHeader, &MavMessage) -> Option<T>,
+    ) -> Option<T> {
+        let mut last = None;
+        let end = Instant::now() + window;
+        self.wait(window + Duration::from_millis(100), |h, m| {
+            if let Some(t) = f(h, m) {
+                last = Some(t);
+            }
+            (Instant::now() > end).then_some(())
+        });
+        last
+    }
+
+    /// Waits until the vehicle's heartbeat says disarmed (after a landing); whether it did.
+    pub fn wait_disarmed(&self, timeout: Duration) -> bool {
+        self.wait(timeout, |_, m| match m {
+            MavMessage::HEARTBEAT(h)
+                if h.mavtype == MavType::MAV_TYPE_COAXIAL
+                    && !h
+                        .base_mode
+                        .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED) =>
+            {
+                Some(())
+            }
+            _ => None,
+        })
+        .is_some()
+    }
+
     /// Sets a mode with DO_SET_MODE(1, mode).
     pub fn set_mode(&self, mode: u32) -> Option<MavResult> {
         self.command(
