@@ -60,7 +60,7 @@ fn block_design_reproduces_the_unique_entries_of_the_thesis_k() {
         );
     }
     // Ft row y entries: m·p1·p2 = 2.592 and −m(p1+p2) = 3.06 exactly; the thesis prints MATLAB's
-    // 2.5931 and 3.0606 (one unit in the last printed digit away; see the README for why).
+    // 2.5931 and 3.0606 (one unit in the last printed digit away; see docs/control.md for why).
     assert!((k[(0, 2)] - 2.592).abs() < 1e-9 && (k[(0, 3)] - 3.06).abs() < 1e-9);
     assert!((k[(0, 2)] - printed[(0, 2)]).abs() <= 0.001 + 1e-9);
     assert!((k[(0, 3)] - printed[(0, 3)]).abs() <= 0.001 + 1e-9);

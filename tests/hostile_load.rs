@@ -233,7 +233,10 @@ fn twenty_thousand_junk_sources_leave_a_udp_ground_station_served() {
         r.link_queue_drops,
         r.dropped_in
     );
-    assert!(gap < Duration::from_millis(1200), "heartbeat gap {gap:?}");
+    // Served as a ground station judges it: MAVSDK drops a vehicle after 3 s without a
+    // heartbeat, QGroundControl after 3.5 s. Idle, the gap stays near 1 s; with both cores
+    // kept busy by other processes one heartbeat in a run has come 2 s after the last.
+    assert!(gap < Duration::from_millis(2500), "heartbeat gap {gap:?}");
     assert_eq!(unanswered, 0, "every command answered");
     assert!(
         answered + 1 >= acks.len(),

@@ -1,5 +1,5 @@
 """The internal GUIDED mode flown by a pymavlink client in real time: a take-off and a 10 m
-move with the jerk-limited trajectory and feed-forward (figures in the README)."""
+move with the jerk-limited trajectory and feed-forward (figures in docs/ground-stations.md)."""
 import time
 
 from pymavlink import mavutil
