@@ -31,6 +31,8 @@ struct UdpPeers {
     seen: HashMap<SocketAddr, Instant>,
     /// Each peer's own sequence numbers (and the `udpout` target's), kept while it is a peer.
     seqs: HashMap<SocketAddr, LinkSeq>,
+    /// Where a frame is stamped for one peer (kept: no allocation per frame and peer).
+    scratch: Vec<u8>,
     /// When idle peers were last looked for.
     swept: Option<Instant>,
     window: Option<Instant>,
@@ -45,6 +47,7 @@ impl UdpPeers {
         UdpPeers {
             seen: HashMap::new(),
             seqs: HashMap::new(),
+            scratch: Vec::with_capacity(300),
             swept: None,
             window: None,
             admitted: 0,
@@ -120,13 +123,15 @@ async fn send(
     frame: &[u8],
     to: SocketAddr,
     seqs: &mut HashMap<SocketAddr, LinkSeq>,
+    scratch: &mut Vec<u8>,
     w: &Wiring,
 ) {
-    let mut f = frame.to_vec();
+    scratch.clear();
+    scratch.extend_from_slice(frame);
     seqs.entry(to)
         .or_default()
-        .stamp(&mut f, w.signer.as_deref());
-    let _ = sock.send_to(&f, to).await;
+        .stamp(scratch, w.signer.as_deref());
+    let _ = sock.send_to(scratch, to).await;
     w.stats.tx_packets.fetch_add(1, Ordering::Relaxed);
 }
 
@@ -140,10 +145,10 @@ async fn send_all(
 ) {
     table.sweep(Instant::now());
     if let Some(t) = target.filter(|t| !table.seen.contains_key(t)) {
-        send(sock, frame, t, &mut table.seqs, w).await;
+        send(sock, frame, t, &mut table.seqs, &mut table.scratch, w).await;
     }
     for p in table.seen.keys() {
-        send(sock, frame, *p, &mut table.seqs, w).await;
+        send(sock, frame, *p, &mut table.seqs, &mut table.scratch, w).await;
     }
 }
 
@@ -178,7 +183,7 @@ pub async fn udp(sock: UdpSocket, target: Option<SocketAddr>, w: Wiring) {
             }
             Some((to, frame)) = own.recv() => match to {
                 // A reply: only to its requester while it is a peer (or the target).
-                Some(p) if table.seen.contains_key(&p) || Some(p) == target => send(&sock, &frame, p, &mut table.seqs, &w).await,
+                Some(p) if table.seen.contains_key(&p) || Some(p) == target => send(&sock, &frame, p, &mut table.seqs, &mut table.scratch, &w).await,
                 Some(_) => {}
                 None => send_all(&sock, &frame, target, &mut table, &w).await,
             },
