@@ -21,6 +21,7 @@
 //! - [`record`]: telemetry CSV, tlogs, figures.
 //! - [`scenario`]: scenario files, deterministic replay, metrics, swarms.
 //! - [`sweep`]: disturbance-recovery envelopes.
+//! - [`fit`]: thrust regressions and transfer functions fitted to test-stand recordings.
 //! - [`web`]: the view in the browser (live and replays), served by the daemon.
 //! - [`daemon`]: assembles the fleet, the physics thread, protocols and transports of
 //!   `coaxsim run`, runs its event loop and reports.
@@ -29,6 +30,7 @@
 
 pub mod control;
 pub mod daemon;
+pub mod fit;
 pub mod link;
 pub mod model;
 pub mod record;

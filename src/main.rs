@@ -60,6 +60,9 @@ enum Command {
     Replay(cli::replay::ReplayArgs),
     /// Thrust against rotor speed (thesis Figs 4.12-4.15) and the step response of eq 4.4.
     Thrust(cli::thrust::ThrustArgs),
+    /// Fit the thrust model or transfer functions to a test-stand recording (CSV).
+    #[command(subcommand)]
+    Fit(cli::fit::FitCommand),
     /// The ArduCopter parameter file for flying this vehicle through SITL, derived from it.
     ArdupilotParams(cli::ardupilot_params::ArdupilotParamsArgs),
     /// Watch a replay's telemetry in the browser: 3-D scene, strip charts, time slider.
@@ -179,6 +182,10 @@ fn dispatch(cli: Cli) -> Result<u8> {
         Command::Thrust(args) => {
             let (p, _) = load_params(&cli.params)?;
             cli::thrust::run(&args, &p)?;
+        }
+        Command::Fit(cmd) => {
+            let (p, text) = load_params(&cli.params)?;
+            cli::fit::run(&cmd, &p, &text)?;
         }
         Command::ArdupilotParams(args) => {
             let (p, _) = load_params(&cli.params)?;

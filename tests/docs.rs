@@ -28,6 +28,7 @@ const TOPICS: &[&str] = &[
     "docs/records-and-failsafes.md",
     "docs/model.md",
     "docs/control.md",
+    "docs/fit.md",
     "docs/parameters.md",
     "docs/PERFORMANCE.md",
 ];

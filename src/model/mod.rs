@@ -7,6 +7,7 @@ pub mod actuators;
 pub mod battery;
 pub mod integrator;
 pub mod linearize;
+pub mod noise;
 pub mod params;
 pub mod planar;
 pub mod quat;

@@ -58,25 +58,55 @@ pub fn dc_gain() -> f64 {
 /// `t_end` s (integrated with RK4 at `dt` s): (t, thrust N) pairs. Values beyond ±1e12 N end
 /// the series (the unstable poles have made it meaningless).
 pub fn step_response(amplitude: f64, t_end: f64, dt: f64, every: f64) -> Vec<(f64, f64)> {
-    // Controllable canonical form: ẋ₀…ẋ₃ shift, ẋ₄ = u − Σ a_i x_i; y = Σ b_i x_i.
-    let a: Vec<f64> = DEN[1..].iter().rev().copied().collect(); // a0 (s⁰) … a4 (s⁴)
-    let b: Vec<f64> = NUM.iter().rev().copied().collect(); // b0 … b4
-    let f = |x: &[f64; 5]| -> [f64; 5] {
-        let last = amplitude - (0..5).map(|i| a[i] * x[i]).sum::<f64>();
-        [x[1], x[2], x[3], x[4], last]
+    response(&NUM, &DEN, |_| amplitude, t_end, dt, every)
+}
+
+/// Response of `num/den` (highest power first, `den` monic, fewer zeros than poles) to the
+/// input `u(t)` from rest, integrated by RK4 at `dt` s in the controllable canonical form and
+/// sampled every `every` s up to `t_end` s: (t, y) pairs. Values beyond ±1e12 end the series.
+pub fn response(
+    num: &[f64],
+    den: &[f64],
+    u: impl Fn(f64) -> f64,
+    t_end: f64,
+    dt: f64,
+    every: f64,
+) -> Vec<(f64, f64)> {
+    // ẋ_0 … ẋ_{n−2} shift, ẋ_{n−1} = u − Σ a_i x_i; y = Σ b_i x_i. Buffers reused: no
+    // allocation per step.
+    let n = den.len() - 1;
+    let a: Vec<f64> = den[1..].iter().rev().copied().collect(); // a0 (s⁰) … a_{n−1}
+    let b: Vec<f64> = num.iter().rev().copied().collect(); // b0 …
+    let f = |x: &[f64], t: f64, d: &mut [f64]| {
+        let last = u(t) - (0..n).map(|i| a[i] * x[i]).sum::<f64>();
+        for i in 0..n {
+            d[i] = if i + 1 < n { x[i + 1] } else { last };
+        }
     };
-    let y = |x: &[f64; 5]| (0..5).map(|i| b[i] * x[i]).sum::<f64>();
-    let mut x = [0.0; 5];
+    let y = |x: &[f64]| (0..b.len()).map(|i| b[i] * x[i]).sum::<f64>();
+    let add = |x: &[f64], d: &[f64], h: f64, out: &mut [f64]| {
+        for i in 0..n {
+            out[i] = x[i] + h * d[i];
+        }
+    };
+    let mut x = vec![0.0; n];
+    let (mut k1, mut k2, mut k3, mut k4, mut tmp) =
+        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut out = vec![(0.0, 0.0)];
     let steps = (t_end / dt).round() as u64;
     let sample = ((every / dt).round() as u64).max(1);
     for k in 1..=steps {
-        let add = |x: &[f64; 5], d: &[f64; 5], h: f64| std::array::from_fn(|i| x[i] + h * d[i]);
-        let k1 = f(&x);
-        let k2 = f(&add(&x, &k1, dt / 2.0));
-        let k3 = f(&add(&x, &k2, dt / 2.0));
-        let k4 = f(&add(&x, &k3, dt));
-        x = std::array::from_fn(|i| x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        let t = (k - 1) as f64 * dt;
+        f(&x, t, &mut k1);
+        add(&x, &k1, dt / 2.0, &mut tmp);
+        f(&tmp, t + dt / 2.0, &mut k2);
+        add(&x, &k2, dt / 2.0, &mut tmp);
+        f(&tmp, t + dt / 2.0, &mut k3);
+        add(&x, &k3, dt, &mut tmp);
+        f(&tmp, t + dt, &mut k4);
+        for i in 0..n {
+            x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
         if k % sample == 0 {
             let v = y(&x);
             if !v.is_finite() || v.abs() > 1e12 {

@@ -4,6 +4,7 @@ pub mod csv;
 pub mod figure;
 pub mod number;
 pub mod plot;
+pub mod plot_fit;
 pub mod plot_thrust;
 pub mod recorder;
 pub mod tlog;

@@ -4,7 +4,7 @@
 
 use nalgebra::Vector3;
 use rand_chacha::ChaCha8Rng;
-use rand_core::{RngCore, SeedableRng};
+use rand_core::SeedableRng;
 
 use super::format::Event;
 use super::load::Scenario;
@@ -39,10 +39,7 @@ impl Turbulence {
     }
 
     fn normal(&mut self) -> f64 {
-        // Box–Muller from two uniforms in (0, 1].
-        let u1 = ((self.rng.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64;
-        let u2 = (self.rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        crate::model::noise::standard_normal(&mut self.rng)
     }
 
     fn step(&mut self) -> Vector3<f64> {
