@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every test of coaxsim: the Rust unit, integration and doc tests, then the Python
-# (pymavlink) tests against a real daemon. Creates .venv with pymavlink on first use.
+# package (built into .venv by maturin) with its tests, then the Python tests against a real
+# daemon (pymavlink, MAVSDK, the browser). Creates .venv on first use.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -13,15 +14,24 @@ if [ -d tests/python ] && ls tests/python/test_*.py >/dev/null 2>&1; then
         python3 -m venv .venv
     fi
     # (Re)install when the requirements changed since the last install.
-    if ! cmp -s tests/python/requirements.txt .venv/.requirements.txt; then
-        echo "test.sh: installing $(grep -v '^#' tests/python/requirements.txt | tr '\n' ' ')into .venv (about a minute)"
-        .venv/bin/pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
-        cp tests/python/requirements.txt .venv/.requirements.txt
+    cat tests/python/requirements.txt python/tests/requirements.txt > .venv/.wanted.txt
+    if ! cmp -s .venv/.wanted.txt .venv/.requirements.txt; then
+        echo "test.sh: installing $(grep -hv '^#' tests/python/requirements.txt python/tests/requirements.txt | tr '\n' ' ')into .venv (a minute or two)"
+        .venv/bin/pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt -r python/tests/requirements.txt
+        cp .venv/.wanted.txt .venv/.requirements.txt
     fi
-    echo "test.sh: Python tests (pytest tests/python) against target/debug/coaxsim"
+    # The Python package, as `pip install .` builds it (maturin is the PEP 517 backend), in the
+    # dev profile so that it reuses the core crate compiled above (one target directory:
+    # .cargo/config.toml).
+    echo "test.sh: building the Python package into .venv (pip install .)"
+    MATURIN_PEP517_ARGS="--profile dev" .venv/bin/pip install --quiet --disable-pip-version-check --force-reinstall --no-deps .
     # The binary `cargo test --all-targets` just built for the integration tests (dev profile,
     # optimised: see Cargo.toml). A separate `cargo build` would rebuild several crates, because
     # without the dev-dependencies their features unify differently.
     [ -x target/debug/coaxsim ] || cargo build --bin coaxsim
-    COAXSIM_BIN="$PWD/target/debug/coaxsim" .venv/bin/python -m pytest -q tests/python
+    export COAXSIM_BIN="$PWD/target/debug/coaxsim"
+    echo "test.sh: the Python package's tests (pytest python/tests)"
+    .venv/bin/python -m pytest -q python/tests
+    echo "test.sh: Python tests (pytest tests/python) against target/debug/coaxsim"
+    .venv/bin/python -m pytest -q tests/python
 fi

@@ -9,8 +9,8 @@ use anyhow::{bail, Context, Result};
 use coaxsim::model::Params;
 use coaxsim::record::csv::CsvWriter;
 use coaxsim::record::plot::state_response;
-use coaxsim::scenario::metrics::MetricsRecorder;
-use coaxsim::scenario::{run_observed, Scenario};
+use coaxsim::scenario::replay::{replay_into, Replayed};
+use coaxsim::scenario::Scenario;
 use coaxsim::sim::ModelKind;
 use serde_json::json;
 
@@ -43,41 +43,23 @@ pub fn run_replay(args: &ReplayArgs, base: Option<Params>) -> Result<u8> {
         .with_context(|| format!("creating {}", csv_path.display()))?;
     let mut csv =
         CsvWriter::new(file).with_context(|| format!("writing {}", csv_path.display()))?;
-    let (t0, target) = sc
-        .events
-        .iter()
-        .filter_map(|e| e.setpoint.map(|s| (e.at, s)))
-        .next_back()
-        .unwrap_or((0.0, sc.initial.position));
-    let mut recorder = MetricsRecorder::new(t0, target);
     let mut rows = Vec::new();
-    let mut csv_rows = 0usize;
     let start = Instant::now();
-    let mut io_err = None;
-    let plant = run_observed(
-        &sc,
-        |r| {
-            if io_err.is_none() {
-                if let Err(e) = csv.row(&r.snap, r.mode) {
-                    io_err = Some(e);
-                }
-            }
-            csv_rows += 1;
-            if args.plot {
-                rows.push(r.snap);
-            }
-        },
-        Some(&mut |s| recorder.push(s)),
-    );
-    let written = match io_err {
-        Some(e) => Err(e),
-        None => csv.finish().map(drop),
-    };
+    let replayed = replay_into(&sc, &mut csv, |snap| {
+        if args.plot {
+            rows.push(*snap);
+        }
+    });
+    let written = replayed.and_then(|r| csv.finish().map(|_| r));
     let wall = start.elapsed().as_secs_f64();
-    if let Err(e) = written {
-        bail!("writing {}: {e}", csv_path.display());
-    }
-    let m = recorder.finish();
+    let Replayed {
+        plant,
+        metrics: m,
+        rows: csv_rows,
+    } = match written {
+        Ok(r) => r,
+        Err(e) => bail!("writing {}: {e}", csv_path.display()),
+    };
     let finite = plant.is_finite();
     let sim_time = plant.time();
     let mut plots = Vec::new();

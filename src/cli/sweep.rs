@@ -7,12 +7,10 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use coaxsim::control::gains::resolve;
-use coaxsim::control::GainSpec;
-use coaxsim::model::{ActuatorKind, Params};
-use coaxsim::sim::ModelKind;
+use coaxsim::model::Params;
 use coaxsim::sweep::output::{from_csv, plot, to_csv, THESIS_POINTS};
-use coaxsim::sweep::{grid, log_durations, sweep, Kind, Search, Series, Setup};
+use coaxsim::sweep::request::{canonical_order, gain_spec, Plan, Request};
+use coaxsim::sweep::sweep;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
@@ -79,72 +77,21 @@ pub enum MergeCmd {
     },
 }
 
-fn gain_spec(s: &str) -> Result<GainSpec> {
-    if let Some(g) = GainSpec::preset(s) {
-        return Ok(g);
-    }
-    let nums = |t: &str| -> Result<Vec<f64>> {
-        t.split('/')
-            .map(|x| {
-                x.trim()
-                    .parse::<f64>()
-                    .with_context(|| format!("`{x}` in `{s}`"))
-            })
-            .collect()
-    };
-    if let Some(rest) = s.strip_prefix("knv:") {
-        let p = nums(rest)?;
-        if p.len() != 6 {
-            bail!("`{s}`: knv needs 6 poles separated by /");
-        }
-        return Ok(GainSpec::Knv(p));
-    }
-    if let Some(rest) = s.strip_prefix("lqr:") {
-        let w = nums(rest)?;
-        if w.len() != 8 || w.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-            bail!("`{s}`: lqr needs 8 positive weights (Q 6, R 2) separated by /");
-        }
-        return Ok(GainSpec::Lqr(w[..6].try_into()?, w[6..].try_into()?));
-    }
-    bail!("unknown controller `{s}` (thesis-matlab, thesis-printed, computed, knv:…, lqr:…)")
-}
-
-fn series(args: &SweepArgs, base: &Params) -> Result<Vec<Series>> {
-    let model = match args.model.as_str() {
-        "planar" => ModelKind::Planar,
-        "6dof" => ModelKind::SixDof,
-        m => bail!("--model `{m}`: planar or 6dof"),
-    };
-    let variants: Vec<(String, Params)> = match &args.vary {
-        None => vec![(String::new(), base.clone())],
-        Some(v) => {
-            let (key, vals) = v.split_once('=').context("--vary KEY=V1,V2,…")?;
-            let mut out = Vec::new();
-            for x in vals.split(',') {
-                let val: f64 = x
-                    .trim()
-                    .parse()
-                    .with_context(|| format!("--vary value `{x}`"))?;
-                let mut p = base.clone();
-                p.set(key, val)
-                    .with_context(|| format!("--vary {key}={val}"))?;
-                out.push((format!(" {key}={val}"), p));
-            }
-            out
-        }
-    };
-    let mut out = Vec::new();
+/// The controller definitions of `--gains`, each `@FILE` replaced by its lines (one
+/// definition per line, `#` comments allowed), each checked.
+fn gain_names(gains: &[String]) -> Result<Vec<String>> {
     let mut names = Vec::new();
-    for g in &args.gains {
+    for g in gains {
         match g.strip_prefix('@') {
-            // A file of controller definitions, one per line (# comments allowed).
             Some(path) => {
                 let text = std::fs::read_to_string(path)
                     .with_context(|| format!("reading --gains file {path}"))?;
                 for (i, line) in text.lines().enumerate() {
                     let l = line.split('#').next().unwrap_or("").trim();
                     if !l.is_empty() {
-                        gain_spec(l).with_context(|| format!("{path}:{}", i + 1))?;
+                        gain_spec(l)
+                            .map_err(anyhow::Error::msg)
+                            .with_context(|| format!("{path}:{}", i + 1))?;
                         names.push(l.to_string());
                     }
                 }
@@ -152,32 +99,7 @@ fn series(args: &SweepArgs, base: &Params) -> Result<Vec<Series>> {
             None => names.push(g.clone()),
         }
     }
-    for g in &names {
-        let spec = gain_spec(g)?;
-        for (suffix, p) in &variants {
-            let gain = resolve(&spec, p).with_context(|| format!("designing `{g}`"))?;
-            out.push(Series {
-                label: format!("{g}{suffix}"),
-                setup: Setup {
-                    params: p.clone(),
-                    model,
-                    gain,
-                    altitude: args.altitude,
-                    horizon: args.horizon,
-                },
-            });
-        }
-    }
-    Ok(out)
-}
-
-/// The thesis's sweep settings on top of `p`: m = 0.9, ideal actuators, 18 N / 14°.
-pub fn thesis_settings(mut p: Params) -> Params {
-    p.vehicle.mass = 0.9;
-    p.limits.thrust_max = 18.0;
-    p.limits.gimbal_max_deg = 14.0;
-    p.simulation.actuators = ActuatorKind::Ideal;
-    p
+    Ok(names)
 }
 
 /// Runs `coaxsim sweep`.
@@ -185,61 +107,26 @@ pub fn run_sweep(args: &SweepArgs, params: Params, params_given: bool) -> Result
     if let Some(MergeCmd::Merge { files, out }) = &args.merge {
         return merge(files, out);
     }
-    if !(args.altitude.is_finite() && args.altitude > 0.1) {
-        bail!("--altitude must be > 0.1 m");
-    }
-    if !(args.horizon.is_finite() && args.horizon > 2.0 && args.horizon <= 3600.0) {
-        bail!("--horizon must be in (2, 3600] s");
-    }
-    if !(args.tol.is_finite() && args.tol > 1e-6 && args.tol < 0.5) {
-        bail!("--tol must be in (1e-6, 0.5)");
-    }
-    let base = if params_given {
-        params
-    } else {
-        thesis_settings(params)
+    let request = Request {
+        altitude: args.altitude,
+        kinds: args.kinds.clone(),
+        durations: args.durations.clone(),
+        signs: args.signs.clone(),
+        gains: gain_names(&args.gains)?,
+        vary: args.vary.clone(),
+        horizon: args.horizon,
+        tol: args.tol,
+        model: args.model.clone(),
+        shard: args.shard.clone(),
     };
-    let kinds: Vec<Kind> = args
-        .kinds
-        .iter()
-        .map(|k| {
-            Kind::parse(k).with_context(|| format!("--kinds `{k}`: force-x, force-y or torque"))
-        })
-        .collect::<Result<_>>()?;
-    let signs: Vec<f64> = match args.signs.as_str() {
-        "both" => vec![1.0, -1.0],
-        "plus" => vec![1.0],
-        "minus" => vec![-1.0],
-        s => bail!("--signs `{s}`: both, plus or minus"),
-    };
-    let durations = args
-        .durations
-        .clone()
-        .unwrap_or_else(|| log_durations(0.05, 3.0, 12));
-    if durations
-        .iter()
-        .any(|d| !(d.is_finite() && *d > 0.0 && *d < args.horizon - 1.5))
-    {
-        bail!("--durations must be > 0 and leave time to recover within the horizon");
-    }
-    let series = series(args, &base)?;
-    let mut cells = grid(series.len(), &kinds, &signs, &durations);
-    if let Some(sh) = &args.shard {
-        let (i, n) = sh.split_once('/').context("--shard I/N")?;
-        let (i, n): (usize, usize) = (
-            i.parse().context("--shard I")?,
-            n.parse().context("--shard N")?,
-        );
-        if n == 0 || i >= n {
-            bail!("--shard {i}/{n}: need 0 <= I < N");
-        }
-        cells = cells
-            .into_iter()
-            .enumerate()
-            .filter(|(k, _)| k % n == i)
-            .map(|(_, c)| c)
-            .collect();
-    }
+    let Plan {
+        series,
+        cells,
+        search,
+        base,
+    } = request
+        .plan(params, params_given)
+        .map_err(anyhow::Error::msg)?;
     let bar = ProgressBar::new(cells.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} cells {elapsed} (eta {eta})")
@@ -247,10 +134,6 @@ pub fn run_sweep(args: &SweepArgs, params: Params, params_given: bool) -> Result
     );
     let done = AtomicU64::new(0);
     let t0 = Instant::now();
-    let search = Search {
-        rel_tol: args.tol,
-        ..Search::default()
-    };
     let rows = sweep(&series, &cells, &search, args.threads, &|| {
         done.fetch_add(1, Ordering::Relaxed);
         bar.inc(1);
@@ -338,21 +221,8 @@ fn merge(files: &[PathBuf], out: &PathBuf) -> Result<()> {
             std::fs::read_to_string(f).with_context(|| format!("reading {}", f.display()))?;
         rows.extend(from_csv(&text, &f.display().to_string()).map_err(anyhow::Error::msg)?);
     }
-    // Canonical order: as the unsharded grid (series order is kept by first appearance).
-    let mut order: Vec<String> = Vec::new();
-    for r in &rows {
-        if !order.contains(&r.controller) {
-            order.push(r.controller.clone());
-        }
-    }
-    rows.sort_by(|a, b| {
-        let ia = order.iter().position(|c| *c == a.controller);
-        let ib = order.iter().position(|c| *c == b.controller);
-        ia.cmp(&ib)
-            .then(a.kind.cmp(&b.kind))
-            .then(b.sign.cmp(&a.sign))
-            .then(a.duration_s.total_cmp(&b.duration_s))
-    });
+    // Canonical order: as the unsharded grid.
+    canonical_order(&mut rows);
     std::fs::create_dir_all(out)?;
     let csv = out.join("envelope.csv");
     std::fs::write(&csv, to_csv(&rows))?;

@@ -182,9 +182,64 @@ impl Controller6 {
     }
 }
 
+impl Controller6 {
+    /// The inner loop alone: thrust `thrust_n` N as given, the gimbal from the tilt and rate
+    /// rows of K toward roll `roll` and pitch `pitch` (rad), and yaw toward `yaw` (rad) by the
+    /// yaw PD. With the vehicle at the targets and at rest this is the hover command of
+    /// [`Controller6::control`].
+    pub fn attitude(
+        &self,
+        s: &RigidState,
+        thrust_n: f64,
+        roll: f64,
+        pitch: f64,
+        yaw: f64,
+    ) -> Command {
+        let (r, p, y) = s.euler();
+        let k = &self.planar.k;
+        let row = |e_tilt: f64, e_rate: f64| k[(1, 4)] * e_tilt + k[(1, 5)] * e_rate;
+        let psi_f = -row(-p + pitch, -s.w_b.y);
+        let psi_r = -row(r - roll, s.w_b.x);
+        let g = self.planar.gimbal_max;
+        let yaw_tq = self.yaw_kp * wrap_pi(yaw - y) - self.yaw_kd * s.w_b.z;
+        Command {
+            throttle: Throttle::Thrust {
+                thrust_n: clamp_finite(thrust_n, 0.0, self.planar.thrust_max),
+                yaw_torque_nm: clamp_finite(yaw_tq, -self.yaw_torque_max, self.yaw_torque_max),
+            },
+            gimbal_rad: [clamp_finite(-psi_r, -g, g), clamp_finite(psi_f, -g, g)],
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::wrap_pi;
+
+    #[test]
+    fn the_inner_loop_at_its_targets_is_the_full_loop_at_hover() {
+        use super::{Controller6, Setpoint};
+        use crate::model::{Params, RigidState};
+        let p = Params::default();
+        let c = Controller6::new(crate::control::gains::thesis_matlab(), &p);
+        let s = RigidState {
+            p_n: nalgebra::Vector3::new(1.0, 2.0, -5.0),
+            v_n: nalgebra::Vector3::zeros(),
+            q_nb: RigidState::quat_from_euler(0.02, -0.03, 0.3),
+            w_b: nalgebra::Vector3::new(0.1, -0.05, 0.02),
+        };
+        let full = c.control(&s, &Setpoint::hold(s.p_n, 0.3));
+        let (r, pch, _) = s.euler();
+        let inner = c.attitude(&s, c.planar.hover, 0.0, 0.0, 0.3);
+        // Position and velocity errors are zero except the body rates and tilt: same gimbal.
+        assert!((full.gimbal_rad[0] - inner.gimbal_rad[0]).abs() < 1e-12);
+        assert!((full.gimbal_rad[1] - inner.gimbal_rad[1]).abs() < 1e-12);
+        // At its targets only the rate terms act.
+        let level = c.attitude(&s, c.planar.hover, r, pch, 0.3);
+        let k = c.planar.k;
+        assert!((level.gimbal_rad[1] - k[(1, 5)] * -s.w_b.y * -1.0).abs() < 1e-12);
+        assert!((level.gimbal_rad[0] - k[(1, 5)] * s.w_b.x).abs() < 1e-12);
+    }
     use proptest::prelude::*;
     use std::f64::consts::{PI, TAU};
 

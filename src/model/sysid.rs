@@ -90,8 +90,13 @@ pub fn response(
         }
     };
     let mut x = vec![0.0; n];
-    let (mut k1, mut k2, mut k3, mut k4, mut tmp) =
-        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+    );
     let mut out = vec![(0.0, 0.0)];
     let steps = (t_end / dt).round() as u64;
     let sample = ((every / dt).round() as u64).max(1);

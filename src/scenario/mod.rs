@@ -6,6 +6,7 @@ pub mod bench;
 pub mod format;
 pub mod load;
 pub mod metrics;
+pub mod replay;
 pub mod run;
 pub mod subject;
 pub mod swarm;

@@ -21,7 +21,8 @@ struct Pulse {
 }
 
 /// Gauss–Markov turbulence (1 s correlation time) from a seeded ChaCha8 generator.
-struct Turbulence {
+#[derive(Debug, Clone)]
+pub struct Turbulence {
     rng: ChaCha8Rng,
     sigma: f64,
     a: f64,
@@ -29,7 +30,9 @@ struct Turbulence {
 }
 
 impl Turbulence {
-    fn new(seed: u64, sigma: f64, dt: f64) -> Self {
+    /// Turbulence of `sigma` m/s (per axis, NED) with a 1 s correlation time, sampled every
+    /// `dt` s, seeded.
+    pub fn new(seed: u64, sigma: f64, dt: f64) -> Self {
         Turbulence {
             rng: ChaCha8Rng::seed_from_u64(seed),
             sigma,
@@ -42,7 +45,8 @@ impl Turbulence {
         crate::model::noise::standard_normal(&mut self.rng)
     }
 
-    fn step(&mut self) -> Vector3<f64> {
+    /// The next wind sample, NED, m/s.
+    pub fn step(&mut self) -> Vector3<f64> {
         if self.sigma == 0.0 {
             return self.w;
         }

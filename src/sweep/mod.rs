@@ -4,6 +4,7 @@
 pub mod classify;
 pub mod envelope;
 pub mod output;
+pub mod request;
 
 pub use classify::{classify, Kind, Outcome, Setup};
 pub use envelope::{grid, log_durations, solve, sweep, Cell, CellResult, Search, Series};

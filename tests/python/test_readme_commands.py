@@ -20,6 +20,11 @@ def blocks(lang):
     return re.findall(rf"```{lang}\n(.*?)```", README, re.S)
 
 
+def mavsdk_blocks():
+    """The README's MAVSDK snippet (the package's snippets are python/tests/test_readme_python.py's)."""
+    return [b for b in blocks("python") if "mavsdk" in b]
+
+
 def sh_commands():
     """Each command line of the README's sh blocks, without its comment."""
     out = []
@@ -60,7 +65,7 @@ def test_the_readme_has_the_commands_this_test_runs():
     cmds = sh_commands()
     assert cmds[0] == "cargo run --release -- run" and cmds[1] == "scripts/test.sh"
     assert any("fly_square.py" in c for c in cmds)
-    assert len(blocks("python")) == 1
+    assert len(mavsdk_blocks()) == 1
 
 
 def test_every_sh_command_runs_as_written():
@@ -87,7 +92,7 @@ def test_the_python_recipes_fly_the_vehicle():
         words[0] = sys.executable
         r = subprocess.run(words, cwd=ROOT, capture_output=True, text=True, timeout=300)
         assert r.returncode == 0, r.stdout + r.stderr
-        r = subprocess.run([sys.executable, "-c", blocks("python")[0]], cwd=ROOT,
+        r = subprocess.run([sys.executable, "-c", mavsdk_blocks()[0]], cwd=ROOT,
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 0 and "armed" in r.stdout, r.stdout + r.stderr
     finally:

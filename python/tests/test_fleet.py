@@ -1,0 +1,49 @@
+"""coaxsim.Fleet: one call for n vehicles, the same bits for any thread count."""
+import numpy as np
+import pytest
+
+import coaxsim
+
+
+def fly(threads, n=300, steps=400):
+    f = coaxsim.Fleet(n, seed=11, threads=threads)
+    rng = np.random.default_rng(3)
+    f.reset(positions=np.column_stack([rng.uniform(-1, 1, n), rng.uniform(-1, 1, n), -5 + rng.uniform(-1, 1, n)]))
+    f.set_disturbance(turbulence=1.0)
+    fb = coaxsim.Feedback()
+    targets = np.tile([0.0, 0.0, -5.0], (n, 1))
+    for _ in range(steps // 10):
+        f.step(fb.fleet(f, targets), steps=10)
+    return f.states()
+
+
+def test_the_same_seed_gives_the_same_bits_for_any_thread_count():
+    one, two, four = fly(1), fly(2), fly(4)
+    assert one.shape == (300, 25)
+    assert np.array_equal(one, two) and np.array_equal(one, four)
+    # and the run did something: the vehicles moved toward the target and differ by seed
+    assert np.all(np.abs(one[:, 3] + 5.0) < 1.5)
+    assert len(np.unique(one[:, 1])) == 300
+
+
+def test_a_fleet_of_one_is_a_vehicle_bit_for_bit():
+    f, v = coaxsim.Fleet(1), coaxsim.Vehicle()
+    u = np.array([[9.5, 0.01, -0.02, 0.001]])
+    f.step(u, steps=500)
+    v.step(list(u[0]), steps=500)
+    assert np.array_equal(f.states()[0], v.state_vector())
+
+
+def test_shapes_and_values_are_checked():
+    f = coaxsim.Fleet(3)
+    with pytest.raises(ValueError, match=r"u: expected shape \(3, 4\)"):
+        f.step(np.zeros((2, 4)))
+    u = np.zeros((3, 4))
+    u[2, 1] = np.nan
+    with pytest.raises(ValueError, match=r"u\[2\]: gimbal roll is NaN"):
+        f.step(u)
+    with pytest.raises(TypeError):
+        f.step([[0.0] * 4] * 3)
+    assert np.all(f.states()[:, 0] == 0.0)
+    with pytest.raises(ValueError, match="n 0"):
+        coaxsim.Fleet(0)
