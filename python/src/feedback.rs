@@ -154,6 +154,9 @@ impl Feedback {
         self.check(fleet.kind)?;
         let n = fleet.members.len();
         let sp = rows(&setpoints, n, 3, "setpoints")?;
+        if let Some(k) = sp.iter().position(|v| !v.is_finite()) {
+            return Err(value_error(format!("setpoints[{}]: not finite", k / 3)));
+        }
         let out = commands(&fleet.members, |i, m| {
             let s = Setpoint::hold(Vector3::new(sp[3 * i], sp[3 * i + 1], sp[3 * i + 2]), 0.0);
             command_values(&m.plant.feedback_command(&self.fb, &s))

@@ -282,6 +282,17 @@ impl Fleet {
         Ok(())
     }
 
+    /// Changes a parameter of every vehicle mid-flight (a fault, say: see `Vehicle.set_param`),
+    /// refused out of its range with the CLI's message.
+    fn set_param(&mut self, name: &str, value: f64) -> PyResult<()> {
+        self.params.set(name, value).map_err(value_error)?;
+        let p = self.params.clone();
+        for m in &mut self.members {
+            m.plant.set_params(p.clone());
+        }
+        Ok(())
+    }
+
     /// The integration step, s.
     #[getter]
     fn dt(&self) -> f64 {

@@ -246,6 +246,17 @@ impl Vehicle {
         (m(&a), m(&b))
     }
 
+    /// Changes a parameter mid-flight by dotted key or MAVLink name, refused out of its range
+    /// with the CLI's message. The faults are parameters: `faults.rotor_upper_efficiency` and
+    /// `faults.rotor_lower_efficiency` (1 healthy, 0 stopped), `faults.servo_roll_stuck` and
+    /// `faults.servo_pitch_stuck` (1 stuck where it is), `faults.battery_sag_ohm`. The planar
+    /// model keeps the parameters it started with.
+    fn set_param(&mut self, name: &str, value: f64) -> PyResult<()> {
+        self.params.set(name, value).map_err(value_error)?;
+        self.plant.set_params(self.params.clone());
+        Ok(())
+    }
+
     /// A parameter's value by dotted key or MAVLink name.
     fn param(&self, name: &str) -> PyResult<f64> {
         self.params.get(name).map_err(value_error)

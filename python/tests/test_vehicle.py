@@ -130,3 +130,20 @@ def test_a_rust_panic_is_an_exception_and_the_interpreter_lives_on():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert "caught PanicException" in r.stdout and "alive 0.001" in r.stdout
+
+
+def test_a_fault_mid_flight():
+    healthy, failing = coaxsim.Vehicle(), coaxsim.Vehicle()
+    fb = coaxsim.Feedback()
+    for v in (healthy, failing):
+        v.reset(position=[0.0, 0.0, -5.0])
+    for k in range(6000):
+        if k == 1000:
+            failing.set_param("faults.rotor_lower_efficiency", 0.8)
+        for v in (healthy, failing):
+            v.step(fb(v, [0.0, 0.0, -5.0]))
+    # The weakened lower rotor leaves a yaw torque the heading hold cannot cancel: it turns.
+    assert abs(healthy.state["euler"][2]) < 0.01
+    assert abs(failing.state["euler"][2]) > 0.2
+    with pytest.raises(ValueError, match="faults.rotor_lower_efficiency"):
+        failing.set_param("faults.rotor_lower_efficiency", 3.0)
