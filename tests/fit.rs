@@ -191,6 +191,17 @@ fn bad_recordings_are_refused_naming_the_line_and_column() {
         err.contains("line 122, column t: not uniformly sampled"),
         "{err}"
     );
+    let mut negative = String::from("t,rpm,thrust\n");
+    for k in 0..100 {
+        negative.push_str(&format!(
+            "{k},{},{}\n",
+            if k == 40 { -5 } else { 1000 + k },
+            k % 7
+        ));
+    }
+    let negative = write(&dir, "negative.csv", &negative);
+    let err = refusal(&["fit", "tf", &negative, "--orders", "1:0"]);
+    assert!(err.contains("line 42, column rpm: -5 is negative"), "{err}");
     let constant = write(
         &dir,
         "constant.csv",

@@ -62,7 +62,13 @@ fn load(path: &std::path::Path, input: &str, output: &str) -> Result<Series> {
         .column("t")
         .and_then(|t| t.sample_time())
         .with_context(name)?;
-    let u = table.column(input).with_context(name)?.values;
+    let mut u = table.column(input).with_context(name)?;
+    if input == "rpm" {
+        u = u
+            .at_least(0.0, "rotor speeds are rpm ≥ 0")
+            .with_context(name)?;
+    }
+    let u = u.values;
     let y = table.column(output).with_context(name)?.values;
     Ok(Series { dt, u, y })
 }

@@ -237,7 +237,7 @@ mod tests {
         // At its targets only the rate terms act.
         let level = c.attitude(&s, c.planar.hover, r, pch, 0.3);
         let k = c.planar.k;
-        assert!((level.gimbal_rad[1] - k[(1, 5)] * -s.w_b.y * -1.0).abs() < 1e-12);
+        assert!((level.gimbal_rad[1] - k[(1, 5)] * s.w_b.y).abs() < 1e-12);
         assert!((level.gimbal_rad[0] - k[(1, 5)] * s.w_b.x).abs() < 1e-12);
     }
     use proptest::prelude::*;
