@@ -49,6 +49,22 @@ def _limits(vehicle_or_fleet_params):
     return (p("limits.thrust_max"), math.radians(p("limits.gimbal_max_deg")), p("controller.yaw_torque_max"))
 
 
+def _scale(actions, limits, action_type):
+    """(n, 4) actions in [−1, 1] to physical values: thrust N, then the gimbal (rad) and yaw
+    torque (N·m) for "direct", or roll, pitch and yaw targets (rad) for "attitude"."""
+    a = np.clip(actions, -1.0, 1.0)
+    f_max, g_max, tq_max = limits
+    u = np.empty(a.shape)
+    u[:, 0] = (a[:, 0] + 1.0) * 0.5 * f_max
+    if action_type == "direct":
+        u[:, 1:3] = a[:, 1:3] * g_max
+        u[:, 3] = a[:, 3] * tq_max
+    else:
+        u[:, 1:3] = a[:, 1:3] * MAX_TILT
+        u[:, 3] = a[:, 3] * math.pi
+    return np.ascontiguousarray(u)
+
+
 def _observation(states):
     """(n, 12) float32 observations from (n, 25) state rows."""
     obs = np.empty((states.shape[0], 12), dtype=np.float32)
@@ -151,12 +167,10 @@ class _Task(gym.Env):
         self.steps = 0
 
     def _command(self, action):
-        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-        f_max, g_max, tq_max = self.limits
-        thrust = (a[0] + 1.0) * 0.5 * f_max
+        u = _scale(np.asarray(action, dtype=np.float64)[None, :], self.limits, self.action_type)[0]
         if self.action_type == "direct":
-            return [thrust, a[1] * g_max, a[2] * g_max, a[3] * tq_max]
-        return self.feedback.attitude(self.vehicle, thrust, a[1] * MAX_TILT, a[2] * MAX_TILT, a[3] * math.pi)
+            return u
+        return self.feedback.attitude(self.vehicle, *u)
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
@@ -176,7 +190,7 @@ class _Task(gym.Env):
         u = self._command(action)
         force, torque, wind = self.episode.disturbance(self.steps * CONTROL_DT)
         self.vehicle.set_disturbance(force_ned=list(force), torque_body=list(torque), wind_ned=list(wind))
-        self.vehicle.step(list(u), steps=int(round(CONTROL_DT / self.vehicle.dt)))
+        self.vehicle.step(u, steps=int(round(CONTROL_DT / self.vehicle.dt)))
         self.steps += 1
         states = self.vehicle.state_vector()[None, :]
         obs = _observation(states)
@@ -267,17 +281,10 @@ class _VectorTask(gym.vector.VectorEnv):
         return _observation(self.fleet.states()), {}
 
     def _commands(self, actions):
-        a = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
-        f_max, g_max, tq_max = self.limits
-        u = np.empty((self.num_envs, 4))
-        u[:, 0] = (a[:, 0] + 1.0) * 0.5 * f_max
+        u = _scale(actions, self.limits, self.action_type)
         if self.action_type == "direct":
-            u[:, 1:3] = a[:, 1:3] * g_max
-            u[:, 3] = a[:, 3] * tq_max
             return u
-        u[:, 1:3] = a[:, 1:3] * MAX_TILT
-        u[:, 3] = a[:, 3] * math.pi
-        return self.feedback.fleet_attitude(self.fleet, np.ascontiguousarray(u))
+        return self.feedback.fleet_attitude(self.fleet, u)
 
     def step(self, actions):
         actions = np.asarray(actions, dtype=np.float64)
@@ -287,7 +294,7 @@ class _VectorTask(gym.vector.VectorEnv):
         if restart.any():
             self._start(restart)
         self._disturb()
-        self.fleet.step(np.ascontiguousarray(self._commands(actions)), steps=self.physics_steps)
+        self.fleet.step(self._commands(actions), steps=self.physics_steps)
         self.steps += 1
         states = self.fleet.states()
         obs = _observation(states)

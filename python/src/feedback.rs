@@ -11,7 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::{self, command_values, value_error};
-use crate::fleet::{rows, Fleet, Member};
+use crate::fleet::{finite_rows, Fleet, Member};
 use crate::vehicle::Vehicle;
 
 /// The thesis's linear state feedback `u = u_hover − K·(x − x_ref)` in both vertical planes with
@@ -84,10 +84,7 @@ impl Feedback {
                     let k: PyReadonlyArray2<'_, f64> = g.extract().map_err(|_| {
                         value_error("gains: expected a preset name or a 2 x 6 float64 array")
                     })?;
-                    let r = rows(&k, 2, 6, "gains")?;
-                    if r.iter().any(|v| !v.is_finite()) {
-                        return Err(value_error("gains: K must be finite"));
-                    }
+                    let r = finite_rows(&k, 2, 6, "gains")?;
                     (Gain::from_row_slice(r), "given".to_string())
                 }
             }
@@ -153,10 +150,7 @@ impl Feedback {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         self.check(fleet.kind)?;
         let n = fleet.members.len();
-        let sp = rows(&setpoints, n, 3, "setpoints")?;
-        if let Some(k) = sp.iter().position(|v| !v.is_finite()) {
-            return Err(value_error(format!("setpoints[{}]: not finite", k / 3)));
-        }
+        let sp = finite_rows(&setpoints, n, 3, "setpoints")?;
         let out = commands(&fleet.members, |i, m| {
             let s = Setpoint::hold(Vector3::new(sp[3 * i], sp[3 * i + 1], sp[3 * i + 2]), 0.0);
             command_values(&m.plant.feedback_command(&self.fb, &s))
@@ -176,10 +170,7 @@ impl Feedback {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let c = *self.six()?;
         let n = fleet.members.len();
-        let t = rows(&targets, n, 4, "targets")?;
-        if t.iter().any(|v| !v.is_finite()) {
-            return Err(value_error("targets: must be finite"));
-        }
+        let t = finite_rows(&targets, n, 4, "targets")?;
         let out = commands(&fleet.members, |i, m| match &m.plant {
             Plant::SixDof(v) => command_values(&c.attitude(
                 &v.state,

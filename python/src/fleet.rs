@@ -2,7 +2,6 @@
 //! Python object per vehicle.
 
 use coaxsim::model::{Command, Params};
-use coaxsim::scenario::timeline::Turbulence;
 use coaxsim::sim::plant::{ModelKind, Plant};
 use nalgebra::Vector3;
 use numpy::ndarray::Array2;
@@ -11,7 +10,7 @@ use pyo3::prelude::*;
 use rayon::prelude::*;
 
 use crate::convert::{self, command, state_row, value_error, STATE_WIDTH};
-use crate::vehicle::Weather;
+use crate::vehicle::{check_turbulence, Weather};
 
 /// One member: its plant and weather.
 pub struct Member {
@@ -81,6 +80,20 @@ pub fn rows<'a>(
     }
     a.as_slice()
         .map_err(|_| value_error(format!("{what}: expected a C-contiguous float64 array")))
+}
+
+/// [`rows`], refusing a non-finite value with its row.
+pub fn finite_rows<'a>(
+    a: &'a PyReadonlyArray2<'_, f64>,
+    n: usize,
+    w: usize,
+    what: &str,
+) -> PyResult<&'a [f64]> {
+    let r = rows(a, n, w, what)?;
+    if let Some(k) = r.iter().position(|v| !v.is_finite()) {
+        return Err(value_error(format!("{what}[{}]: not finite", k / w)));
+    }
+    Ok(r)
 }
 
 #[pymethods]
@@ -223,11 +236,9 @@ impl Fleet {
             }
             let seed = self.seed.wrapping_add(i as u64).wrapping_add(reseed);
             let mut m = self.member(i);
-            let old = &self.members[i].weather;
-            m.weather.base = old.base;
-            m.weather.sigma = old.sigma;
-            m.weather.seed = self.seed.wrapping_add(i as u64);
-            m.weather.turbulence = Turbulence::new(seed, old.sigma, dt);
+            let own = self.seed.wrapping_add(i as u64);
+            m.weather = self.members[i].weather.restarted(seed, dt);
+            m.weather.seed = own;
             if given {
                 m.plant
                     .set_state(row(&p, i), row(&v, i), row(&e, i), row(&w, i));
@@ -255,10 +266,7 @@ impl Fleet {
             (&wind_ned, "wind_ned", 2),
         ] {
             let Some(a) = a else { continue };
-            let r = rows(a, n, 3, what)?;
-            if let Some(j) = r.iter().position(|v| !v.is_finite()) {
-                return Err(value_error(format!("{what}[{}]: not finite", j / 3)));
-            }
+            let r = finite_rows(a, n, 3, what)?;
             for (m, v) in self.members.iter_mut().zip(r.chunks_exact(3)) {
                 let v = Vector3::new(v[0], v[1], v[2]);
                 match k {
@@ -269,14 +277,9 @@ impl Fleet {
             }
         }
         if let Some(s) = turbulence {
-            if !(s.is_finite() && (0.0..=50.0).contains(&s)) {
-                return Err(value_error(format!("turbulence {s}: expected 0 to 50 m/s")));
-            }
+            check_turbulence(s)?;
             for m in &mut self.members {
-                if m.weather.sigma != s {
-                    m.weather.sigma = s;
-                    m.weather.turbulence = Turbulence::new(m.weather.seed, s, dt);
-                }
+                m.weather.set_turbulence(s, dt)?;
             }
         }
         Ok(())

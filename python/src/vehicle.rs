@@ -12,6 +12,17 @@ use pyo3::types::PyDict;
 
 use crate::convert::{self, command, state_row, value_error, vec3, STATE_WIDTH};
 
+/// Refuses a turbulence outside 0 to 50 m/s.
+pub fn check_turbulence(sigma: f64) -> PyResult<()> {
+    if sigma.is_finite() && (0.0..=50.0).contains(&sigma) {
+        Ok(())
+    } else {
+        Err(value_error(format!(
+            "turbulence {sigma}: expected 0 to 50 m/s"
+        )))
+    }
+}
+
 /// The disturbances a vehicle flies in: constant force (NED, N), torque (body FRD, N·m) and
 /// wind (NED, m/s), plus seeded turbulence (m/s per axis) added to the wind.
 #[derive(Debug, Clone)]
@@ -30,6 +41,28 @@ impl Weather {
             sigma: 0.0,
             seed,
         }
+    }
+
+    /// The same weather (force, torque, wind, turbulence strength) with its turbulence
+    /// restarted from `seed`, which becomes its seed.
+    pub fn restarted(&self, seed: u64, dt: f64) -> Self {
+        Weather {
+            base: self.base,
+            turbulence: Turbulence::new(seed, self.sigma, dt),
+            sigma: self.sigma,
+            seed,
+        }
+    }
+
+    /// Sets the turbulence to `sigma` m/s (restarted from its seed when it changes), refusing a
+    /// value outside 0 to 50 m/s.
+    pub fn set_turbulence(&mut self, sigma: f64, dt: f64) -> PyResult<()> {
+        check_turbulence(sigma)?;
+        if sigma != self.sigma {
+            self.sigma = sigma;
+            self.turbulence = Turbulence::new(self.seed, sigma, dt);
+        }
+        Ok(())
     }
 
     /// This step's disturbance.
@@ -113,11 +146,7 @@ impl Vehicle {
         let seed = seed.unwrap_or(self.weather.seed);
         let dt = self.params.simulation.dt;
         self.plant = Plant::new(self.kind, self.params.clone());
-        let mut w = Weather::calm(seed, dt);
-        w.base = self.weather.base;
-        w.sigma = self.weather.sigma;
-        w.turbulence = Turbulence::new(seed, w.sigma, dt);
-        self.weather = w;
+        self.weather = self.weather.restarted(seed, dt);
         if pos.is_some() || vel.is_some() || eul.is_some() || rates.is_some() {
             self.plant.set_state(
                 pos.unwrap_or([0.0; 3]),
@@ -189,14 +218,7 @@ impl Vehicle {
             self.weather.base.wind_n = Vector3::from(w);
         }
         if let Some(s) = turbulence {
-            if !(s.is_finite() && (0.0..=50.0).contains(&s)) {
-                return Err(value_error(format!("turbulence {s}: expected 0 to 50 m/s")));
-            }
-            if s != self.weather.sigma {
-                self.weather.sigma = s;
-                self.weather.turbulence =
-                    Turbulence::new(self.weather.seed, s, self.params.simulation.dt);
-            }
+            self.weather.set_turbulence(s, self.params.simulation.dt)?;
         }
         Ok(())
     }
