@@ -12,10 +12,10 @@
 //!   flight modes, guidance and safety checks, the geodetic frame, the physics port (requests in,
 //!   status out), and the one stepping loop with its pacing policies (real time, as fast as
 //!   possible; lock-step lives with `sitl`).
-//! - [`link`]: MAVLink: framing, endpoints, transports behind one driver interface and per-link
-//!   queues, the protocol as a dispatcher over handlers (parameters, telemetry streams,
-//!   missions, commands, position targets, manual input, events, failsafe), signing, the
-//!   telemetry clock.
+//! - [`link`]: MAVLink, in rooms: the wire (transports, framing, signing, per-link queues),
+//!   the vehicle every handler speaks for (identity, outbox, physics port), the handlers by
+//!   concern (pilot input and failsafes, parameters, telemetry, missions, FTP, commands), the
+//!   dispatcher and the telemetry clock.
 //! - [`sitl`]: ArduPilot SITL's JSON physics backend (lock-step as a pacer of the stepping
 //!   loop, channel mapping, replies) and the ArduCopter parameters derived from the vehicle.
 //! - [`record`]: telemetry CSV, tlogs, figures.

@@ -12,7 +12,7 @@ use mavlink::dialects::ardupilotmega::*;
 
 /// An override of channels 1–8 (0 = unused).
 fn rc(ch: [u16; 8]) -> MavMessage {
-    MavMessage::RC_CHANNELS_OVERRIDE(coaxsim::link::rc::override_of(ch))
+    MavMessage::RC_CHANNELS_OVERRIDE(coaxsim::link::pilot::rc::override_of(ch))
 }
 
 /// The mode of the latest heartbeat (read for 1.2 s, past what the socket buffered).

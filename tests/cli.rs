@@ -268,7 +268,7 @@ fn connect(port: u16) -> mavlink::Connection<mavlink::dialects::ardupilotmega::M
 
 #[test]
 fn tlog_record_survives_sigterm_and_sigkill() {
-    use coaxsim::link::codec::decode_frame;
+    use coaxsim::link::wire::codec::decode_frame;
     use coaxsim::record::tlog::read;
     use mavlink::dialects::ardupilotmega::*;
     use mavlink::MavConnection;

@@ -6,7 +6,7 @@ mod common;
 use std::collections::{HashMap, HashSet};
 use std::time::Duration;
 
-use coaxsim::link::modes::AutopilotKind;
+use coaxsim::link::vehicle::modes::AutopilotKind;
 use common::*;
 use mavlink::dialects::ardupilotmega::*;
 

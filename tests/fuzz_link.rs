@@ -7,7 +7,7 @@ mod common;
 
 use std::time::Duration;
 
-use coaxsim::link::codec::{encode, Decoder};
+use coaxsim::link::wire::codec::{encode, Decoder};
 use common::*;
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::{MavlinkVersion, Message};

@@ -5,8 +5,8 @@ mod common;
 use std::net::UdpSocket;
 use std::time::{Duration, Instant};
 
-use coaxsim::link::codec::encode;
-use coaxsim::link::signing::{SigningKey, SigningSetup};
+use coaxsim::link::wire::codec::encode;
+use coaxsim::link::wire::signing::{SigningKey, SigningSetup};
 use common::Daemon;
 
 /// Bytes received on `s` within `secs` s.

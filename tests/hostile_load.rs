@@ -8,8 +8,8 @@ use std::io::Write;
 use std::net::{TcpStream, UdpSocket};
 use std::time::{Duration, Instant};
 
-use coaxsim::link::codec::encode;
-use coaxsim::link::transport::TCP_SEND_DEADLINE;
+use coaxsim::link::wire::codec::encode;
+use coaxsim::link::wire::transport::TCP_SEND_DEADLINE;
 use common::Daemon;
 use mavlink::dialects::ardupilotmega::*;
 

@@ -85,7 +85,7 @@ fn two_ground_stations_at_other_rates_each_see_no_gap_in_the_sequence() {
 fn a_fleet_over_two_endpoint_groups_has_no_gap_on_either() {
     let d = Daemon::start_fleet(
         1.0,
-        coaxsim::link::modes::AutopilotKind::ArduPilot,
+        coaxsim::link::vehicle::modes::AutopilotKind::ArduPilot,
         None,
         260,
     );

@@ -518,7 +518,7 @@ fn garbage_and_malformed_frames_do_not_disturb_the_vehicle() {
         rng ^= rng << 17;
         rng
     };
-    let good = coaxsim::link::codec::encode(
+    let good = coaxsim::link::wire::codec::encode(
         200,
         190,
         0,
@@ -572,7 +572,7 @@ fn garbage_and_malformed_frames_do_not_disturb_the_vehicle() {
 fn a_port_in_use_is_a_clear_error() {
     let rt = tokio::runtime::Runtime::new().unwrap();
     rt.block_on(async {
-        use coaxsim::link::endpoint::{bind, Endpoint};
+        use coaxsim::link::wire::endpoint::{bind, Endpoint};
         let a = bind(Endpoint::UdpIn("127.0.0.1:0".parse().unwrap()))
             .await
             .unwrap();
@@ -721,7 +721,7 @@ fn command_and_parameter_flood_from_several_clients_while_flying() {
                         )
                     };
                     let _ = sock.send_to(
-                        &coaxsim::link::codec::encode(200 + k, 190, n as u8, &m),
+                        &coaxsim::link::wire::codec::encode(200 + k, 190, n as u8, &m),
                         udp,
                     );
                     n += 1;

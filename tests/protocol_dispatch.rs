@@ -7,12 +7,12 @@ use std::sync::mpsc::{channel, Receiver};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use coaxsim::link::codec::{self, Decoder};
-use coaxsim::link::modes::{AutopilotKind, Identity};
-use coaxsim::link::physics::Physics;
 use coaxsim::link::protocol::Protocol;
-use coaxsim::link::signing::Auth;
-use coaxsim::link::transport::{Body, Dest, Incoming};
+use coaxsim::link::vehicle::modes::{AutopilotKind, Identity};
+use coaxsim::link::vehicle::physics::Physics;
+use coaxsim::link::wire::codec::{self, Decoder};
+use coaxsim::link::wire::signing::Auth;
+use coaxsim::link::wire::transport::{Body, Dest, Incoming};
 use coaxsim::model::Params;
 use coaxsim::sim::port::{Addressed, Request, Status};
 use coaxsim::sim::{MissionState, Mode, Snapshot};

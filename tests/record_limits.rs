@@ -8,7 +8,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 mod support;
 
-use coaxsim::link::codec::{decode_frame, encode};
+use coaxsim::link::wire::codec::{decode_frame, encode};
 use coaxsim::record::tlog::read;
 use mavlink::dialects::ardupilotmega::*;
 

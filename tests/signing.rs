@@ -7,7 +7,7 @@ mod common;
 use std::net::UdpSocket;
 use std::time::Duration;
 
-use coaxsim::link::signing::{Signer, SigningKey, SigningSetup};
+use coaxsim::link::wire::signing::{Signer, SigningKey, SigningSetup};
 use common::{param_set, Client, Daemon};
 use mavlink::dialects::ardupilotmega::*;
 

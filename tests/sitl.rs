@@ -6,8 +6,8 @@ use std::net::{SocketAddr, UdpSocket};
 use std::time::Duration;
 
 use coaxsim::daemon::{self, DaemonConfig, SitlSetup};
-use coaxsim::link::endpoint::{bind, Endpoint};
-use coaxsim::link::modes::{AutopilotKind, Identity};
+use coaxsim::link::vehicle::modes::{AutopilotKind, Identity};
+use coaxsim::link::wire::endpoint::{bind, Endpoint};
 use coaxsim::model::Params;
 use coaxsim::sim::port::Pacing;
 use coaxsim::sitl::packet::ServoPacket;

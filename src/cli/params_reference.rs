@@ -81,12 +81,12 @@ pub fn reference() -> String {
         "\nArduPilot's names coaxsim answers to (after the vehicle's own in PARAM_VALUE order):\n\n\
          | ArduPilot | range | read-only | default |\n|---|---|---|---|"
     );
-    let ap = coaxsim::link::ap_params::ApValues::new(
+    let ap = coaxsim::link::params::ardupilot::ApValues::new(
         1,
         0.0,
         coaxsim::model::Params::default().battery.capacity_mah,
     );
-    for a in coaxsim::link::ap_params::AP_SPECS {
+    for a in coaxsim::link::params::ardupilot::AP_SPECS {
         let ro = if a.read_only { "yes" } else { "" };
         let _ = writeln!(
             s,

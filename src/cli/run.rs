@@ -6,10 +6,10 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use coaxsim::daemon::{self, DaemonConfig};
-use coaxsim::link::endpoint::{bind, group_endpoints, Bound, Endpoint};
-use coaxsim::link::missionfile;
-use coaxsim::link::modes::{AutopilotKind, Identity};
-use coaxsim::link::signing::{SigningKey, SigningSetup};
+use coaxsim::link::mission::mission_file;
+use coaxsim::link::vehicle::modes::{AutopilotKind, Identity};
+use coaxsim::link::wire::endpoint::{bind, group_endpoints, Bound, Endpoint};
+use coaxsim::link::wire::signing::{SigningKey, SigningSetup};
 use coaxsim::model::Params;
 use coaxsim::sim::geo::Home;
 use coaxsim::sim::port::Pacing;
@@ -65,7 +65,7 @@ pub struct RunArgs {
     pub record_max_mb: u64,
     /// Most peers one UDP endpoint sends telemetry to (a peer earns its place with a valid
     /// frame, a verified one with signing; when full, the longest idle is dropped).
-    #[arg(long, value_name = "N", default_value_t = coaxsim::link::udp::MAX_UDP_PEERS as u16,
+    #[arg(long, value_name = "N", default_value_t = coaxsim::link::wire::udp::MAX_UDP_PEERS as u16,
           value_parser = clap::value_parser!(u16).range(1..=10000))]
     pub max_udp_peers: u16,
     /// Vehicles in this daemon, 1..=5000 (system ids from --sysid / instance+1 upward, homes as
@@ -247,7 +247,7 @@ fn load_mission(
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let name = path.display().to_string();
-    Ok(Some(missionfile::parse(&text, &name, home, autopilot)?))
+    Ok(Some(mission_file::parse(&text, &name, home, autopilot)?))
 }
 
 /// The system id: `--sysid`, or instance + 1 (+ 101 with SITL pairing).

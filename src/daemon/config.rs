@@ -4,8 +4,8 @@
 
 use mavlink::dialects::ardupilotmega::MISSION_ITEM_INT_DATA;
 
-use crate::link::modes::Identity;
-use crate::link::signing::SigningSetup;
+use crate::link::vehicle::modes::Identity;
+use crate::link::wire::signing::SigningSetup;
 use crate::model::Params;
 use crate::sim::port::Pacing;
 use crate::sitl::{ChannelMap, StepSize};
@@ -60,7 +60,7 @@ impl DaemonConfig {
             identity: Identity {
                 sysid: 1,
                 compid: 1,
-                autopilot: crate::link::modes::AutopilotKind::ArduPilot,
+                autopilot: crate::link::vehicle::modes::AutopilotKind::ArduPilot,
             },
             pacing,
             mission: None,
@@ -98,7 +98,7 @@ pub struct Limits {
 impl Default for Limits {
     fn default() -> Limits {
         Limits {
-            max_udp_peers: crate::link::udp::MAX_UDP_PEERS,
+            max_udp_peers: crate::link::wire::udp::MAX_UDP_PEERS,
             record_max_bytes: DEFAULT_RECORD_MAX_MB * 1_000_000,
         }
     }

@@ -9,10 +9,10 @@ use std::time::Instant;
 use tokio::sync::watch;
 
 use super::{DaemonConfig, DaemonError};
-use crate::link::modes::Identity;
-use crate::link::physics::Physics;
 use crate::link::protocol::Protocol;
-use crate::link::signing::Signer;
+use crate::link::vehicle::modes::Identity;
+use crate::link::vehicle::physics::Physics;
+use crate::link::wire::signing::Signer;
 use crate::model::swarm::GROUP_VEHICLES;
 use crate::model::Params;
 use crate::sim::geo::Home;

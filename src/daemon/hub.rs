@@ -11,12 +11,12 @@ use tokio::sync::broadcast;
 
 use super::report::behind_real_time;
 use super::visits::Visits;
-use crate::link::broadcast::{Batcher, Broadcast};
-use crate::link::listeners::{default_heard, Listeners};
 use crate::link::protocol::Protocol;
-use crate::link::routes::{LinkId, Routes};
-use crate::link::signing::Signer;
-use crate::link::transport::{self, Dest, Incoming, LinkStats};
+use crate::link::wire::broadcast::{Batcher, Broadcast};
+use crate::link::wire::listeners::{default_heard, Listeners};
+use crate::link::wire::routes::{LinkId, Routes};
+use crate::link::wire::signing::Signer;
+use crate::link::wire::transport::{self, Dest, Incoming, LinkStats};
 use crate::record::recorder::Recorder;
 use crate::sim::flight::FlightEvent;
 use crate::sim::port::Pacing;

@@ -27,14 +27,14 @@ pub use config::{DaemonConfig, Limits, SitlSetup, WebSetup, DEFAULT_RECORD_MAX_M
 pub use fleet::{fleet_params, group_size, groups_needed};
 pub use report::{quantile, DriverReport, Report};
 
-use crate::link::broadcast::{Broadcast, CHANNEL_BATCHES};
 use crate::link::clock::TickClock;
-use crate::link::driver::Driver;
-use crate::link::endpoint::Bound;
-use crate::link::listeners::Listeners;
-use crate::link::routes::Routes;
-use crate::link::signing::Signer;
-use crate::link::transport::{LinkStats, Wiring};
+use crate::link::wire::broadcast::{Broadcast, CHANNEL_BATCHES};
+use crate::link::wire::driver::Driver;
+use crate::link::wire::endpoint::Bound;
+use crate::link::wire::listeners::Listeners;
+use crate::link::wire::routes::Routes;
+use crate::link::wire::signing::Signer;
+use crate::link::wire::transport::{LinkStats, Wiring};
 use crate::model::Params;
 use crate::record::recorder::Recorder;
 use crate::sim::port::Pacing;
@@ -49,7 +49,7 @@ pub enum DaemonError {
         /// The vehicle.
         sysid: u8,
         /// Why.
-        source: crate::link::mission::ItemError,
+        source: crate::link::mission::items::ItemError,
     },
     /// A thread (physics, telemetry clock) could not be started.
     #[error("cannot start a thread: {0}")]
@@ -230,7 +230,7 @@ pub async fn run_grouped(
 /// Waits for the next event and hands it to the hub, until `shutdown` resolves.
 async fn event_loop(
     hub: &mut Hub,
-    in_rx: &mut mpsc::Receiver<crate::link::transport::Incoming>,
+    in_rx: &mut mpsc::Receiver<crate::link::wire::transport::Incoming>,
     ev_rx: &mut mpsc::UnboundedReceiver<(usize, crate::sim::flight::FlightEvent)>,
     shutdown: impl Future<Output = ()>,
 ) -> Result<(), DaemonError> {

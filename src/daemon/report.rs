@@ -1,7 +1,7 @@
 //! What the daemon reports at shutdown: simulated and wall time, the physics' counters, every
 //! transport's counters (and their sums), signing refusals, and telemetry lateness.
 
-use crate::link::transport::{LinkCounts, LinkStats};
+use crate::link::wire::transport::{LinkCounts, LinkStats};
 use crate::sim::port::{Pacing, Status};
 use crate::sitl::LockstepStats;
 

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use tokio::sync::watch;
 
 use super::{hub, WebSetup};
-use crate::link::physics::Physics;
+use crate::link::vehicle::physics::Physics;
 use crate::model::Params;
 
 /// Starts the view in the browser on `web`'s socket for the fleet of `params` (homes placed

@@ -1,52 +1,34 @@
-//! The MAVLink side: framing, endpoints and transports with their own peer tables, and the
-//! protocol (identity, modes, commands, parameters, missions, telemetry streams).
+//! The MAVLink side: the vehicle as ground stations and autopilots see it.
+//!
+//! Rooms, bottom up (an import only points to a room lower in this list or within its own room;
+//! `scripts/check_structure.py` checks it):
+//! - [`wire`]: bytes and links — endpoints, TCP and UDP transports, framing, signing, sequence
+//!   restamping, per-link queues, broadcasts, request budgets. Knows frames, not the vehicle.
+//! - [`vehicle`]: what every handler speaks with — the vehicle's identity, heartbeat and modes on
+//!   the wire, its outbox, its end of the physics port.
+//! - the handlers, one room per concern, each owning its state and returning what to send:
+//!   [`pilot`] (RC mapping, manual input, the radio and link-loss failsafes), [`params`] (the
+//!   parameter table with ArduPilot's names), [`telemetry`] (messages, stream schedules, their
+//!   emission, flight events), [`mission`] (mission, fence and rally transfer; mission files),
+//!   [`ftp`] (refused), and [`command`] (COMMAND_LONG/INT, position targets, guided items).
+//! - [`protocol`]: the dispatcher, a table from message to handler; and [`clock`], the telemetry
+//!   clock thread that wakes it.
+//!
+//! Callers: the daemon (`daemon/`) binds endpoints, runs the transports and one [`protocol`] per
+//! vehicle; scenarios read mission files; the view reads mission waypoints.
 //!
 //! Ground stations still send superseded messages and frames (SET_MODE, MISSION_ITEM,
 //! REQUEST_DATA_STREAM, `*_INT` frames), so this layer handles them on purpose: deprecation
-//! warnings are allowed here.
+//! warnings are allowed where they are.
 
-pub mod ap_params;
-pub mod broadcast;
-pub mod budget;
 pub mod clock;
-pub mod codec;
-#[allow(deprecated)]
-pub mod commands;
-pub mod driver;
-pub mod emitter;
-pub mod endpoint;
-pub mod events;
-#[allow(deprecated)]
-pub mod failsafe;
+pub mod command;
 pub mod ftp;
-pub mod listeners;
-pub mod manual;
-#[allow(deprecated)]
 pub mod mission;
-#[allow(deprecated)]
-pub mod mission_transfer;
-pub mod missionfile;
-#[allow(deprecated)]
-pub mod modes;
-pub mod outbox;
-pub mod param_table;
-pub mod physics;
-pub mod plan_items;
-pub mod power;
+pub mod params;
+pub mod pilot;
 #[allow(deprecated)]
 pub mod protocol;
-pub mod rc;
-pub mod restamp;
-pub mod routes;
-#[allow(deprecated)]
-pub mod signing;
-#[allow(deprecated)]
-pub mod streams;
-#[allow(deprecated)]
-pub mod targets;
-pub mod tcp;
-#[allow(deprecated)]
 pub mod telemetry;
-pub mod transport;
-pub mod udp;
-pub mod unparsed;
+pub mod vehicle;
+pub mod wire;

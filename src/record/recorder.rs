@@ -207,7 +207,7 @@ mod tests {
     fn a_resumed_recording_continues_after_its_last_whole_record() {
         let path = std::env::temp_dir().join(format!("coaxsim-resume-{}.tlog", std::process::id()));
         let mut r = Recorder::create(&path, u64::MAX).unwrap();
-        let frame = crate::link::codec::encode(
+        let frame = crate::link::wire::codec::encode(
             1,
             1,
             0,

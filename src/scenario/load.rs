@@ -215,15 +215,15 @@ impl Scenario {
                     reason: e.to_string(),
                 })?;
                 let home = crate::sim::geo::Home::of(&params);
-                let kind = crate::link::modes::AutopilotKind::ArduPilot;
-                let items = crate::link::missionfile::parse(
+                let kind = crate::link::vehicle::modes::AutopilotKind::ArduPilot;
+                let items = crate::link::mission::mission_file::parse(
                     &mtext,
                     &path.display().to_string(),
                     &home,
                     kind,
                 )
                 .map_err(|e| top("mission", e.to_string()))?;
-                let entries = crate::link::mission::to_entries(&items, &home, kind)
+                let entries = crate::link::mission::items::to_entries(&items, &home, kind)
                     .map_err(|e| top("mission", e.to_string()))?;
                 if entries.is_empty() {
                     return Err(top("mission", "the mission has no items".into()));

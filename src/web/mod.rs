@@ -70,7 +70,7 @@ pub struct Live {
     /// Each vehicle's mission waypoints (NED from its home, m), republished when one changes.
     pub waypoints: watch::Receiver<Arc<Vec<Vec<[f64; 3]>>>>,
     /// Each vehicle's physics, when the page may command it (`--web-control`).
-    pub control: Option<Arc<Vec<crate::link::physics::Physics>>>,
+    pub control: Option<Arc<Vec<crate::link::vehicle::physics::Physics>>>,
 }
 
 /// What the server serves: the live daemon, or a recorded replay.

@@ -8,9 +8,9 @@ use std::net::SocketAddr;
 use std::time::{Duration, Instant};
 
 use coaxsim::daemon::{self, DaemonConfig, Report};
-use coaxsim::link::endpoint::{bind, Endpoint};
-use coaxsim::link::modes::{AutopilotKind, Identity};
-use coaxsim::link::signing::SigningSetup;
+use coaxsim::link::vehicle::modes::{AutopilotKind, Identity};
+use coaxsim::link::wire::endpoint::{bind, Endpoint};
+use coaxsim::link::wire::signing::SigningSetup;
 use coaxsim::model::Params;
 use coaxsim::sim::port::Pacing;
 use mavlink::dialects::ardupilotmega::*;

@@ -8,7 +8,7 @@ use std::thread;
 use std::time::{Duration, Instant};
 
 use coaxsim::daemon::{self, DaemonConfig, Report};
-use coaxsim::link::endpoint::{bind, Endpoint};
+use coaxsim::link::wire::endpoint::{bind, Endpoint};
 use coaxsim::model::Params;
 use coaxsim::sim::port::Pacing;
 use coaxsim::web::Access;

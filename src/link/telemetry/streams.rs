@@ -7,9 +7,9 @@ use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::REQUEST_DATA_STREAM_DATA;
 
-use super::routes::LinkId;
-use super::telemetry::{interval_of, STREAMS};
-use super::transport::Dest;
+use super::messages::{interval_of, STREAMS};
+use crate::link::wire::routes::LinkId;
+use crate::link::wire::transport::Dest;
 
 /// The shortest interval any stream may be set to (500 Hz; the physics runs at 1 kHz).
 pub const MIN_INTERVAL: Duration = Duration::from_millis(2);
@@ -163,7 +163,7 @@ impl Schedules {
     ) {
         let iv = (r.start_stop != 0 && r.req_message_rate != 0)
             .then(|| Some(Duration::from_secs_f64(1.0 / r.req_message_rate as f64)));
-        for id in super::telemetry::stream_group(r.req_stream_id) {
+        for id in super::messages::stream_group(r.req_stream_id) {
             self.set(Some(link), *id, iv, now);
         }
     }

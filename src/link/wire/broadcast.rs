@@ -137,7 +137,7 @@ impl Gaps {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::link::codec::encode;
+    use crate::link::wire::codec::encode;
     use mavlink::dialects::ardupilotmega::{MavMessage, HEARTBEAT_DATA};
 
     fn frame(seq: u8) -> Vec<u8> {

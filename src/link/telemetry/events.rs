@@ -4,9 +4,9 @@
 
 use mavlink::dialects::ardupilotmega::*;
 
-use super::modes::{self, Identity};
-use super::outbox::Say;
-use super::telemetry;
+use super::messages;
+use crate::link::vehicle::modes::{self, Identity};
+use crate::link::vehicle::outbox::Say;
 use crate::sim::flight::FlightEvent;
 use crate::sim::port::Status;
 
@@ -34,7 +34,7 @@ pub fn say(e: FlightEvent, id: &Identity, status: Status) -> Vec<Say> {
                 mission_seq: seq,
                 ..status
             };
-            vec![Say::Msg(telemetry::mission_current(&s))]
+            vec![Say::Msg(messages::mission_current(&s))]
         }
         FlightEvent::MissionComplete => vec![text(MAV_SEVERITY_INFO, "Mission complete")],
         FlightEvent::Landed => vec![text(MAV_SEVERITY_INFO, "Landed")],

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::*;
 
-use super::modes::AutopilotKind;
+use crate::link::vehicle::modes::AutopilotKind;
 use crate::sim::geo::Home;
 use crate::sim::{MissionEntry, NavItem};
 

@@ -112,14 +112,14 @@ fn an_upload_is_abandoned_after_its_retries() {
     let count = count_of(2);
     m.count(&count, (255, 190), t0);
     let mut t = t0;
-    for _ in 1..mission::MAX_RETRIES {
+    for _ in 1..items::MAX_RETRIES {
         // The daemon ticks this vehicle at the retry time, not earlier, not later.
-        assert_eq!(m.next_due(), Some(t + mission::ITEM_TIMEOUT));
-        assert!(requested(&m.tick(t + mission::ITEM_TIMEOUT / 2)).is_empty());
-        t += mission::ITEM_TIMEOUT;
+        assert_eq!(m.next_due(), Some(t + items::ITEM_TIMEOUT));
+        assert!(requested(&m.tick(t + items::ITEM_TIMEOUT / 2)).is_empty());
+        t += items::ITEM_TIMEOUT;
         assert_eq!(requested(&m.tick(t)).len(), 1);
     }
-    t += mission::ITEM_TIMEOUT;
+    t += items::ITEM_TIMEOUT;
     assert_eq!(m.next_due(), Some(t), "the last retry is due");
     let o = m.tick(t);
     assert_eq!(m.next_due(), None, "nothing due once abandoned");

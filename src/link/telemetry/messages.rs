@@ -5,8 +5,8 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use mavlink::dialects::ardupilotmega::*;
 
-use super::modes::{self, Identity};
 use super::power::{battery_status, sys_status};
+use crate::link::vehicle::modes::{self, Identity};
 use crate::model::Params;
 use crate::sim::geo::Home;
 use crate::sim::port::Status;

@@ -47,7 +47,7 @@
 //! `BATT_CAPACITY` (mAh) is already one of ours under the same name. There is no `ANGLE_MAX`:
 //! the state feedback has no tilt limit; the gimbal's is `LIM_GIMBAL_DEG`.
 
-use super::rc::Radio;
+use crate::link::pilot::rc::Radio;
 use crate::sim::flight::Fence;
 use crate::sim::nav::FenceAction;
 use crate::sim::safety::{BattAction, Safety};

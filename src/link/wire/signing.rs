@@ -207,7 +207,7 @@ impl Signer {
     }
 
     /// Signs a MAVLink 2 frame built with the signed flag and room for the signature
-    /// ([`crate::link::codec::encode_raw`] with `incompat` 1).
+    /// ([`super::codec::encode_raw`] with `incompat` 1).
     pub fn sign_raw(&self, frame: &[u8]) -> Vec<u8> {
         let mut raw = MAVLinkV2MessageRaw::new();
         let n = frame.len().min(raw.as_mut_slice().len());
@@ -288,10 +288,10 @@ mod tests {
         let mut h = peer.encode(255, 190, 3, &set());
         h[12] ^= 1; // payload altered after signing
         assert_eq!(ours.check(&h), Auth::BadSignature);
-        let plain = crate::link::codec::encode(255, 190, 4, &set());
+        let plain = crate::link::wire::codec::encode(255, 190, 4, &set());
         assert_eq!(ours.check(&plain), Auth::Unsigned);
         // Signed frames still decode (CRC and payload) with the ordinary decoder.
-        assert!(crate::link::codec::decode_frame(&g).is_some());
+        assert!(crate::link::wire::codec::decode_frame(&g).is_some());
     }
 
     /// A frame signed with `key` on link `link` whose signature timestamp is `ts` (10 µs units
@@ -348,7 +348,7 @@ mod tests {
             let ours = Signer::new(&key(1), 0, false);
             let mut f = vec![0xFD, body.first().copied().unwrap_or(0), 0x01];
             f.extend(&body);
-            f.truncate(crate::link::codec::MAX_FRAME);
+            f.truncate(crate::link::wire::codec::MAX_FRAME);
             proptest::prop_assert_ne!(ours.check(&f), Auth::Signed);
         }
     }

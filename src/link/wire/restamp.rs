@@ -85,8 +85,8 @@ impl LinkSeq {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::link::codec::{encode, Decoder, Frame};
-    use crate::link::signing::{Auth, SigningKey};
+    use crate::link::wire::codec::{encode, Decoder, Frame};
+    use crate::link::wire::signing::{Auth, SigningKey};
     use mavlink::dialects::ardupilotmega::{MavMessage, HEARTBEAT_DATA};
 
     fn decoded(bytes: &[u8]) -> Vec<(u8, u8)> {

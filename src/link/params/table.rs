@@ -5,8 +5,8 @@
 
 use mavlink::dialects::ardupilotmega::*;
 
-use super::ap_params::{self, ApValues, AP_SPECS};
-use super::outbox::{Say, To};
+use super::ardupilot::{self, ApValues, AP_SPECS};
+use crate::link::vehicle::outbox::{Say, To};
 use crate::model::params::{find_spec, SPECS};
 use crate::model::Params;
 use crate::sim::port::Request;
@@ -130,7 +130,7 @@ impl ParamTable {
             SPECS
                 .iter()
                 .position(|s| s.mav == name)
-                .or_else(|| ap_params::find(&name).map(|k| SPECS.len() + k))
+                .or_else(|| ardupilot::find(&name).map(|k| SPECS.len() + k))
         };
         self.value(i?)
     }
@@ -140,13 +140,13 @@ impl ParamTable {
     pub fn set(&mut self, p: &PARAM_SET_DATA) -> SetOutcome {
         let name = name_of(&p.param_id);
         let x = p.param_value as f64;
-        if let Some(k) = ap_params::find(&name) {
+        if let Some(k) = ardupilot::find(&name) {
             let spec = &AP_SPECS[k];
-            let mut refused = ap_params::check(spec, x).err();
+            let mut refused = ardupilot::check(spec, x).err();
             if refused.is_none() {
                 let before = self.ap;
                 (spec.set)(&mut self.ap, x);
-                if let Err(why) = ap_params::check_all(&self.ap) {
+                if let Err(why) = ardupilot::check_all(&self.ap) {
                     self.ap = before;
                     refused = Some(why);
                 }

@@ -4,7 +4,7 @@
 
 use mavlink::dialects::ardupilotmega::*;
 
-use super::physics::Physics;
+use crate::link::vehicle::physics::Physics;
 use crate::sim::geo::Home;
 use crate::sim::port::Request;
 use crate::sim::Mode;

@@ -7,8 +7,8 @@ use std::sync::Arc;
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::MavHeader;
 
-use super::signing::Signer;
-use super::transport::{Dest, Outgoing};
+use crate::link::wire::signing::Signer;
+use crate::link::wire::transport::{Dest, Outgoing};
 
 /// Who a message is for, as a handler sees it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -66,7 +66,7 @@ impl Outbox {
         let (sys, comp, seq) = (self.sysid, self.compid, self.seq);
         let frame = match &self.signer {
             Some(s) => s.encode(sys, comp, seq, &m),
-            None => super::codec::encode(sys, comp, seq, &m),
+            None => crate::link::wire::codec::encode(sys, comp, seq, &m),
         };
         self.queue(to, frame);
     }
@@ -76,7 +76,9 @@ impl Outbox {
     pub fn push_raw(&mut self, to: Dest, (msg_id, extra_crc): (u32, u8), payload: Vec<u8>) {
         let (sys, comp, seq) = (self.sysid, self.compid, self.seq);
         let flags = u8::from(self.signer.is_some());
-        let f = super::codec::encode_raw(sys, comp, seq, msg_id, extra_crc, &payload, flags);
+        let f = crate::link::wire::codec::encode_raw(
+            sys, comp, seq, msg_id, extra_crc, &payload, flags,
+        );
         let frame = match &self.signer {
             Some(s) => s.sign_raw(&f),
             None => f,
@@ -220,7 +222,7 @@ mod tests {
         o.statustext(all.clone(), MavSeverity::MAV_SEVERITY_INFO, &"y".repeat(60));
         o.push_raw(
             Dest::Link(3),
-            super::super::unparsed::COMMAND_ACK,
+            crate::link::wire::unparsed::COMMAND_ACK,
             vec![0; 10],
         );
         let f = o.take_frames();

@@ -5,8 +5,8 @@ use mavlink::dialects::ardupilotmega::*;
 use num_traits::FromPrimitive;
 use serde_json::Value;
 
-use super::mission::home_item;
-use super::modes::AutopilotKind;
+use super::items::home_item;
+use crate::link::vehicle::modes::AutopilotKind;
 use crate::sim::geo::Home;
 
 /// Why a mission file was refused.

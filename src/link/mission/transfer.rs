@@ -8,64 +8,15 @@ use std::time::Instant;
 
 use mavlink::dialects::ardupilotmega::*;
 
-use super::mission::{self, MissionStore};
-use super::modes::AutopilotKind;
+use super::items::{self, MissionStore};
+use crate::link::vehicle::modes::AutopilotKind;
 use crate::sim::flight::Fence;
 use crate::sim::geo::Home;
 use crate::sim::geofence::Shapes;
 use crate::sim::{MissionEntry, NavItem};
 
-use super::outbox::Say;
-pub use super::outbox::To;
-
-/// What handling one message (or one tick) produced.
-#[derive(Debug, Default)]
-pub struct Outcome {
-    /// Messages to send and to whom.
-    pub send: Vec<(To, MavMessage)>,
-    /// Warnings for the ground station (STATUSTEXT).
-    pub warnings: Vec<String>,
-    /// A new mission for the physics (empty: cleared).
-    pub mission: Option<Vec<MissionEntry>>,
-    /// New fence zones and rally points for the physics.
-    pub plan: Option<Plan>,
-}
-
-/// The fence's zones and the rally points (north, east, altitude above home, m).
-pub type Plan = (Arc<Shapes>, Arc<[[f64; 3]]>);
-
-impl Outcome {
-    /// Whether it says nothing and changes no mission (most ticks).
-    pub fn is_empty(&self) -> bool {
-        self.send.is_empty()
-            && self.warnings.is_empty()
-            && self.mission.is_none()
-            && self.plan.is_none()
-    }
-
-    /// What to say (messages, then warnings to the requester) and the mission for the physics.
-    pub fn say(self) -> (Vec<(To, Say)>, Option<Vec<MissionEntry>>) {
-        let warn = MavSeverity::MAV_SEVERITY_WARNING;
-        let mut out: Vec<(To, Say)> = self
-            .send
-            .into_iter()
-            .map(|(to, m)| (to, Say::Msg(m)))
-            .collect();
-        out.extend(
-            self.warnings
-                .into_iter()
-                .map(|w| (To::Requester, Say::Text(warn, w))),
-        );
-        (out, self.mission)
-    }
-
-    fn reply(m: MavMessage) -> Outcome {
-        Outcome {
-            send: vec![(To::Requester, m)],
-            ..Outcome::default()
-        }
-    }
-}
+pub use super::outcome::{Outcome, Plan};
+pub use crate::link::vehicle::outbox::To;
 
 /// The mission store and its transfers.
 #[derive(Debug, Clone)]
@@ -93,7 +44,7 @@ impl MissionTransfer {
     pub fn new(home: Home, autopilot: AutopilotKind) -> MissionTransfer {
         let mut store = MissionStore::default();
         if autopilot == AutopilotKind::ArduPilot {
-            store.items.push(mission::home_item(&home, (0, 0)));
+            store.items.push(items::home_item(&home, (0, 0)));
         }
         MissionTransfer {
             store,
@@ -119,7 +70,7 @@ impl MissionTransfer {
         Some(match msg {
             MavMessage::MISSION_COUNT(c) => self.count(c, peer, now),
             MavMessage::MISSION_ITEM_INT(it) => self.item(it.clone(), peer, now, fence),
-            MavMessage::MISSION_ITEM(it) => self.item(mission::from_float(it), peer, now, fence),
+            MavMessage::MISSION_ITEM(it) => self.item(items::from_float(it), peer, now, fence),
             MavMessage::MISSION_REQUEST_LIST(r) => self.request_list(r.mission_type, peer),
             MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
                 seq, mission_type, ..
@@ -134,11 +85,11 @@ impl MissionTransfer {
 
     /// MISSION_COUNT from `peer` at `now`: starts an upload (or refuses it).
     pub fn count(&mut self, c: &MISSION_COUNT_DATA, peer: (u8, u8), now: Instant) -> Outcome {
-        let refuse = |r| Outcome::reply(mission::ack(peer, r, c.mission_type));
+        let refuse = |r| Outcome::reply(items::ack(peer, r, c.mission_type));
         if ![MISSION, FENCE, RALLY].contains(&c.mission_type) {
             return refuse(MavMissionResult::MAV_MISSION_UNSUPPORTED);
         }
-        if c.count > mission::MAX_ITEMS {
+        if c.count > items::MAX_ITEMS {
             return refuse(MavMissionResult::MAV_MISSION_NO_SPACE);
         }
         if self.store.upload.as_ref().is_some_and(|up| up.peer != peer) {
@@ -148,7 +99,7 @@ impl MissionTransfer {
         if c.count == 0 {
             return self.clear(c.mission_type, peer);
         }
-        self.store.upload = Some(mission::Upload {
+        self.store.upload = Some(items::Upload {
             count: c.count,
             items: Vec::with_capacity(c.count as usize),
             peer,
@@ -156,7 +107,7 @@ impl MissionTransfer {
             tries: 1,
             mission_type: c.mission_type,
         });
-        Outcome::reply(mission::request_of(0, peer, c.mission_type))
+        Outcome::reply(items::request_of(0, peer, c.mission_type))
     }
 
     /// MISSION_ITEM_INT from `peer` at `now`; the last item ends the upload, checked against
@@ -176,20 +127,20 @@ impl MissionTransfer {
         }
         let (expected, t) = (up.items.len() as u16, up.mission_type);
         if it.seq != expected {
-            return Outcome::reply(mission::request_of(expected, peer, t));
+            return Outcome::reply(items::request_of(expected, peer, t));
         }
         up.items.push(it);
         if up.items.len() < up.count as usize {
             up.asked = now;
             up.tries = 1;
-            return Outcome::reply(mission::request_of(up.items.len() as u16, peer, t));
+            return Outcome::reply(items::request_of(up.items.len() as u16, peer, t));
         }
         let up = self.store.upload.take().expect("checked above");
         if t != MISSION {
             return self.plan_uploaded(t, up.items, peer);
         }
-        let ack = |r| (To::Requester, mission::ack(peer, r, MISSION));
-        match mission::to_entries(&up.items, &self.home, self.autopilot) {
+        let ack = |r| (To::Requester, items::ack(peer, r, MISSION));
+        match items::to_entries(&up.items, &self.home, self.autopilot) {
             Ok(entries) => match entries.iter().find(|e| !fence.admits(&e.item)) {
                 Some(e) => Outcome {
                     send: vec![ack(MavMissionResult::MAV_MISSION_INVALID)],
@@ -211,10 +162,10 @@ impl MissionTransfer {
             },
             Err(e) => {
                 let result = match e {
-                    mission::ItemError::Frame(..) => {
+                    items::ItemError::Frame(..) => {
                         MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME
                     }
-                    mission::ItemError::Coordinates(..) => MavMissionResult::MAV_MISSION_INVALID,
+                    items::ItemError::Coordinates(..) => MavMissionResult::MAV_MISSION_INVALID,
                 };
                 Outcome {
                     send: vec![ack(result)],
@@ -225,28 +176,28 @@ impl MissionTransfer {
         }
     }
 
-    /// At `now`: asks again for an item not received within [`mission::ITEM_TIMEOUT`], and
-    /// abandons the upload after [`mission::MAX_RETRIES`] requests.
+    /// At `now`: asks again for an item not received within [`items::ITEM_TIMEOUT`], and
+    /// abandons the upload after [`items::MAX_RETRIES`] requests.
     pub fn tick(&mut self, now: Instant) -> Outcome {
         let Some(up) = self.store.upload.as_mut() else {
             return Outcome::default();
         };
-        if now.duration_since(up.asked) < mission::ITEM_TIMEOUT {
+        if now.duration_since(up.asked) < items::ITEM_TIMEOUT {
             return Outcome::default();
         }
         let (peer, t) = (up.peer, up.mission_type);
-        if up.tries >= mission::MAX_RETRIES {
+        if up.tries >= items::MAX_RETRIES {
             self.store.upload = None;
             let cancelled = MavMissionResult::MAV_MISSION_OPERATION_CANCELLED;
             return Outcome {
-                send: vec![(To::All, mission::ack(peer, cancelled, t))],
+                send: vec![(To::All, items::ack(peer, cancelled, t))],
                 ..Outcome::default()
             };
         }
         up.tries += 1;
         up.asked = now;
         Outcome {
-            send: vec![(To::All, mission::request_of(up.items.len() as u16, peer, t))],
+            send: vec![(To::All, items::request_of(up.items.len() as u16, peer, t))],
             ..Outcome::default()
         }
     }
@@ -255,7 +206,7 @@ impl MissionTransfer {
     /// progress (`None` without one).
     pub fn next_due(&self) -> Option<Instant> {
         let up = self.store.upload.as_ref()?;
-        up.asked.checked_add(mission::ITEM_TIMEOUT)
+        up.asked.checked_add(items::ITEM_TIMEOUT)
     }
 
     /// Ends `peer`'s upload, if it has one (an error ACK for it was sent elsewhere).
@@ -281,7 +232,7 @@ impl MissionTransfer {
     pub fn request(&self, seq: u16, t: MavMissionType, peer: (u8, u8), current: u16) -> Outcome {
         let Some(items) = self.items_of(t).filter(|i| (seq as usize) < i.len()) else {
             let invalid = MavMissionResult::MAV_MISSION_INVALID_SEQUENCE;
-            return Outcome::reply(mission::ack(peer, invalid, t));
+            return Outcome::reply(items::ack(peer, invalid, t));
         };
         if t != MISSION {
             let mut it = items[seq as usize].clone();
@@ -289,7 +240,7 @@ impl MissionTransfer {
             return Outcome::reply(MavMessage::MISSION_ITEM_INT(it));
         }
         let mut it = if seq == 0 && self.autopilot == AutopilotKind::ArduPilot {
-            mission::home_item(&self.home, peer)
+            items::home_item(&self.home, peer)
         } else {
             self.store.items[seq as usize].clone()
         };
@@ -301,7 +252,7 @@ impl MissionTransfer {
 
     /// The stored mission's positions (waypoints, loiters, landings), NED from home, m.
     pub fn waypoints(&self) -> Vec<[f64; 3]> {
-        let Ok(entries) = mission::to_entries(&self.store.items, &self.home, self.autopilot) else {
+        let Ok(entries) = items::to_entries(&self.store.items, &self.home, self.autopilot) else {
             return Vec::new();
         };
         entries
@@ -318,11 +269,7 @@ impl MissionTransfer {
 
     /// MISSION_CLEAR_ALL (or a count of 0).
     pub fn clear(&mut self, t: MavMissionType, peer: (u8, u8)) -> Outcome {
-        let mut out = Outcome::reply(mission::ack(
-            peer,
-            MavMissionResult::MAV_MISSION_ACCEPTED,
-            t,
-        ));
+        let mut out = Outcome::reply(items::ack(peer, MavMissionResult::MAV_MISSION_ACCEPTED, t));
         let all = t == MavMissionType::MAV_MISSION_TYPE_ALL;
         if t == MISSION || all {
             let keep = usize::from(self.autopilot == AutopilotKind::ArduPilot);
@@ -378,7 +325,7 @@ impl MissionTransfer {
                 Outcome {
                     send: vec![(
                         To::Requester,
-                        mission::ack(peer, MavMissionResult::MAV_MISSION_ACCEPTED, t),
+                        items::ack(peer, MavMissionResult::MAV_MISSION_ACCEPTED, t),
                     )],
                     plan: Some(self.plan.clone()),
                     ..Outcome::default()
@@ -387,7 +334,7 @@ impl MissionTransfer {
             Err((seq, why)) => Outcome {
                 send: vec![(
                     To::Requester,
-                    mission::ack(peer, MavMissionResult::MAV_MISSION_INVALID, t),
+                    items::ack(peer, MavMissionResult::MAV_MISSION_INVALID, t),
                 )],
                 warnings: vec![format!("{what} refused: item {seq}: {why}")],
                 ..Outcome::default()
@@ -399,8 +346,8 @@ impl MissionTransfer {
     pub fn preload(
         &mut self,
         items: Vec<MISSION_ITEM_INT_DATA>,
-    ) -> Result<Vec<MissionEntry>, mission::ItemError> {
-        let entries = mission::to_entries(&items, &self.home, self.autopilot)?;
+    ) -> Result<Vec<MissionEntry>, items::ItemError> {
+        let entries = items::to_entries(&items, &self.home, self.autopilot)?;
         self.store.items = items;
         self.generation += 1;
         Ok(entries)
@@ -408,5 +355,5 @@ impl MissionTransfer {
 }
 
 #[cfg(test)]
-#[path = "mission_transfer_tests.rs"]
+#[path = "transfer_tests.rs"]
 mod tests;

@@ -7,11 +7,11 @@ use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::*;
 
-use super::modes::{self, Identity};
-use super::physics::Physics;
-use super::routes::LinkId;
-use super::streams::Schedules;
-use super::telemetry::{self, Context};
+use crate::link::telemetry::messages::{self, Context};
+use crate::link::telemetry::streams::Schedules;
+use crate::link::vehicle::modes::{self, Identity};
+use crate::link::vehicle::physics::Physics;
+use crate::link::wire::routes::LinkId;
 use crate::model::Params;
 use crate::sim::flight::ManualInput;
 use crate::sim::geo::Home;
@@ -59,7 +59,7 @@ pub struct Commands<'a> {
     /// Stream schedules (SET_MESSAGE_INTERVAL changes the command's link's).
     pub streams: &'a mut Schedules,
     /// The settings behind ArduPilot's names (DO_CHANGE_SPEED changes the speeds).
-    pub ap: &'a mut super::ap_params::ApValues,
+    pub ap: &'a mut crate::link::params::ardupilot::ApValues,
     /// The link the command arrived on.
     pub link: Option<LinkId>,
     /// When it arrived.
@@ -145,7 +145,7 @@ impl Commands<'_> {
             params: self.params,
             home: &self.home,
         };
-        telemetry::build(id, &c, &self.physics.status())
+        messages::build(id, &c, &self.physics.status())
             .into_iter()
             .collect()
     }

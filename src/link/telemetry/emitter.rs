@@ -7,10 +7,10 @@ use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::MavSeverity;
 
-use super::outbox::Outbox;
+use super::messages::{self, Context};
 use super::streams::{Due, Schedules};
-use super::telemetry::{self, Context};
-use super::transport::Dest;
+use crate::link::vehicle::outbox::Outbox;
+use crate::link::wire::transport::Dest;
 use crate::sim::port::Status;
 
 /// Streams that carry no vehicle state and keep going after a numerical fault.
@@ -96,7 +96,7 @@ impl Emitter {
                         .push(late.as_micros().min(u32::MAX as u128) as u32);
                 }
             }
-            if let Some(m) = telemetry::build(due.id, c, s) {
+            if let Some(m) = messages::build(due.id, c, s) {
                 out.push(due.to, m);
             }
         }
@@ -113,7 +113,7 @@ impl Emitter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::link::modes::{AutopilotKind, Identity};
+    use crate::link::vehicle::modes::{AutopilotKind, Identity};
     use crate::model::Params;
     use crate::sim::craft::Craft;
     use crate::sim::geo::Home;
