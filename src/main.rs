@@ -14,6 +14,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use coaxsim::model::{params::DEFAULT_TOML, Params};
 
+mod bench;
 mod cli;
 
 /// The version and the git commit the binary was built from (see build.rs).
@@ -44,7 +45,7 @@ enum Command {
     /// Run the daemon: the vehicle in real time as a MAVLink vehicle (the main job).
     Run(cli::run::RunArgs),
     /// Measure: ns per RK4 step, replay and daemon real-time factors, telemetry timing (use --release).
-    Bench(cli::bench::BenchArgs),
+    Bench(bench::BenchArgs),
     /// Disturbance-recovery envelopes: critical force/torque against duration, per controller.
     Sweep(cli::sweep::SweepArgs),
     /// Print the parameter file in force (the embedded default, or the validated --params file).
@@ -166,7 +167,7 @@ fn dispatch(cli: Cli) -> Result<u8> {
                     "bench measures the embedded default vehicle: --params is not used by it"
                 );
             }
-            cli::bench::run_bench(&args)?
+            bench::run_bench(&args)?
         }
         Command::Sweep(args) => {
             let (p, _) = load_params(&cli.params)?;

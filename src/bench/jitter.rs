@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 use coaxsim::daemon::quantile;
-use coaxsim::link::codec::encode;
+use coaxsim::link::wire::codec::encode;
 use mavlink::dialects::ardupilotmega::*;
 use mavlink::{MavConnection, MavHeader};
 use serde_json::{json, Value};

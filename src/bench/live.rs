@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use coaxsim::daemon::{self, quantile, DaemonConfig, Report};
-use coaxsim::link::endpoint::{bind, Endpoint};
+use coaxsim::link::wire::endpoint::{bind, Endpoint};
 use coaxsim::model::Params;
 use coaxsim::sim::port::Pacing;
 use mavlink::dialects::ardupilotmega::*;

@@ -1,13 +1,23 @@
 //! `coaxsim bench`: measured figures in one place (release build): ns per RK4 step, replay
 //! real-time factor, MAVLink encode/decode throughput, physics-only fleet throughput, and the live
-//! daemon figures of [`super::bench_live`].
+//! daemon figures of [`live`].
+//!
+//! A room of its own beside `cli/`: the figures' live clients ([`live`], the jitter
+//! measurements [`jitter`], the SITL round trip [`sitl`]), their read timeouts
+//! ([`read_timeout`]) and small statistics ([`stats`]). Imports the library and `cli::out`;
+//! called by `main.rs` for `coaxsim bench`.
 
-use super::out::outln;
+pub mod jitter;
+pub mod live;
+pub mod read_timeout;
+pub mod sitl;
+pub mod stats;
+
 use std::hint::black_box;
 use std::time::Instant;
 
 use anyhow::Result;
-use coaxsim::link::codec::{encode, Decoder};
+use coaxsim::link::wire::codec::{encode, Decoder};
 use coaxsim::model::{
     AirframeInput, Disturbance, Params, PlanarDisturbance, PlanarModel, RigidModel, RigidState,
 };
@@ -16,9 +26,9 @@ use coaxsim::scenario::{run, Scenario};
 use mavlink::dialects::ardupilotmega::*;
 use serde_json::json;
 
-use super::bench_jitter;
-use super::bench_live::{holds, live, live_fleet, max_realtime_vehicles, rss_mb};
-use super::stats::median;
+use crate::cli::out::outln;
+use live::{holds, live, live_fleet, max_realtime_vehicles, rss_mb};
+use stats::median;
 
 /// Options of `coaxsim bench`.
 #[derive(clap::Args, Debug)]
@@ -258,28 +268,25 @@ fn fleet_ns_per_vehicle_step(flying: bool) -> Result<f64> {
 /// Runs every measurement and prints the figures.
 pub fn run_bench(args: &BenchArgs) -> Result<()> {
     if let Some(spec) = &args.ticker {
-        return bench_jitter::ticker(spec);
+        return jitter::ticker(spec);
     }
     if args.burn {
-        return bench_jitter::burn();
+        return jitter::burn();
     }
     if args.jitter {
-        let mut cases = bench_jitter::all_cases();
+        let mut cases = jitter::all_cases();
         if !args.cases.is_empty() {
-            let names: Vec<String> = cases.iter().map(bench_jitter::Case::name).collect();
+            let names: Vec<String> = cases.iter().map(jitter::Case::name).collect();
             if let Some(bad) = args.cases.iter().find(|c| !names.contains(c)) {
                 anyhow::bail!("--case {bad}: one of {}", names.join(", "));
             }
             cases.retain(|c| args.cases.contains(&c.name()));
         }
-        let fig = bench_jitter::jitter_figures(&cases, args.runs.into(), args.seconds)?;
+        let fig = jitter::jitter_figures(&cases, args.runs.into(), args.seconds)?;
         return print(&json!({ "client_jitter": fig }), args.json);
     }
     if args.sitl {
-        return print(
-            &super::bench_sitl::sitl_figures(args.seconds, 5)?,
-            args.json,
-        );
+        return print(&sitl::sitl_figures(args.seconds, 5)?, args.json);
     }
     if let Some(n) = args.fleet {
         let (mut fig, r) = live_fleet(args.seconds, n.into())?;
@@ -299,13 +306,13 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
     extend(&mut out, replay_figures()?);
     extend(&mut out, live(args.seconds)?);
     // The stream as a client in another process sees it, idle, one run each.
-    let quick: Vec<bench_jitter::Case> = bench_jitter::all_cases()
+    let quick: Vec<jitter::Case> = jitter::all_cases()
         .into_iter()
         .filter(|c| !c.busy && c.vehicles != Some(250))
         .collect();
-    out["client_jitter"] = bench_jitter::jitter_figures(&quick, 1, args.seconds)?;
+    out["client_jitter"] = jitter::jitter_figures(&quick, 1, args.seconds)?;
     // The SITL lock-step, one round (`--sitl` runs five).
-    extend(&mut out, super::bench_sitl::sitl_figures(args.seconds, 1)?);
+    extend(&mut out, sitl::sitl_figures(args.seconds, 1)?);
     let per = fleet_ns_per_vehicle_step(true)?;
     out["fleet_ns_per_vehicle_step"] = json!(per);
     out["fleet_ns_per_vehicle_step_resting"] = json!(fleet_ns_per_vehicle_step(false)?);
