@@ -72,19 +72,53 @@ fn eq_3_22_gives_1e_6_to_the_printed_digits() {
     let file = write(&dir, "eq322.csv", &csv);
     let v = json(&coaxsim_ok(["fit", "thrust", &file, "--json"]));
     for key in [
-        "quadratic_n_per_rpm2",
+        "thrust_quadratic_n_per_rpm2",
         "correction",
-        "linear_n_per_rpm",
+        "thrust_linear_n_per_rpm",
         "residual_mean_n",
         "residual_max_n",
         "r2",
     ] {
         assert!(v[key].is_f64(), "{key} in {v}");
     }
-    let a = v["quadratic_n_per_rpm2"].as_f64().unwrap();
+    let a = v["eq3_22"]["quadratic"]["value"].as_f64().unwrap();
     assert_eq!(format!("{a:.3e}"), "1.000e-6");
     let table = String::from_utf8(coaxsim_ok(["fit", "thrust", &file]).stdout).unwrap();
     assert!(table.contains("1.00000e-6"), "{table}");
+}
+
+#[test]
+fn the_json_top_level_is_the_model_that_flies() {
+    // The shipped stand recording: truth C = 0.35, D = -2e-4 N/rpm on the embedded rotors,
+    // thrust with 0.05 N of noise.
+    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scripts/fit_data/thrust_stand.csv")
+        .to_str()
+        .unwrap()
+        .to_string();
+    let v = json(&coaxsim_ok(["fit", "thrust", &file, "--json"]));
+    let (q, l) = (
+        v["thrust_quadratic_n_per_rpm2"].as_f64().unwrap(),
+        v["thrust_linear_n_per_rpm"].as_f64().unwrap(),
+    );
+    let k = v["pair_coefficient_n_per_rpm2"].as_f64().unwrap();
+    assert_eq!(q, v["correction"].as_f64().unwrap() * k);
+    let a = v["eq3_22"]["quadratic"]["value"].as_f64().unwrap();
+    let truth = |w: f64| 0.35 * k * w * w - 2e-4 * w;
+    for w in [1000.0, 2500.0, 4500.0] {
+        let top = q * w * w + l * w;
+        assert!(
+            (top - truth(w)).abs() < 0.02 * truth(w),
+            "{w} rpm: {top} vs {}",
+            truth(w)
+        );
+        // Eq 3.22's a is a model of its own: paired with D it misses the thrust by far more.
+        let mixed = a * w * w + l * w;
+        assert!(
+            (mixed - truth(w)).abs() > 0.05 * truth(w),
+            "{w} rpm: {mixed}"
+        );
+    }
 }
 
 /// Settling times (north, up) of Fig 4.1 on the 6-DOF vehicle with realistic actuators (where

@@ -196,8 +196,23 @@ fn parameter_protocol() {
     let mut count = 0;
     c.wait(Duration::from_secs(3), |_, m| match m {
         MavMessage::PARAM_VALUE(p) => {
-            assert_eq!(p.param_type, MavParamType::MAV_PARAM_TYPE_REAL32);
+            // Typed as stored (ArduCopter's types for its names), the value C-cast: an
+            // integer type carries an integer.
+            use MavParamType::*;
+            assert!(
+                matches!(
+                    p.param_type,
+                    MAV_PARAM_TYPE_REAL32
+                        | MAV_PARAM_TYPE_INT8
+                        | MAV_PARAM_TYPE_INT16
+                        | MAV_PARAM_TYPE_INT32
+                ),
+                "{p:?}"
+            );
             assert!(p.param_value.is_finite());
+            if p.param_type != MAV_PARAM_TYPE_REAL32 {
+                assert_eq!(p.param_value.fract(), 0.0, "{p:?}");
+            }
             count = p.param_count;
             idx.insert(p.param_index);
             (idx.len() == count as usize).then_some(())

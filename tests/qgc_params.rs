@@ -142,6 +142,18 @@ const GROUPS: &[Group] = &[
         when: When::Exists("BATT_CAPACITY"),
         needs: &["BATT_MONITOR"],
     },
+    // APMSensorParams.qml: the compass priority list is read whole once PRIO1 exists, and the
+    // three barometer ids once BARO1_DEVID exists (the Sensors summary).
+    Group {
+        source: "APMSensorParams.qml",
+        when: When::Exists("COMPASS_PRIO1_ID"),
+        needs: &["COMPASS_PRIO2_ID", "COMPASS_PRIO3_ID"],
+    },
+    Group {
+        source: "APMSensorParams.qml",
+        when: When::Exists("BARO1_DEVID"),
+        needs: &["BARO2_DEVID", "BARO3_DEVID"],
+    },
     // The follow page (debug builds) shows every FOLL_* once FOLL_SYSID exists.
     Group {
         source: "APMFollowComponentSummary.qml",

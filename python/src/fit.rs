@@ -16,8 +16,10 @@ fn slice<'a>(a: &'a PyReadonlyArray1<'_, f64>, what: &str) -> PyResult<&'a [f64]
 
 /// Fits thrust (N, the pair's total) against rotor speed (rpm) as `coaxsim fit thrust`, and
 /// the torque coefficient when `torque` (N·m, one rotor) is given. Returns a dict with the JSON
-/// line's keys (`quadratic_n_per_rpm2`, `correction`, `linear_n_per_rpm`, `residual_mean_n`,
-/// `residual_max_n`, `r2`, ...) and `fitted` (the corrected model at each speed, an array).
+/// line's keys: the model that flies at the top (`thrust_quadratic_n_per_rpm2` = C·k,
+/// `thrust_linear_n_per_rpm` = D, `correction`, `residual_mean_n`, `residual_max_n`, `r2`, ...),
+/// eq 3.22's regression under `eq3_22` (a dict: `quadratic`, `quadratic_se`, `r2`), and
+/// `fitted` (the model that flies at each speed, an array).
 #[pyfunction]
 #[pyo3(signature = (rpm, thrust, torque=None, params=None, linear=false))]
 pub fn fit_thrust<'py>(
@@ -61,12 +63,20 @@ pub fn fit_thrust<'py>(
     let r = fit(&data, &p, linear).map_err(value_error)?;
     let d = PyDict::new(py);
     d.set_item("points", r.points)?;
-    d.set_item("quadratic_n_per_rpm2", r.regression.value)?;
-    d.set_item("quadratic_se", r.regression.se)?;
+    d.set_item(
+        "thrust_quadratic_n_per_rpm2",
+        r.correction.value * r.pair_coefficient,
+    )?;
+    d.set_item("thrust_linear_n_per_rpm", r.linear_term.value)?;
     d.set_item("correction", r.correction.value)?;
     d.set_item("correction_ci95", r.correction.ci95)?;
-    d.set_item("linear_n_per_rpm", r.linear_term.value)?;
     d.set_item("linear_ci95", r.linear_term.ci95)?;
+    d.set_item("pair_coefficient_n_per_rpm2", r.pair_coefficient)?;
+    let eq3_22 = PyDict::new(py);
+    eq3_22.set_item("quadratic", r.regression.value)?;
+    eq3_22.set_item("quadratic_se", r.regression.se)?;
+    eq3_22.set_item("r2", r.regression_residuals.r2)?;
+    d.set_item("eq3_22", eq3_22)?;
     d.set_item("residual_mean_n", r.model_residuals.mean_abs)?;
     d.set_item("residual_max_n", r.model_residuals.max_abs)?;
     d.set_item("r2", r.model_residuals.r2)?;

@@ -52,9 +52,14 @@ def test_fit_thrust_equals_the_cli(coaxsim_bin):
                                     capture_output=True, text=True).stdout)
     data = read_csv(path)
     py = coaxsim.fit_thrust(data["rpm"], data["thrust"], torque=data["torque"])
-    for key in ("quadratic_n_per_rpm2", "correction", "linear_n_per_rpm", "residual_mean_n", "residual_max_n", "r2",
-                "torque_coeff_nm_per_rpm2"):
+    for key in ("thrust_quadratic_n_per_rpm2", "correction", "thrust_linear_n_per_rpm", "residual_mean_n",
+                "residual_max_n", "r2", "torque_coeff_nm_per_rpm2"):
         assert py[key] == cli[key], key
+    assert py["eq3_22"]["quadratic"] == cli["eq3_22"]["quadratic"]["value"]
+    # The top level is the model that flies: its fitted curve is the pair at the top.
+    w = data["rpm"]
+    top = py["thrust_quadratic_n_per_rpm2"] * w * w + py["thrust_linear_n_per_rpm"] * w
+    assert abs(top - py["fitted"]).max() < 1e-12
     assert py["fitted"].shape == data["rpm"].shape
     with pytest.raises(ValueError, match=r"rpm\[1\] = -1"):
         coaxsim.fit_thrust([0.0, -1.0, 2.0, 3.0], [0.0, 1.0, 2.0, 3.0])

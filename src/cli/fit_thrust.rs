@@ -67,23 +67,30 @@ pub fn run(args: &ThrustFitArgs, p: &Params, params_text: &str) -> Result<()> {
     Ok(())
 }
 
+/// The `--json` line. Its top level is one model, the one that flies (eq 3.25 as the
+/// simulator reads it): `F = thrust_quadratic_n_per_rpm2·ω² + thrust_linear_n_per_rpm·ω`, with
+/// `thrust_quadratic_n_per_rpm2` = C·k, its residuals and R². Eq 3.22's regression through the
+/// origin (a model of its own, which does not pair with D) is nested under `eq3_22`.
 fn json_line(f: &ThrustFit) -> serde_json::Value {
     let c = |c: &Coefficient| json!({"value": c.value, "se": c.se, "ci95": [c.ci95.0, c.ci95.1]});
     let r = |r: &Residuals| json!({"mean_abs": r.mean_abs, "max_abs": r.max_abs, "rms": r.rms, "r2": r.r2});
     json!({
         "points": f.points,
-        "quadratic_n_per_rpm2": f.regression.value,
+        "thrust_quadratic_n_per_rpm2": f.correction.value * f.pair_coefficient,
+        "thrust_linear_n_per_rpm": f.linear_term.value,
         "correction": f.correction.value,
-        "linear_n_per_rpm": f.linear_term.value,
+        "pair_coefficient_n_per_rpm2": f.pair_coefficient,
         "residual_mean_n": f.model_residuals.mean_abs,
         "residual_max_n": f.model_residuals.max_abs,
         "r2": f.model_residuals.r2,
-        "pair_coefficient_n_per_rpm2": f.pair_coefficient,
         "torque_coeff_nm_per_rpm2": f.torque.as_ref().map(|(k, _)| k.value),
-        "regression": {"quadratic": c(&f.regression), "residuals": r(&f.regression_residuals)},
-        "linear_regression": f.with_linear.as_ref().map(|l| json!({
-            "quadratic": c(&l.quadratic), "linear": c(&l.linear), "residuals": r(&l.residuals)})),
         "model": {"correction": c(&f.correction), "linear": c(&f.linear_term), "residuals": r(&f.model_residuals)},
+        "eq3_22": {
+            "quadratic": c(&f.regression),
+            "residuals": r(&f.regression_residuals),
+            "with_linear": f.with_linear.as_ref().map(|l| json!({
+                "quadratic": c(&l.quadratic), "linear": c(&l.linear), "residuals": r(&l.residuals)})),
+        },
         "torque": f.torque.as_ref().map(|(k, res)| json!({"coeff": c(k), "residuals": r(res)})),
     })
 }

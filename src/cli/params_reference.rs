@@ -53,23 +53,24 @@ pub fn reference() -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| key | MAVLink | ArduPilot | unit | range | default | what it does |\n|---|---|---|---|---|---|---|"
+        "| key | MAVLink | ArduPilot | type | unit | range | default | what it does |\n|---|---|---|---|---|---|---|---|"
     );
     for e in entries(DEFAULT_TOML) {
-        let (mav, unit, range) = match find_spec(&e.key) {
+        let (mav, ty, unit, range) = match find_spec(&e.key) {
             Some(p) => (
                 format!("`{}`", p.mav),
+                p.ty.mavlink_name(),
                 p.unit.to_string(),
                 format!("{} – {}", p.min, p.max),
             ),
-            None => ("—".into(), "".into(), "—".into()),
+            None => ("—".into(), "", "".into(), "—".into()),
         };
         let ap = find_spec(&e.key)
             .filter(|p| SAME_IN_ARDUPILOT.contains(&p.mav))
             .map_or("—".to_string(), |p| format!("`{}`", p.mav));
         let _ = writeln!(
             s,
-            "| `{}` | {mav} | {ap} | {} | {range} | `{}` | {} |",
+            "| `{}` | {mav} | {ap} | {ty} | {} | {range} | `{}` | {} |",
             e.key,
             cell(&unit),
             cell(&e.value),
@@ -79,7 +80,7 @@ pub fn reference() -> String {
     let _ = writeln!(
         s,
         "\nArduPilot's names coaxsim answers to (after the vehicle's own in PARAM_VALUE order):\n\n\
-         | ArduPilot | range | read-only | default |\n|---|---|---|---|"
+         | ArduPilot | type | range | read-only | default |\n|---|---|---|---|---|"
     );
     let ap = coaxsim::link::params::ardupilot::ApValues::new(
         1,
@@ -90,8 +91,9 @@ pub fn reference() -> String {
         let ro = if a.read_only { "yes" } else { "" };
         let _ = writeln!(
             s,
-            "| `{}` | {} – {} | {ro} | {} |",
+            "| `{}` | {} | {} – {} | {ro} | {} |",
             a.name,
+            a.ty.mavlink_name(),
             a.min,
             a.max,
             (a.get)(&ap)
@@ -113,9 +115,12 @@ mod tests {
             rows.iter().all(|e| !e.comment.is_empty()),
             "every key is documented in the file"
         );
+        assert!(r.contains(
+            "| `vehicle.mass` | `VEH_MASS` | — | REAL32 | kg | 0.1 – 20 | `0.9` | Total mass"
+        ));
+        assert!(r.contains("| `FRAME_TYPE` | INT8 | 1 – 1 | yes | 1 |"));
         assert!(
-            r.contains("| `vehicle.mass` | `VEH_MASS` | — | kg | 0.1 – 20 | `0.9` | Total mass")
+            r.contains("| `battery.capacity_mah` | `BATT_CAPACITY` | `BATT_CAPACITY` | INT32 |")
         );
-        assert!(r.contains("| `FRAME_TYPE` | 1 – 1 | yes | 1 |"));
     }
 }

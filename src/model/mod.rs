@@ -8,6 +8,7 @@ pub mod battery;
 pub mod integrator;
 pub mod linearize;
 pub mod noise;
+pub mod param_type;
 pub mod params;
 pub mod planar;
 pub mod quat;

@@ -7,6 +7,8 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use super::param_type::ParamType;
+
 /// The default vehicle: the thesis's CoaxUAV v2, as shipped in `params/coaxuav_v2.toml`.
 pub const DEFAULT_TOML: &str = include_str!("../../params/coaxuav_v2.toml");
 
@@ -328,6 +330,12 @@ impl Params {
                     unit: spec.unit,
                 });
             }
+            if spec.ty.is_integer() && v.fract() != 0.0 {
+                return Err(ParamError::Invalid {
+                    key: spec.key.to_string(),
+                    reason: format!("{v} is not a whole number ({} is an integer)", spec.mav),
+                });
+            }
         }
         let distinct = |key: &str, poles: &[f64]| -> Result<(), ParamError> {
             for (i, a) in poles.iter().enumerate() {
@@ -402,6 +410,9 @@ pub struct ParamSpec {
     pub min: f64,
     /// Largest valid value.
     pub max: f64,
+    /// How it is stored and typed on the wire: `Real32` for a physical quantity; an integer
+    /// type for a count, a flag or an enumeration, and ArduCopter's type for a name it shares.
+    pub ty: ParamType,
     /// Reads the value.
     pub get: fn(&Params) -> f64,
     /// Writes the value (no checks; [`Params::set`] validates).
@@ -413,12 +424,15 @@ pub fn find_spec(name: &str) -> Option<&'static ParamSpec> {
     SPECS.iter().find(|s| s.key == name || s.mav == name)
 }
 
+/// Rows: key, MAVLink name, unit, range, field, and the storage type when it is not `Real32`.
 macro_rules! specs {
-    ($( $key:literal, $mav:literal, $unit:literal, [$min:expr, $max:expr], |$p:ident| $field:expr ;)*) => {
+    (@ty) => { ParamType::Real32 };
+    (@ty $ty:ident) => { ParamType::$ty };
+    ($( $key:literal, $mav:literal, $unit:literal, [$min:expr, $max:expr], |$p:ident| $field:expr $(, $ty:ident)? ;)*) => {
         /// Every parameter, in MAVLink index order.
         pub static SPECS: &[ParamSpec] = &[
             $( ParamSpec {
-                key: $key, mav: $mav, unit: $unit, min: $min, max: $max,
+                key: $key, mav: $mav, unit: $unit, min: $min, max: $max, ty: specs!(@ty $($ty)?),
                 get: |$p: &Params| $field as f64,
                 set: |$p: &mut Params, v: f64| { $field = FromF64::from_f64(v); },
             }, )*
@@ -467,8 +481,8 @@ specs! {
     "rotor.time_constant", "ROT_TAU", "s", [0.001, 2.0], |p| p.rotor.time_constant;
     "servo.rate_max_deg_s", "SRV_RATE", "deg/s", [1.0, 10000.0], |p| p.servo.rate_max_deg_s;
     "servo.time_constant", "SRV_TAU", "s", [0.0005, 2.0], |p| p.servo.time_constant;
-    "battery.cells", "BATT_CELLS", "1", [1.0, 14.0], |p| p.battery.cells;
-    "battery.capacity_mah", "BATT_CAPACITY", "mAh", [10.0, 100000.0], |p| p.battery.capacity_mah;
+    "battery.cells", "BATT_CELLS", "1", [1.0, 14.0], |p| p.battery.cells, Int8;
+    "battery.capacity_mah", "BATT_CAPACITY", "mAh", [10.0, 100000.0], |p| p.battery.capacity_mah, Int32;
     "battery.internal_resistance", "BATT_R_INT", "ohm", [0.0, 1.0], |p| p.battery.internal_resistance;
     "battery.peak_power_w", "BATT_PEAK_W", "W", [1.0, 100000.0], |p| p.battery.peak_power_w;
     "battery.peak_thrust_n", "BATT_PEAK_N", "N", [0.1, 500.0], |p| p.battery.peak_thrust_n;
@@ -500,8 +514,8 @@ specs! {
     "simulation.home_alt_m", "SIM_HOME_ALT", "m", [-500.0, 9000.0], |p| p.simulation.home_alt_m;
     "faults.rotor_upper_efficiency", "FLT_ROT_UP_EFF", "1", [0.0, 1.0], |p| p.faults.rotor_upper_efficiency;
     "faults.rotor_lower_efficiency", "FLT_ROT_LO_EFF", "1", [0.0, 1.0], |p| p.faults.rotor_lower_efficiency;
-    "faults.servo_roll_stuck", "FLT_SRV_R_STUCK", "1", [0.0, 1.0], |p| p.faults.servo_roll_stuck;
-    "faults.servo_pitch_stuck", "FLT_SRV_P_STUCK", "1", [0.0, 1.0], |p| p.faults.servo_pitch_stuck;
+    "faults.servo_roll_stuck", "FLT_SRV_R_STUCK", "1", [0.0, 1.0], |p| p.faults.servo_roll_stuck, Int8;
+    "faults.servo_pitch_stuck", "FLT_SRV_P_STUCK", "1", [0.0, 1.0], |p| p.faults.servo_pitch_stuck, Int8;
     "faults.battery_sag_ohm", "FLT_BATT_SAG", "ohm", [0.0, 5.0], |p| p.faults.battery_sag_ohm;
 }
 

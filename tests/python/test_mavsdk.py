@@ -24,12 +24,21 @@ def item(seq, command, lat=0.0, lon=0.0, alt=0.0, frame=GLOBAL_RELATIVE_ALT_INT,
                        x=int(round(lat * 1e7)), y=int(round(lon * 1e7)), z=alt, mission_type=0)
 
 
+async def autopilot(sdk, port):
+    """The daemon on `port` as MAVSDK's first autopilot."""
+    await sdk.add_any_connection(f"tcpout://127.0.0.1:{port}")
+    system = await sdk.first_autopilot(timeout_s=10.0)
+    assert system is not None, "MAVSDK found no autopilot"
+    return system
+
+
+def ground_station():
+    return Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+
+
 async def fly(port):
-    config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
-    async with Mavsdk(config) as sdk:
-        await sdk.add_any_connection(f"tcpout://127.0.0.1:{port}")
-        system = await sdk.first_autopilot(timeout_s=10.0)
-        assert system is not None, "MAVSDK found no autopilot"
+    async with ground_station() as sdk:
+        system = await autopilot(sdk, port)
         telemetry, action, mission = TelemetryAsync(system), ActionAsync(system), MissionRawAsync(system)
         healthy = False
         async for h in telemetry.subscribe_health():
@@ -85,3 +94,45 @@ async def fly(port):
 
 def test_mavsdk_flies_a_mission_raw_until_finished(daemon):
     asyncio.run(fly(daemon))
+
+
+async def params(port):
+    from mavsdk.asyncio.plugins.param import ParamAsync
+    from mavsdk.plugins.param import ParamError, ParamResult
+
+    async with ground_station() as sdk:
+        param = ParamAsync(await autopilot(sdk, port))
+        # Integer parameters with the int calls, as on ArduCopter.
+        assert await param.get_param_int("FENCE_ENABLE") == 0
+        assert await param.get_param_int("LAND_SPEED") == 50
+        assert await param.get_param_int("RTL_ALT") == 500
+        await param.set_param_int("LAND_SPEED", 70)
+        assert await param.get_param_int("LAND_SPEED") == 70
+        await param.set_param_int("FENCE_ENABLE", 1)
+        assert await param.get_param_int("FENCE_ENABLE") == 1
+        # Float parameters with the float calls.
+        assert abs(await param.get_param_float("WPNAV_SPEED") - 300.0) < 1e-3
+        await param.set_param_float("WPNAV_SPEED", 250.0)
+        assert abs(await param.get_param_float("WPNAV_SPEED") - 250.0) < 1e-3
+        assert abs(await param.get_param_float("VEH_MASS") - 0.9) < 1e-6
+        # The wrong call for the type is MAVSDK's WRONG_TYPE, as against a real ArduCopter.
+        try:
+            await param.get_param_float("FENCE_ENABLE")
+            raise AssertionError("get_param_float on an integer parameter succeeded")
+        except ParamError as e:
+            assert e.result == ParamResult.WRONG_TYPE, e.result
+        everything = await param.get_all_params()
+        ints = {p.name: p.value for p in everything.int_params}
+        floats = {p.name: p.value for p in everything.float_params}
+        assert {"FENCE_ENABLE", "LAND_SPEED", "RTL_ALT", "ARMING_CHECK", "FLTMODE1", "RC1_MIN",
+                "BATT_CAPACITY", "MAV_SYSID"} <= set(ints), sorted(ints)
+        assert {"WPNAV_SPEED", "FS_GCS_TIMEOUT", "VEH_MASS", "BATT_LOW_VOLT"} <= set(floats), sorted(floats)
+        assert not set(ints) & set(floats)
+        assert len(ints) >= 60, len(ints)
+        assert ints["LAND_SPEED"] == 70 and ints["FENCE_ENABLE"] == 1
+        return len(ints), len(floats)
+
+
+def test_mavsdk_param_plugin_gets_and_sets_ints_and_floats(daemon):
+    n_int, n_float = asyncio.run(params(daemon))
+    print(f"MAVSDK get_all_params: {n_int} int, {n_float} float")

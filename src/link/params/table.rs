@@ -7,6 +7,7 @@ use mavlink::dialects::ardupilotmega::*;
 
 use super::ardupilot::{self, ApValues, AP_SPECS};
 use crate::link::vehicle::outbox::{Say, To};
+use crate::model::param_type::ParamType;
 use crate::model::params::{find_spec, SPECS};
 use crate::model::Params;
 use crate::sim::port::Request;
@@ -93,26 +94,49 @@ pub struct ParamTable {
     pub ap: ApValues,
 }
 
+/// MAVLink's name for a storage type.
+pub fn mav_type(ty: ParamType) -> MavParamType {
+    match ty {
+        ParamType::Real32 => MavParamType::MAV_PARAM_TYPE_REAL32,
+        ParamType::Int8 => MavParamType::MAV_PARAM_TYPE_INT8,
+        ParamType::Int16 => MavParamType::MAV_PARAM_TYPE_INT16,
+        ParamType::Int32 => MavParamType::MAV_PARAM_TYPE_INT32,
+    }
+}
+
+/// The value a PARAM_SET of `value` stores in a parameter of type `ty` (NaN when ArduPilot
+/// would store nothing, which the range checks then refuse).
+fn stored(ty: ParamType, value: f32) -> f64 {
+    ty.store(value).unwrap_or(f64::NAN)
+}
+
 fn name_of(id: &mavlink::types::CharArray<16>) -> String {
     id.to_str().unwrap_or("").trim_end_matches('\0').to_string()
 }
 
 impl ParamTable {
-    /// PARAM_VALUE for index `i` (None past the end).
+    /// PARAM_VALUE for index `i` (None past the end), typed as the parameter is stored, the
+    /// value C-cast to a float (the encoding AUTOPILOT_VERSION advertises).
     pub fn value(&self, i: usize) -> Option<MavMessage> {
-        let (name, value) = match SPECS.get(i) {
-            Some(spec) => (spec.mav, (spec.get)(&self.params)),
+        self.value_as(i, None)
+    }
+
+    /// [`ParamTable::value`] under the name `asked` (an older name of [`ardupilot::ALIASES`]
+    /// answers under that name, so a client waiting for it sees its answer).
+    fn value_as(&self, i: usize, asked: Option<&str>) -> Option<MavMessage> {
+        let (name, value, ty) = match SPECS.get(i) {
+            Some(spec) => (spec.mav, (spec.get)(&self.params), spec.ty),
             None => {
                 let a = AP_SPECS.get(i - SPECS.len())?;
-                (a.name, (a.get)(&self.ap))
+                (a.name, (a.get)(&self.ap), a.ty)
             }
         };
         Some(MavMessage::PARAM_VALUE(PARAM_VALUE_DATA {
             param_value: value as f32,
             param_count: param_count() as u16,
             param_index: i as u16,
-            param_id: name.into(),
-            param_type: MavParamType::MAV_PARAM_TYPE_REAL32,
+            param_id: asked.unwrap_or(name).into(),
+            param_type: mav_type(ty),
         }))
     }
 
@@ -121,27 +145,31 @@ impl ParamTable {
         (0..param_count()).filter_map(|i| self.value(i)).collect()
     }
 
-    /// The answer to PARAM_REQUEST_READ (by index, or by name when the index is −1).
+    /// The answer to PARAM_REQUEST_READ (by index, or by name when the index is −1; an older
+    /// name answers under the name asked).
     pub fn read(&self, r: &PARAM_REQUEST_READ_DATA) -> Option<MavMessage> {
-        let i = if r.param_index >= 0 {
-            Some(r.param_index as usize).filter(|i| *i < param_count())
-        } else {
-            let name = name_of(&r.param_id);
-            SPECS
-                .iter()
-                .position(|s| s.mav == name)
-                .or_else(|| ardupilot::find(&name).map(|k| SPECS.len() + k))
-        };
-        self.value(i?)
+        if r.param_index >= 0 {
+            return self.value(Some(r.param_index as usize).filter(|i| *i < param_count())?);
+        }
+        let name = name_of(&r.param_id);
+        let i = SPECS
+            .iter()
+            .position(|s| s.mav == name)
+            .or_else(|| ardupilot::find(&name).map(|k| SPECS.len() + k))?;
+        self.value_as(i, Some(&name))
     }
 
     /// PARAM_SET: applied if valid, refused with a reason otherwise; the value in force is
-    /// echoed either way.
+    /// echoed either way, typed as the parameter is stored. As ArduPilot takes a set, the
+    /// parameter's own type decides and the message's `param_type` is not read; a value that
+    /// is not an integer, for an integer parameter, is stored as `AP_Param::set_float` stores
+    /// it ([`ParamType::store`]: 1.4 → 1). Unlike ArduPilot, a value outside the parameter's
+    /// range (or NaN) is refused rather than stored.
     pub fn set(&mut self, p: &PARAM_SET_DATA) -> SetOutcome {
         let name = name_of(&p.param_id);
-        let x = p.param_value as f64;
         if let Some(k) = ardupilot::find(&name) {
             let spec = &AP_SPECS[k];
+            let x = stored(spec.ty, p.param_value);
             let mut refused = ardupilot::check(spec, x).err();
             if refused.is_none() {
                 let before = self.ap;
@@ -152,7 +180,7 @@ impl ParamTable {
                 }
             }
             return SetOutcome {
-                echo: self.value(SPECS.len() + k),
+                echo: self.value_as(SPECS.len() + k, Some(&name)),
                 change: if refused.is_none() {
                     Change::ArduPilot
                 } else {
@@ -171,6 +199,7 @@ impl ParamTable {
             };
         };
         let i = SPECS.iter().position(|s| s.mav == spec.mav).unwrap_or(0);
+        let x = stored(spec.ty, p.param_value);
         let (mut refused, mut announce, mut change) = (None, None, Change::None);
         if READ_ONLY.contains(&spec.mav) {
             refused = Some("read-only while running".to_string());
@@ -242,5 +271,63 @@ mod tests {
         assert_eq!(t.ap.limits.horizontal, 1.0);
         let o = t.set(&set("NO_SUCH", 1.0));
         assert!(o.echo.is_none() && o.change == Change::None);
+    }
+
+    fn typed(o: &SetOutcome) -> (String, f32, MavParamType) {
+        match &o.echo {
+            Some(MavMessage::PARAM_VALUE(v)) => (
+                v.param_id.to_str().unwrap().to_string(),
+                v.param_value,
+                v.param_type,
+            ),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn integers_are_typed_and_stored_as_ardupilot_stores_them() {
+        use MavParamType::*;
+        let mut t = ParamTable {
+            params: Params::default(),
+            ap: ApValues::new(1, 5.0, 2200.0),
+        };
+        let o = t.set(&set("FENCE_ACTION", 1.4));
+        assert_eq!(typed(&o), ("FENCE_ACTION".into(), 1.0, MAV_PARAM_TYPE_INT8));
+        let o = t.set(&set("ARMING_CHECK", 0.95));
+        assert_eq!(
+            typed(&o).1,
+            0.0,
+            "0.95 + 0.01 truncates to 0, as on ArduCopter"
+        );
+        assert!(!t.ap.safety.arming_check);
+        // The message's param_type is not read: the parameter's own type decides.
+        let mut p = set("LAND_SPEED", 70.6);
+        p.param_type = MAV_PARAM_TYPE_INT32;
+        assert_eq!(
+            typed(&t.set(&p)),
+            ("LAND_SPEED".into(), 70.0, MAV_PARAM_TYPE_INT16)
+        );
+        // Our own: a count stored as an integer, a physical quantity as it came.
+        let o = t.set(&set("BATT_CELLS", 2.6));
+        assert_eq!(typed(&o), ("BATT_CELLS".into(), 2.0, MAV_PARAM_TYPE_INT8));
+        assert_eq!(t.params.battery.cells, 2);
+        assert_eq!(
+            typed(&t.set(&set("VEH_MASS", 0.95))).2,
+            MAV_PARAM_TYPE_REAL32
+        );
+        // Older names: found, answered under the name asked.
+        let o = t.set(&set("SYSID_THISMAV", 9.0));
+        assert_eq!(
+            typed(&o),
+            ("SYSID_THISMAV".into(), 1.0, MAV_PARAM_TYPE_INT16)
+        );
+        assert!(o.refused.unwrap().contains("read-only"));
+        let r = t.read(&PARAM_REQUEST_READ_DATA {
+            param_index: -1,
+            target_system: 1,
+            target_component: 1,
+            param_id: "SYSID_THISMAV".into(),
+        });
+        assert!(matches!(r, Some(MavMessage::PARAM_VALUE(v)) if v.param_value == 1.0));
     }
 }
