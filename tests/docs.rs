@@ -29,6 +29,7 @@ const TOPICS: &[&str] = &[
     "docs/model.md",
     "docs/control.md",
     "docs/fit.md",
+    "docs/failures.md",
     "docs/python.md",
     "docs/parameters.md",
     "docs/PERFORMANCE.md",

@@ -21,6 +21,8 @@ fn fly(craft: &mut Craft, secs: f64, mut f: impl FnMut(f64, [f64; 3], f64)) {
 /// A default vehicle, armed in GUIDED and taken off to 5 m; returns the take-off's overshoot.
 fn take_off() -> (Craft, f64) {
     let mut c = Craft::new(Params::default());
+    // The daemon's vehicle: it flies on its sensors' estimate (a 5 Hz GPS, a noisy barometer).
+    assert!(c.sensors.is_some(), "flies on the estimate");
     c.flight.set_mode(Mode::Guided, &c.vehicle).unwrap();
     c.flight.arm(true, false, &c.vehicle).unwrap();
     c.flight.takeoff(5.0, &c.vehicle).unwrap();

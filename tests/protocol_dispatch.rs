@@ -46,6 +46,7 @@ fn status(finite: bool) -> Status {
         finite,
         external: false,
         target_n: [0.0; 3],
+        sensed: Default::default(),
     }
 }
 

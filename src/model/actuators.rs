@@ -125,15 +125,17 @@ impl Actuators {
             servo_tau: p.servo.time_constant,
             rotor_tau: p.rotor.time_constant,
             yaw_torque_max: 0.5 * thrust.kq * p.limits.rotor_rpm_max.powi(2),
+            // The parameter file's fault times ArduPilot SITL's engine failure (SIM_ENGINE_*);
+            // with no SIM_ENGINE_FAIL the multiplier is exactly 1.
             efficiency: [
-                p.faults.rotor_upper_efficiency,
-                p.faults.rotor_lower_efficiency,
+                p.faults.rotor_upper_efficiency * p.sim.engine_multiplier(0),
+                p.faults.rotor_lower_efficiency * p.sim.engine_multiplier(1),
             ],
             stuck: [
                 p.faults.servo_roll_stuck != 0,
                 p.faults.servo_pitch_stuck != 0,
             ],
-            faulty: p.faults.any(),
+            faulty: p.faults.any() || p.sim.engine_fail != 0,
             supply: 1.0,
             lag: Lag::new(
                 p.simulation.dt,

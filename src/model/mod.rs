@@ -14,6 +14,7 @@ pub mod planar;
 pub mod quat;
 pub mod rest;
 pub mod rigid;
+pub mod sim_params;
 pub mod swarm;
 pub mod sysid;
 pub mod thrust;

@@ -294,6 +294,10 @@ pub struct Params {
     /// How many vehicles the daemon flies and where their homes are (one when absent).
     #[serde(default)]
     pub swarm: super::swarm::Swarm,
+    /// Simulated sensors, failures and wind under ArduPilot SITL's `SIM_*` names (its
+    /// defaults when absent).
+    #[serde(default)]
+    pub sim: super::sim_params::SimParams,
 }
 
 impl Default for Params {
@@ -348,6 +352,12 @@ impl Params {
             }
             Ok(())
         };
+        if ![0, 1, 4].contains(&self.sim.fail_batt) {
+            return Err(ParamError::Invalid {
+                key: "sim.fail_batt".into(),
+                reason: format!("{}: 0 ok, 1 off or 4 wrong", self.sim.fail_batt),
+            });
+        }
         if let Some((key, reason)) = self.swarm.problem() {
             return Err(ParamError::Invalid {
                 key: key.into(),
@@ -517,6 +527,39 @@ specs! {
     "faults.servo_roll_stuck", "FLT_SRV_R_STUCK", "1", [0.0, 1.0], |p| p.faults.servo_roll_stuck, Int8;
     "faults.servo_pitch_stuck", "FLT_SRV_P_STUCK", "1", [0.0, 1.0], |p| p.faults.servo_pitch_stuck, Int8;
     "faults.battery_sag_ohm", "FLT_BATT_SAG", "ohm", [0.0, 5.0], |p| p.faults.battery_sag_ohm;
+    "sim.truth", "SIM_TRUTH", "1", [0.0, 1.0], |p| p.sim.truth, Int8;
+    "sim.seed", "SIM_SEED", "1", [0.0, 2147483647.0], |p| p.sim.seed, Int32;
+    "sim.failure_enable", "SYS_FAILURE_EN", "1", [0.0, 1.0], |p| p.sim.failure_enable, Int8;
+    "sim.gps_disable", "SIM_GPS_DISABLE", "1", [0.0, 1.0], |p| p.sim.gps_disable, Int8;
+    "sim.gps_glitch[0]", "SIM_GPS_GLITCH_X", "deg", [-1.0, 1.0], |p| p.sim.gps_glitch[0];
+    "sim.gps_glitch[1]", "SIM_GPS_GLITCH_Y", "deg", [-1.0, 1.0], |p| p.sim.gps_glitch[1];
+    "sim.gps_glitch[2]", "SIM_GPS_GLITCH_Z", "m", [-1000.0, 1000.0], |p| p.sim.gps_glitch[2];
+    "sim.gps_numsats", "SIM_GPS_NUMSATS", "1", [0.0, 50.0], |p| p.sim.gps_numsats, Int8;
+    "sim.gps_hdop", "SIM_GPS_HDOP", "1/100", [0.0, 10000.0], |p| p.sim.gps_hdop, Int16;
+    "sim.gps_noise_m", "SIM_GPS_NOISE", "m", [0.0, 100.0], |p| p.sim.gps_noise_m;
+    "sim.gps_lag_ms", "SIM_GPS_LAG_MS", "ms", [0.0, 2000.0], |p| p.sim.gps_lag_ms, Int16;
+    "sim.gps_hz", "SIM_GPS_HZ", "Hz", [1.0, 50.0], |p| p.sim.gps_hz, Int8;
+    "sim.baro_noise_m", "SIM_BARO_RND", "m", [0.0, 100.0], |p| p.sim.baro_noise_m;
+    "sim.baro_drift_m_s", "SIM_BARO_DRIFT", "m/s", [-10.0, 10.0], |p| p.sim.baro_drift_m_s;
+    "sim.mag_noise_mgauss", "SIM_MAG_RND", "mGauss", [0.0, 1000.0], |p| p.sim.mag_noise_mgauss;
+    "sim.accel_noise", "SIM_ACC_RND", "m/s²", [0.0, 50.0], |p| p.sim.accel_noise;
+    "sim.accel_bias[0]", "SIM_ACC1_BIAS_X", "m/s²", [-10.0, 10.0], |p| p.sim.accel_bias[0];
+    "sim.accel_bias[1]", "SIM_ACC1_BIAS_Y", "m/s²", [-10.0, 10.0], |p| p.sim.accel_bias[1];
+    "sim.accel_bias[2]", "SIM_ACC1_BIAS_Z", "m/s²", [-10.0, 10.0], |p| p.sim.accel_bias[2];
+    "sim.gyro_noise_deg_s", "SIM_GYR_RND", "deg/s", [0.0, 100.0], |p| p.sim.gyro_noise_deg_s;
+    "sim.fail_gps", "FAIL_GPS", "1", [0.0, 7.0], |p| p.sim.fail_gps, Int8;
+    "sim.fail_baro", "FAIL_BARO", "1", [0.0, 7.0], |p| p.sim.fail_baro, Int8;
+    "sim.fail_mag", "FAIL_MAG", "1", [0.0, 7.0], |p| p.sim.fail_mag, Int8;
+    "sim.fail_gyro", "FAIL_GYRO", "1", [0.0, 7.0], |p| p.sim.fail_gyro, Int8;
+    "sim.fail_accel", "FAIL_ACCEL", "1", [0.0, 7.0], |p| p.sim.fail_accel, Int8;
+    "sim.fail_batt", "FAIL_BATT", "1", [0.0, 4.0], |p| p.sim.fail_batt, Int8;
+    "sim.engine_mul", "SIM_ENGINE_MUL", "1", [0.0, 1.0], |p| p.sim.engine_mul;
+    "sim.engine_fail", "SIM_ENGINE_FAIL", "1", [0.0, 3.0], |p| p.sim.engine_fail, Int32;
+    "sim.rc_fail", "SIM_RC_FAIL", "1", [0.0, 1.0], |p| p.sim.rc_fail, Int8;
+    "sim.batt_voltage", "SIM_BATT_VOLTAGE", "V", [0.0, 100.0], |p| p.sim.batt_voltage;
+    "sim.wind_speed", "SIM_WIND_SPD", "m/s", [0.0, 50.0], |p| p.sim.wind_speed;
+    "sim.wind_dir_deg", "SIM_WIND_DIR", "deg", [-360.0, 360.0], |p| p.sim.wind_dir_deg;
+    "sim.wind_turb", "SIM_WIND_TURB", "m/s", [0.0, 20.0], |p| p.sim.wind_turb;
 }
 
 #[cfg(test)]

@@ -110,6 +110,9 @@ impl Vehicle {
         self.act = self.actuators.step(&self.act, cmd, dt);
         let mut w = *dist;
         w.wind_n += Vector3::from(self.params.environment.wind_ned);
+        if self.params.sim.wind_speed > 0.0 {
+            w.wind_n += Vector3::from(self.params.sim.wind_n()); // SIM_WIND_SPD, SIM_WIND_DIR
+        }
         // The inputs are held over the step: one set of loads for the step and the end state.
         let loads = self.model.body_loads(&self.act.out, &w);
         let (state, normal_n) = rest::step(&mut self.rest, &self.model, &self.state, &loads, dt);

@@ -119,7 +119,14 @@ pub struct Event {
 }
 
 /// Parameter sections a scenario event may change mid-run.
-pub const EVENT_SECTIONS: &[&str] = &["faults.", "vehicle.", "environment.", "battery.", "ground."];
+pub const EVENT_SECTIONS: &[&str] = &[
+    "faults.",
+    "vehicle.",
+    "environment.",
+    "battery.",
+    "ground.",
+    "sim.",
+];
 
 /// Initial condition.
 #[derive(Debug, Clone, Deserialize, PartialEq, Default)]

@@ -104,6 +104,9 @@ impl Scenario {
         if let Some(kind) = f.actuators {
             params.simulation.actuators = kind;
         }
+        // Replays fly the exact state (every thesis figure to the same bits) unless the
+        // scenario asks for the sensors (`set = { "sim.truth" = 0 }`).
+        params.sim.truth = 1;
         for (key, v) in &f.set {
             params
                 .set(key, *v)

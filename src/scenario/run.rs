@@ -60,6 +60,7 @@ pub fn run_observed(
             let mut craft = Craft::new(p.clone());
             craft.vehicle.state.p_n = Vector3::from(i.position);
             craft.vehicle.state.v_n = Vector3::from(i.velocity);
+            craft.reset_sensors();
             craft.flight.set_mission(mission.to_vec());
             let _ = craft.flight.arm(true, false, &craft.vehicle);
             let _ = craft.flight.mission_start(None, &craft.vehicle);

@@ -91,7 +91,7 @@ impl Subject for Controlled {
 /// A craft flying its mission in AUTO; the timeline's disturbances act on it.
 impl Subject for Craft {
     fn set_params(&mut self, p: Params) {
-        self.vehicle.set_params(p);
+        self.set_airframe_params(p);
     }
     fn altitude(&self) -> f64 {
         -self.vehicle.state.p_n.z

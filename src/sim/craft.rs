@@ -1,31 +1,50 @@
 //! One simulated vehicle, the airframe with its flight logic and controller: what real time,
 //! lock-step and replay all step.
 
-use super::flight::Flight;
+use super::flight::{Flight, Nav};
 use super::port::Request;
 use super::safety::Safety;
+use super::sensors::Sensors;
+use super::wind::{self, Gust};
 use super::{Mode, Refusal};
 use crate::control::gains::resolve;
 use crate::control::{Controller6, GainSpec};
 use crate::model::{Disturbance, Params, Vehicle};
 
-/// One simulated vehicle: the airframe and its flight logic.
+/// One simulated vehicle: the airframe, its sensors and its flight logic.
 #[derive(Debug, Clone)]
 pub struct Craft {
     /// The airframe.
     pub vehicle: Vehicle,
     /// Its flight logic.
     pub flight: Flight,
+    /// Its sensors and the estimate the flight logic flies on (`None` with `SIM_TRUTH` 1:
+    /// the exact state).
+    pub sensors: Option<Box<Sensors>>,
+    /// ArduPilot SITL's wind (`SIM_WIND_*`), once asked for.
+    gust: Option<Box<Gust>>,
+    /// Its index in a fleet (the sensors' and the gust's seeds add it).
+    index: u64,
 }
 
 impl Craft {
     /// A craft at rest at its home.
     pub fn new(params: Params) -> Craft {
+        Craft::in_fleet(params, 0)
+    }
+
+    /// Vehicle `index` of a fleet, at rest at its home.
+    pub fn in_fleet(params: Params, index: u64) -> Craft {
         let safety = Safety::for_capacity(params.battery.capacity_mah);
         let flight = Flight::new(controller_for(&params), safety);
+        let vehicle = Vehicle::new(params);
+        let sensors = sensors_for(&vehicle, index);
         Craft {
             flight,
-            vehicle: Vehicle::new(params),
+            vehicle,
+            sensors,
+            gust: None,
+            index,
         }
     }
 
@@ -36,9 +55,24 @@ impl Craft {
         let mut c = Craft::new(params);
         c.vehicle.state.p_n.z = -height_m;
         c.vehicle.landed = false;
+        c.reset_sensors();
         c.flight.arm(true, false, &c.vehicle)?;
         c.flight.set_mode(Mode::Loiter, &c.vehicle)?;
         Ok(c)
+    }
+
+    /// Starts the sensors and the estimate afresh where the vehicle is (after its state was
+    /// set by hand).
+    pub fn reset_sensors(&mut self) {
+        self.sensors = sensors_for(&self.vehicle, self.index);
+    }
+
+    /// What the sensors read and the estimate (the exact state without sensors).
+    pub fn sensed(&self) -> crate::sim::sensors::readout::Sensed {
+        match &self.sensors {
+            Some(s) => s.sensed(),
+            None => crate::sim::sensors::truth(&self.vehicle),
+        }
     }
 
     /// One physics step of the flight logic and the airframe.
@@ -46,20 +80,99 @@ impl Craft {
         self.step_with(&Disturbance::default());
     }
 
-    /// One physics step with a disturbance acting.
+    /// One physics step with a disturbance acting: the sensors measure, the flight logic
+    /// decides on their estimate, the airframe moves.
     pub fn step_with(&mut self, dist: &Disturbance) {
         let dt = self.vehicle.dt();
         if !self.vehicle.is_finite() {
             return; // a numerical fault freezes this craft; the others fly on
         }
-        let cmd = self.flight.step(&self.vehicle, dt);
-        self.vehicle.step(&cmd, dist);
+        let cmd = match self.sensors.as_deref_mut() {
+            None => self.flight.step(&self.vehicle, dt),
+            Some(s) => {
+                s.step(&self.vehicle, dt);
+                let (v, f) = (&mut self.vehicle, &mut self.flight);
+                on_estimate(v, s, f, |v, f| f.step(v, dt))
+            }
+        };
+        if wind::any(&self.vehicle.params.sim) || self.gust.is_some() {
+            let index = self.index;
+            let g = self.gust.get_or_insert_with(|| {
+                Box::new(Gust::new(
+                    u64::from(self.vehicle.params.sim.seed).wrapping_add(index),
+                ))
+            });
+            let mut d = *dist;
+            d.wind_n += g.step(&self.vehicle.params.sim, dt);
+            self.vehicle.step(&cmd, &d);
+        } else {
+            self.vehicle.step(&cmd, dist);
+        }
     }
 
-    /// Applies a request (between steps); its verdict goes to its reply.
+    /// Applies a request (between steps), on the estimate the flight logic flies on; its
+    /// verdict goes to its reply.
     pub fn handle(&mut self, r: Request) {
-        let v = &self.vehicle;
-        let f = &mut self.flight;
+        if let Request::Params(p) = r {
+            self.flight.controller = controller_for(&p);
+            self.set_airframe_params(*p);
+            return;
+        }
+        match self.sensors.as_deref() {
+            None => apply(&self.vehicle, &mut self.flight, r),
+            Some(s) => on_estimate(&mut self.vehicle, s, &mut self.flight, |v, f| {
+                apply(v, f, r)
+            }),
+        }
+    }
+}
+
+impl Craft {
+    /// New parameters for the airframe and its sensors (validated; the controller kept): the
+    /// sensors come or go when `SIM_TRUTH` changes.
+    pub fn set_airframe_params(&mut self, p: Params) {
+        let truth_changed = p.sim.is_truth() != self.vehicle.params.sim.is_truth();
+        self.vehicle.set_params(p);
+        if truth_changed {
+            self.sensors = sensors_for(&self.vehicle, self.index);
+            self.flight.nav = Nav::default();
+        }
+    }
+}
+
+/// The sensors of vehicle `index` built on `v`, unless its parameters ask for the truth.
+fn sensors_for(v: &Vehicle, index: u64) -> Option<Box<Sensors>> {
+    (!v.params.sim.is_truth()).then(|| Box::new(Sensors::new(v, index)))
+}
+
+/// Runs `f` with the vehicle's position, velocity and battery voltage replaced by what the
+/// sensors estimate and measure (and the flight logic told what the estimate offers), then puts
+/// the truth back.
+fn on_estimate<T>(
+    v: &mut Vehicle,
+    s: &Sensors,
+    flight: &mut Flight,
+    f: impl FnOnce(&Vehicle, &mut Flight) -> T,
+) -> T {
+    let sensed = s.sensed();
+    flight.nav = Nav {
+        position: s.has_position(v.time_s),
+        ekf: sensed.ekf,
+    };
+    let (p, vel, volts) = (v.state.p_n, v.state.v_n, v.battery.voltage);
+    v.state.p_n = s.est.pos;
+    v.state.v_n = s.est.vel;
+    v.battery.voltage = f64::from(sensed.batt_voltage);
+    let out = f(v, flight);
+    v.state.p_n = p;
+    v.state.v_n = vel;
+    v.battery.voltage = volts;
+    out
+}
+
+/// Applies a request other than new parameters to the flight logic of `v`.
+fn apply(v: &Vehicle, f: &mut Flight, r: Request) {
+    {
         match r {
             Request::Arm { arm, force, reply } => {
                 reply.send(f.arm(arm, force, v));
@@ -91,10 +204,7 @@ impl Craft {
                 f.shapes = shapes;
                 f.rally = rally;
             }
-            Request::Params(p) => {
-                f.controller = controller_for(&p);
-                self.vehicle.set_params(*p);
-            }
+            Request::Params(_) => {} // taken by `Craft::handle`
         }
     }
 }
@@ -112,17 +222,27 @@ mod tests {
 
     #[test]
     fn a_hovering_craft_is_armed_in_loiter_off_the_ground_and_holds_its_height() {
-        let mut c = Craft::hovering(Params::default(), 5.0).expect("hovers");
-        assert!(c.flight.armed && c.flight.mode == Mode::Loiter && !c.vehicle.landed);
-        // Its rotors start from rest: it sags while they spin up, then climbs back.
-        let mut z = Vec::new();
-        for _ in 0..10_000 {
-            c.step();
-            z.push(c.vehicle.state.p_n.z);
+        // On the exact state it holds to a centimetre; on its estimate (a barometer with
+        // 0.2 m of noise) to a few.
+        for (truth, within) in [(1, 0.01), (0, 0.05)] {
+            let mut p = Params::default();
+            p.sim.truth = truth;
+            let mut c = Craft::hovering(p, 5.0).expect("hovers");
+            assert!(c.flight.armed && c.flight.mode == Mode::Loiter && !c.vehicle.landed);
+            assert_eq!(c.sensors.is_none(), truth == 1);
+            // Its rotors start from rest: it sags while they spin up, then climbs back.
+            let mut z = Vec::new();
+            for _ in 0..10_000 {
+                c.step();
+                z.push(c.vehicle.state.p_n.z);
+            }
+            let sag = z.iter().fold(0.0f64, |m, z| m.max(z + 5.0));
+            assert!(sag > 0.0 && sag < 0.25, "sagged {sag} m");
+            let after_5_s = z[5000..].iter().fold(0.0f64, |m, z| m.max((z + 5.0).abs()));
+            assert!(
+                after_5_s < within,
+                "{after_5_s} m off after 5 s (truth {truth})"
+            );
         }
-        let sag = z.iter().fold(0.0f64, |m, z| m.max(z + 5.0));
-        assert!(sag > 0.0 && sag < 0.25, "sagged {sag} m");
-        let after_5_s = z[5000..].iter().fold(0.0f64, |m, z| m.max((z + 5.0).abs()));
-        assert!(after_5_s < 0.01, "{after_5_s} m off after 5 s");
     }
 }

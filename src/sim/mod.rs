@@ -13,10 +13,12 @@ pub mod plant;
 pub mod pool;
 pub mod port;
 pub mod safety;
+pub mod sensors;
 pub mod sequence;
 pub mod stepper;
 pub mod stepping;
 pub mod trajectory;
+pub mod wind;
 
 pub use flight::{Flight, FlightEvent, ManualInput, MissionEntry, MissionState, NavItem, Refusal};
 pub use mode::Mode;

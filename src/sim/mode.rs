@@ -63,6 +63,12 @@ impl Mode {
         matches!(self, Mode::Rtl | Mode::SmartRtl)
     }
 
+    /// Whether this mode needs a position estimate (ArduCopter's `requires_GPS`): all but
+    /// STABILIZE and LAND.
+    pub fn requires_position(self) -> bool {
+        !matches!(self, Mode::Stabilize | Mode::Land)
+    }
+
     /// Whether state feedback flies the vehicle in this mode.
     pub fn uses_feedback(self) -> bool {
         self != Mode::Stabilize

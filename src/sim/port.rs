@@ -118,6 +118,9 @@ pub struct Status {
     /// Where the guidance flies to (the goal), NED from home, m; the vehicle's own position
     /// when nothing of ours flies it.
     pub target_n: [f64; 3],
+    /// What the sensors read and the estimate the flight logic flies on (the exact state with
+    /// `SIM_TRUTH` 1): what the telemetry reports.
+    pub sensed: crate::sim::sensors::readout::Sensed,
 }
 
 /// The statuses of every vehicle, published together.

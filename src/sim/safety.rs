@@ -68,6 +68,11 @@ pub struct Safety {
     pub critical_action: BattAction,
     /// Run the pre-arm checks ([`pre_arm`]) before arming (`ARMING_CHECK` ≠ 0).
     pub arming_check: bool,
+    /// What the EKF failsafe does (`FS_EKF_ACTION`): 1 land, 2 (altitude hold, which this
+    /// vehicle lacks) land, 3 land even in STABILIZE.
+    pub ekf_action: u8,
+    /// The estimate's test ratio at which the EKF failsafe acts (`FS_EKF_THRESH`; 0 off).
+    pub ekf_thresh: f64,
 }
 
 impl Safety {
@@ -84,6 +89,8 @@ impl Safety {
             low_action: BattAction::Rtl,
             critical_action: BattAction::Land,
             arming_check: true,
+            ekf_action: 1,
+            ekf_thresh: 0.8,
         }
     }
 }
@@ -119,6 +126,11 @@ pub enum Alarm {
     BatteryCritical(BattAction),
     /// The vehicle left the geofence (its `FENCE_ACTION` follows).
     Fence(super::nav::FenceAction),
+    /// The estimate's variances passed `FS_EKF_THRESH` for a second (ArduCopter's EKF
+    /// failsafe).
+    Ekf,
+    /// The EKF failsafe's condition cleared.
+    EkfCleared,
 }
 
 /// The monitor's memory: how long the vehicle has been tipped, which failsafes have acted.
@@ -143,6 +155,8 @@ pub fn alarm_text(a: Alarm) -> &'static str {
         Alarm::BatteryCritical(BattAction::Land) => "Battery failsafe: critical, LAND",
         Alarm::BatteryCritical(BattAction::Rtl) => "Battery failsafe: critical, RTL",
         Alarm::Fence(_) => "Fence breached",
+        Alarm::Ekf => "EKF variance",
+        Alarm::EkfCleared => "EKF failsafe cleared",
     }
 }
 

@@ -85,6 +85,7 @@ impl World for Crafts {
         let of = |c: &Craft| {
             let mut s = status_of(&c.vehicle, &c.flight, m.realtime_factor, m.overruns);
             s.finite = c.vehicle.is_finite();
+            s.sensed = c.sensed();
             s
         };
         let fleet = if self.crafts.len() >= PARALLEL_FROM {
@@ -113,7 +114,10 @@ impl Stepper {
         requests: Receiver<Addressed>,
         events: UnboundedSender<(usize, FlightEvent)>,
     ) -> (Stepper, watch::Receiver<Fleet>) {
-        let crafts: Vec<Craft> = params.into_iter().map(Craft::new).collect();
+        let crafts: Vec<Craft> = (0u64..)
+            .zip(params)
+            .map(|(i, p)| Craft::in_fleet(p, i))
+            .collect();
         let dt = crafts.first().map(|c| c.vehicle.dt()).unwrap_or(1e-3);
         let world = Crafts {
             crafts,
@@ -189,6 +193,7 @@ pub(crate) fn status_of(v: &Vehicle, f: &Flight, rtf: f64, overruns: u64) -> Sta
         finite: true,
         external: false,
         target_n: [f.goal.pos_n.x, f.goal.pos_n.y, f.goal.pos_n.z],
+        sensed: crate::sim::sensors::truth(v),
     }
 }
 

@@ -236,6 +236,7 @@ mod tests {
                 finite: true,
                 external: false,
                 target_n: [0.0; 3],
+                sensed: Default::default(),
             };
             s.snap.t = self.sim_time();
             std::sync::Arc::new(vec![s])

@@ -136,3 +136,50 @@ async def params(port):
 def test_mavsdk_param_plugin_gets_and_sets_ints_and_floats(daemon):
     n_int, n_float = asyncio.run(params(daemon))
     print(f"MAVSDK get_all_params: {n_int} int, {n_float} float")
+
+
+async def gps_failure(port):
+    from mavsdk.asyncio.plugins.failure import FailureAsync
+    from mavsdk.asyncio.plugins.param import ParamAsync
+    from mavsdk.plugins.failure import FailureType, FailureUnit
+    from mavsdk.plugins.telemetry import FlightMode
+
+    async with ground_station() as sdk:
+        system = await autopilot(sdk, port)
+        telemetry, action = TelemetryAsync(system), ActionAsync(system)
+        texts = []
+
+        async def collect():
+            async for t in telemetry.subscribe_status_text():
+                texts.append(t.text)
+
+        collector = asyncio.ensure_future(collect())
+        async for h in telemetry.subscribe_health():
+            if h.is_global_position_ok and h.is_home_position_ok:
+                break
+        await ParamAsync(system).set_param_int("SYS_FAILURE_EN", 1)
+        await action.set_takeoff_altitude(5.0)
+        await action.arm()
+        await action.takeoff()
+        async for p in telemetry.subscribe_position():
+            if p.relative_altitude_m > 4.5:
+                break
+        await FailureAsync(system).inject(FailureUnit.SENSOR_GPS, FailureType.OFF, 0)
+
+        async def landing():
+            async for m in telemetry.subscribe_flight_mode():
+                if m == FlightMode.LAND:
+                    return
+
+        await asyncio.wait_for(landing(), timeout=30)
+        for _ in range(50):
+            if "EKF variance" in texts:
+                break
+            await asyncio.sleep(0.1)
+        collector.cancel()
+        assert "EKF variance" in texts, texts
+        assert any("GPS off" in t for t in texts), texts
+
+
+def test_mavsdk_failure_plugin_gps_off_lands_a_hover_with_the_ekf_failsafe(daemon):
+    asyncio.run(gps_failure(daemon))

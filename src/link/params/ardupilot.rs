@@ -21,6 +21,8 @@
 //! | `RTL_ALT` | cm | 200–300000 | lowest altitude of the return to launch (default 500) |
 //! | `FENCE_RADIUS` | m | 30–10000 | farthest a target may be from home (default 1000) |
 //! | `FENCE_ALT_MAX` | m | 10–1000 | highest a target may be above home (default 500) |
+//! | `FS_EKF_ACTION` | | 1–3 | EKF failsafe: 1 land, 2 land (no ALT_HOLD here), 3 land even in STABILIZE (1) |
+//! | `FS_EKF_THRESH` | | 0–1 | the estimate's test ratio at which it acts (0.8; 0 off) |
 //! | `FS_CRASH_CHECK` | | 0–1 | 1: disarm a vehicle tilted past 60° for 2 s (default 1) |
 //! | `BATT_MONITOR` | | read-only 4 | the simulated battery's monitor: ArduPilot's 4, analog voltage and current |
 //! | `BATT_LOW_MAH` | mAh | 0–100000 | low-battery failsafe threshold, remaining charge (default 20 % of `BATT_CAPACITY`; 0 off) |
@@ -189,6 +191,9 @@ pub static AP_SPECS: &[ApSpec] = &[
     ap!("RTL_ALT", Int32, [200.0, 300000.0], rw, |v| v.rtl_alt_m * 100.0, |v, x| v.rtl_alt_m = x / 100.0),
     ap!("FENCE_RADIUS", Real32, [30.0, 10000.0], rw, |v| v.fence.radius_m, |v, x| v.fence.radius_m = x),
     ap!("FENCE_ALT_MAX", Real32, [10.0, 1000.0], rw, |v| v.fence.alt_max_m, |v, x| v.fence.alt_max_m = x),
+    // ArduCopter's EKF failsafe (sim/flight/ekf.rs).
+    ap!("FS_EKF_ACTION", Int8, [1.0, 3.0], rw, |v| f64::from(v.safety.ekf_action), |v, x| v.safety.ekf_action = x as u8),
+    ap!("FS_EKF_THRESH", Real32, [0.0, 1.0], rw, |v| v.safety.ekf_thresh, |v, x| v.safety.ekf_thresh = x),
     ap!("FS_CRASH_CHECK", Int8, [0.0, 1.0], rw, |v| f64::from(u8::from(v.safety.crash_check)), |v, x| v.safety.crash_check = x >= 0.5),
     // QGroundControl's power and safety pages read it with BATT_CAPACITY and the failsafe actions.
     ap!("BATT_MONITOR", Int8, [4.0, 4.0], ro, |_v| 4.0),

@@ -115,6 +115,26 @@ fn name_of(id: &mavlink::types::CharArray<16>) -> String {
 }
 
 impl ParamTable {
+    /// Takes the vehicle's parameters `next` (already validated): what every link is to be
+    /// told when a fault or failure came or went, and the change for the physics.
+    pub fn adopt(&mut self, next: Params) -> (Option<String>, Change) {
+        let describe = |p: &Params| {
+            let mut d = p.faults.describe();
+            d.extend(p.sim.describe());
+            d
+        };
+        let (before, after) = (describe(&self.params), describe(&next));
+        let announce = (before != after).then(|| {
+            if after.is_empty() {
+                "Faults cleared".to_string()
+            } else {
+                format!("Fault injected: {}", after.join(", "))
+            }
+        });
+        self.params = next.clone();
+        (announce, Change::Vehicle(Box::new(next)))
+    }
+
     /// PARAM_VALUE for index `i` (None past the end), typed as the parameter is stored, the
     /// value C-cast to a float (the encoding AUTOPILOT_VERSION advertises).
     pub fn value(&self, i: usize) -> Option<MavMessage> {
@@ -206,18 +226,7 @@ impl ParamTable {
         } else {
             let mut next = self.params.clone();
             match next.set(spec.mav, x) {
-                Ok(()) => {
-                    let (before, after) = (self.params.faults.describe(), next.faults.describe());
-                    if before != after {
-                        announce = Some(if after.is_empty() {
-                            "Faults cleared".to_string()
-                        } else {
-                            format!("Fault injected: {}", after.join(", "))
-                        });
-                    }
-                    self.params = next.clone();
-                    change = Change::Vehicle(Box::new(next));
-                }
+                Ok(()) => (announce, change) = self.adopt(next),
                 Err(e) => refused = Some(e.to_string()),
             }
         }

@@ -8,10 +8,12 @@ use super::rc::Radio;
 use crate::link::vehicle::physics::Physics;
 use crate::sim::port::Request;
 
-/// The mode-switch position last seen and whether a radio failsafe is in force.
+/// The mode-switch position last seen, whether overrides have been seen at all, and whether a
+/// radio failsafe is in force.
 #[derive(Debug, Default)]
 pub struct RadioSeen {
     switch: Option<usize>,
+    seen: bool,
     failsafe: bool,
 }
 
@@ -25,6 +27,7 @@ impl RadioSeen {
         physics: &Physics,
     ) -> Option<(MavSeverity, String)> {
         let s = physics.status();
+        self.seen = true;
         if radio.throttle_failed(rc) {
             if self.failsafe || !s.armed || s.snap.landed {
                 return None;
@@ -47,5 +50,26 @@ impl RadioSeen {
         }
         let text = format!("Flight mode change failed: {}", m.name());
         Some((MavSeverity::MAV_SEVERITY_WARNING, text))
+    }
+
+    /// The radio's signal is lost (`SIM_RC_FAIL`, or an injected RC failure) while the
+    /// vehicle is in state `s`: once a radio has been used, a flying vehicle's radio failsafe
+    /// acts once, as for a throttle below `FS_THR_VALUE`. Returns the STATUSTEXT and the mode
+    /// to change to.
+    pub fn on_signal_lost(
+        &mut self,
+        radio: &Radio,
+        s: &crate::sim::port::Status,
+    ) -> Option<(&'static str, Option<crate::sim::Mode>)> {
+        if self.failsafe || !self.seen || !s.armed || s.snap.landed {
+            return None;
+        }
+        self.failsafe = true;
+        Some(("Radio Failsafe", radio.failsafe_mode(s.mode)))
+    }
+
+    /// The signal is back: the failsafe may act again.
+    pub fn on_signal_back(&mut self) {
+        self.failsafe = false;
     }
 }

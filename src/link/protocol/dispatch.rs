@@ -8,8 +8,9 @@ use mavlink::dialects::ardupilotmega::*;
 use mavlink::Message;
 
 use super::Protocol;
+use crate::link::command::failure::{self, Injected};
 use crate::link::command::guided;
-use crate::link::command::handler::Commands;
+use crate::link::command::handler::{self, Commands};
 use crate::link::command::targets;
 use crate::link::ftp;
 use crate::link::mission::transfer::Outcome;
@@ -21,6 +22,19 @@ use crate::link::wire::routes::LinkId;
 use crate::link::wire::transport::{Body, Dest, Incoming};
 use crate::link::wire::unparsed::{self, Owed, OwedReply};
 use crate::sim::port::Request;
+
+/// The params (unit, type, instance) of a MAV_CMD_INJECT_FAILURE, if `msg` is one.
+fn failure_command(msg: &MavMessage) -> Option<[f32; 3]> {
+    match msg {
+        MavMessage::COMMAND_LONG(c) if c.command == MavCmd::MAV_CMD_INJECT_FAILURE => {
+            Some([c.param1, c.param2, c.param3])
+        }
+        MavMessage::COMMAND_INT(c) if c.command == MavCmd::MAV_CMD_INJECT_FAILURE => {
+            Some([c.param1, c.param2, c.param3])
+        }
+        _ => None,
+    }
+}
 
 impl Protocol {
     /// Handles one inbound message at `now`; replies go to its sender only.
@@ -43,6 +57,9 @@ impl Protocol {
                 return self.answer_unparsed(o, peer, from);
             }
         };
+        if self.deaf.contains(&link) && failure_command(&msg).is_none() {
+            return; // an injected MAVLink-signal failure: only the command that ends it is heard
+        }
         let gcs_hb = matches!(&msg, MavMessage::HEARTBEAT(h) if h.mavtype == MavType::MAV_TYPE_GCS);
         let for_us = self.for_us(&msg);
         let commanding = for_us && failsafe::takes_control(&msg);
@@ -61,6 +78,15 @@ impl Protocol {
         let current = || physics.status().mission_seq;
         if let Some(o) = self.missions.on_message(&msg, peer, now, fence, current) {
             return self.apply(o, Some(from));
+        }
+        let rc_lost = self.table.params.sim.rc_fail != 0;
+        if rc_lost && matches!(msg, MavMessage::RC_CHANNELS_OVERRIDE(_)) {
+            return; // SIM_RC_FAIL: no signal from the radio
+        }
+        if let Some(p) = failure_command(&msg) {
+            let ack = self.inject_failure(p, peer, link);
+            self.commands_acked += 1;
+            return self.out.push(reply, ack);
         }
         if let MavMessage::RC_CHANNELS_OVERRIDE(rc) = &msg {
             let radio = &self.table.ap.radio;
@@ -112,6 +138,37 @@ impl Protocol {
         for m in replies {
             self.out.push(reply.clone(), m);
         }
+    }
+
+    /// MAV_CMD_INJECT_FAILURE with params `p` from `peer` on `link`: the fault state adopted
+    /// (and announced) or the link made deaf; its COMMAND_ACK.
+    fn inject_failure(&mut self, p: [f32; 3], peer: (u8, u8), link: LinkId) -> MavMessage {
+        let result = match failure::inject(&self.table.params, p) {
+            Ok(Injected::Params(next)) => {
+                let (announce, change) = self.table.adopt(*next);
+                if let Some(text) = announce {
+                    tracing::warn!("system {}: {text}", self.id.sysid);
+                    self.statustext(MavSeverity::MAV_SEVERITY_WARNING, &text);
+                }
+                if let Some(r) = self.table.request_for(change) {
+                    self.physics.tell(r);
+                }
+                MavResult::MAV_RESULT_ACCEPTED
+            }
+            Ok(Injected::MavlinkSignal(off)) => {
+                self.deaf.retain(|l| *l != link);
+                if off {
+                    self.deaf.push(link);
+                    self.statustext(
+                        MavSeverity::MAV_SEVERITY_WARNING,
+                        "Fault injected: MAVLink signal off",
+                    );
+                }
+                MavResult::MAV_RESULT_ACCEPTED
+            }
+            Err(r) => r,
+        };
+        handler::ack(MavCmd::MAV_CMD_INJECT_FAILURE, result, peer)
     }
 
     /// The commands handler for a command that arrived on `link` at `now`.

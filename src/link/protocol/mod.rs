@@ -58,6 +58,8 @@ pub struct Protocol {
     budget: Budget,
     /// What the radio's overrides last showed.
     radio: RadioSeen,
+    /// Links the vehicle does not hear (an injected MAVLink-signal failure).
+    deaf: Vec<LinkId>,
 }
 
 impl Protocol {
@@ -80,6 +82,7 @@ impl Protocol {
             failsafe: GcsFailsafe::new(None),
             budget: Budget::default(),
             radio: RadioSeen::default(),
+            deaf: Vec::new(),
         }
     }
 
@@ -112,6 +115,17 @@ impl Protocol {
         let o = self.missions.tick(now);
         if !o.is_empty() {
             self.apply(o, None);
+        }
+        if self.table.params.sim.rc_fail != 0 {
+            if let Some((text, mode)) = self.radio.on_signal_lost(&self.table.ap.radio, s) {
+                self.statustext(MavSeverity::MAV_SEVERITY_CRITICAL, text);
+                if let Some(m) = mode {
+                    self.physics
+                        .tell(Request::SetMode(m, crate::sim::port::Reply::ignored()));
+                }
+            }
+        } else {
+            self.radio.on_signal_back();
         }
         if let Some(a) = self.failsafe.check(now, s.armed, s.mode) {
             let (severity, text, mode) = a.notice(self.id.sysid);

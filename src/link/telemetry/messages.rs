@@ -6,6 +6,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use mavlink::dialects::ardupilotmega::*;
 
 use super::power::{battery_status, sys_status};
+use super::time::{ms, us};
 use crate::link::vehicle::modes::{self, Identity};
 use crate::model::Params;
 use crate::sim::geo::Home;
@@ -18,6 +19,8 @@ pub const STREAMS: &[(u32, &str, f64)] = &[
     (1, "SYS_STATUS", 1.0),
     (2, "SYSTEM_TIME", 1.0),
     (24, "GPS_RAW_INT", 2.0),
+    (27, "RAW_IMU", 2.0),
+    (29, "SCALED_PRESSURE", 2.0),
     (30, "ATTITUDE", 10.0),
     (31, "ATTITUDE_QUATERNION", 10.0),
     (32, "LOCAL_POSITION_NED", 5.0),
@@ -30,6 +33,7 @@ pub const STREAMS: &[(u32, &str, f64)] = &[
     (147, "BATTERY_STATUS", 1.0),
     (226, "RPM", 2.0),
     (242, "HOME_POSITION", 0.2),
+    (193, "EKF_STATUS_REPORT", 1.0),
     (245, "EXTENDED_SYS_STATE", 1.0),
     (436, "CURRENT_MODE", 1.0),
     (11030, "ESC_TELEMETRY_1_TO_4", 2.0),
@@ -39,16 +43,16 @@ pub const STREAMS: &[(u32, &str, f64)] = &[
 pub fn stream_group(id: MavDataStream) -> &'static [u32] {
     match id {
         MavDataStream::MAV_DATA_STREAM_ALL => &[
-            1, 2, 24, 30, 31, 32, 33, 36, 42, 74, 105, 141, 147, 226, 245, 11030,
+            1, 2, 24, 27, 29, 30, 31, 32, 33, 36, 42, 74, 105, 141, 147, 193, 226, 245, 11030,
         ],
-        MavDataStream::MAV_DATA_STREAM_RAW_SENSORS => &[105],
+        MavDataStream::MAV_DATA_STREAM_RAW_SENSORS => &[27, 29, 105],
         MavDataStream::MAV_DATA_STREAM_EXTENDED_STATUS => &[1, 24, 42],
         MavDataStream::MAV_DATA_STREAM_RC_CHANNELS => &[36],
         MavDataStream::MAV_DATA_STREAM_RAW_CONTROLLER => &[],
         MavDataStream::MAV_DATA_STREAM_POSITION => &[32, 33],
         MavDataStream::MAV_DATA_STREAM_EXTRA1 => &[30, 31],
         MavDataStream::MAV_DATA_STREAM_EXTRA2 => &[74],
-        MavDataStream::MAV_DATA_STREAM_EXTRA3 => &[2, 141, 147, 226, 245, 11030],
+        MavDataStream::MAV_DATA_STREAM_EXTRA3 => &[2, 141, 147, 193, 226, 245, 11030],
     }
 }
 
@@ -77,14 +81,6 @@ pub struct Context<'a> {
     pub params: &'a Params,
     /// Home.
     pub home: &'a Home,
-}
-
-fn ms(s: &Status) -> u32 {
-    (s.snap.t * 1000.0) as u32
-}
-
-fn us(s: &Status) -> u64 {
-    (s.snap.t * 1e6) as u64
 }
 
 fn pwm_servo(angle: f64, max: f64) -> u16 {
@@ -149,19 +145,24 @@ pub fn mission_current(s: &Status) -> MavMessage {
 /// messages carry (the global position, heading, ground speed) are computed for those.
 pub fn build(id: u32, c: &Context, s: &Status) -> Option<MavMessage> {
     let sn = &s.snap;
+    let se = &s.sensed;
     let p = c.params;
+    // What ArduCopter reports from its EKF is the estimate (the exact state with SIM_TRUTH 1).
+    let est_pos = se.est_pos_n.map(f64::from);
+    let est_vel = se.est_vel_n.map(f64::from);
     // Latitude and longitude in 1e-7 degrees and the altitude (AMSL) in mm, as MAVLink's
     // integer position messages carry them.
-    let global = || {
-        let (lat, lon, amsl) = c.home.to_global(sn.pos_n);
+    let global_of = |pos: [f64; 3]| {
+        let (lat, lon, amsl) = c.home.to_global(pos);
         let e7 = |deg: f64| (deg * 1e7).round() as i32;
         (e7(lat), e7(lon), (amsl * 1000.0).round() as i32)
     };
-    let amsl = || c.home.to_global(sn.pos_n).2;
-    let rel = -sn.pos_n[2];
-    let yaw = sn.euler[2];
+    let global = || global_of(est_pos);
+    let amsl = || c.home.to_global(est_pos).2;
+    let rel = -est_pos[2];
+    let yaw = f64::from(se.est_yaw);
     let hdg_deg = || yaw.to_degrees().rem_euclid(360.0);
-    let ground_speed = || sn.vel_n[0].hypot(sn.vel_n[1]);
+    let ground_speed = || est_vel[0].hypot(est_vel[1]);
     let m = match id {
         0 => modes::heartbeat(c.id, s),
         1 => MavMessage::SYS_STATUS(sys_status(s, &c.params.faults)),
@@ -172,31 +173,7 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Option<MavMessage> {
                 .unwrap_or(0),
             time_boot_ms: ms(s),
         }),
-        24 => {
-            let (lat, lon, alt) = global();
-            MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
-                time_usec: us(s),
-                lat,
-                lon,
-                alt,
-                eph: 80,
-                epv: 120,
-                vel: (ground_speed() * 100.0).round() as u16,
-                cog: (sn.vel_n[1]
-                    .atan2(sn.vel_n[0])
-                    .to_degrees()
-                    .rem_euclid(360.0)
-                    * 100.0) as u16,
-                fix_type: GpsFixType::GPS_FIX_TYPE_3D_FIX,
-                satellites_visible: 12,
-                alt_ellipsoid: alt,
-                h_acc: 300,
-                v_acc: 500,
-                vel_acc: 100,
-                hdg_acc: 0,
-                yaw: 0,
-            })
-        }
+        24 => MavMessage::GPS_RAW_INT(gps_raw_int(s, global_of)),
         30 => MavMessage::ATTITUDE(ATTITUDE_DATA {
             time_boot_ms: ms(s),
             roll: sn.euler[0] as f32,
@@ -219,12 +196,12 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Option<MavMessage> {
         }),
         32 => MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
             time_boot_ms: ms(s),
-            x: sn.pos_n[0] as f32,
-            y: sn.pos_n[1] as f32,
-            z: sn.pos_n[2] as f32,
-            vx: sn.vel_n[0] as f32,
-            vy: sn.vel_n[1] as f32,
-            vz: sn.vel_n[2] as f32,
+            x: se.est_pos_n[0],
+            y: se.est_pos_n[1],
+            z: se.est_pos_n[2],
+            vx: se.est_vel_n[0],
+            vy: se.est_vel_n[1],
+            vz: se.est_vel_n[2],
         }),
         33 => {
             let (lat, lon, alt) = global();
@@ -234,9 +211,9 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Option<MavMessage> {
                 lon,
                 alt,
                 relative_alt: (rel * 1000.0).round() as i32,
-                vx: (sn.vel_n[0] * 100.0).round() as i16,
-                vy: (sn.vel_n[1] * 100.0).round() as i16,
-                vz: (sn.vel_n[2] * 100.0).round() as i16,
+                vx: (est_vel[0] * 100.0).round() as i16,
+                vy: (est_vel[1] * 100.0).round() as i16,
+                vz: (est_vel[2] * 100.0).round() as i16,
                 hdg: (hdg_deg() * 100.0).round() as u16 % 36000,
             })
         }
@@ -271,13 +248,16 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Option<MavMessage> {
             airspeed: ground_speed() as f32,
             groundspeed: ground_speed() as f32,
             alt: amsl() as f32,
-            climb: -sn.vel_n[2] as f32,
+            climb: -se.est_vel_n[2],
             heading: hdg_deg().round() as i16 % 360,
             throttle: (100.0 * sn.thrust / p.limits.thrust_max)
                 .round()
                 .clamp(0.0, 100.0) as u16,
         }),
-        105 => MavMessage::HIGHRES_IMU(highres_imu(s, rel)),
+        27 => MavMessage::RAW_IMU(super::sensor_messages::raw_imu(s)),
+        29 => MavMessage::SCALED_PRESSURE(super::sensor_messages::scaled_pressure(s)),
+        105 => MavMessage::HIGHRES_IMU(super::sensor_messages::highres_imu(s)),
+        193 => MavMessage::EKF_STATUS_REPORT(super::sensor_messages::ekf_status_report(s)),
         141 => MavMessage::ALTITUDE(ALTITUDE_DATA {
             time_usec: us(s),
             altitude_monotonic: amsl() as f32,
@@ -321,30 +301,52 @@ pub fn build(id: u32, c: &Context, s: &Status) -> Option<MavMessage> {
     Some(m)
 }
 
-fn highres_imu(s: &Status, rel: f64) -> HIGHRES_IMU_DATA {
-    let sn = &s.snap;
-    // Earth field roughly as at the default home (NED, gauss), rotated into the body.
-    let (roll, pitch, yaw) = (sn.euler[0], sn.euler[1], sn.euler[2]);
-    let q = crate::model::RigidState::quat_from_euler(roll, pitch, yaw);
-    let r = crate::model::rigid::rotation(&q);
-    let mag_b = r.transpose() * nalgebra::Vector3::new(0.23, 0.05, -0.52);
-    let pressure_hpa = 1013.25 * (1.0 - 2.25577e-5 * rel).powf(5.25588);
-    HIGHRES_IMU_DATA {
+/// GPS_RAW_INT from the receiver: its fix, satellites, dilution, and its (lagged, noisy)
+/// position and velocity.
+fn gps_raw_int(s: &Status, global_of: impl Fn([f64; 3]) -> (i32, i32, i32)) -> GPS_RAW_INT_DATA {
+    let g = &s.sensed.gps;
+    let (lat, lon, alt) = global_of(g.pos_n.map(f64::from));
+    let (vn, ve) = (f64::from(g.vel_n[0]), f64::from(g.vel_n[1]));
+    let fix = g.fix == 3;
+    let dop = |d: f32| {
+        if fix {
+            (d * 100.0).round() as u16
+        } else {
+            u16::MAX
+        }
+    };
+    GPS_RAW_INT_DATA {
         time_usec: us(s),
-        xacc: sn.accel_b[0] as f32,
-        yacc: sn.accel_b[1] as f32,
-        zacc: sn.accel_b[2] as f32,
-        xgyro: sn.rates_b[0] as f32,
-        ygyro: sn.rates_b[1] as f32,
-        zgyro: sn.rates_b[2] as f32,
-        xmag: mag_b.x as f32,
-        ymag: mag_b.y as f32,
-        zmag: mag_b.z as f32,
-        abs_pressure: pressure_hpa as f32,
-        diff_pressure: 0.0,
-        pressure_alt: rel as f32,
-        temperature: 25.0,
-        fields_updated: HighresImuUpdatedFlags::all(),
-        id: 0,
+        lat: if fix { lat } else { 0 },
+        lon: if fix { lon } else { 0 },
+        alt: if fix { alt } else { 0 },
+        eph: dop(g.hdop),
+        epv: dop(g.vdop),
+        vel: if fix {
+            (vn.hypot(ve) * 100.0).round() as u16
+        } else {
+            0
+        },
+        cog: (ve.atan2(vn).to_degrees().rem_euclid(360.0) * 100.0) as u16,
+        fix_type: if fix {
+            GpsFixType::GPS_FIX_TYPE_3D_FIX
+        } else {
+            GpsFixType::GPS_FIX_TYPE_NO_FIX
+        },
+        satellites_visible: g.sats,
+        alt_ellipsoid: alt,
+        h_acc: if fix {
+            (g.hdop * 375.0).round() as u32
+        } else {
+            0
+        },
+        v_acc: if fix {
+            (g.vdop * 417.0).round() as u32
+        } else {
+            0
+        },
+        vel_acc: if fix { 100 } else { 0 },
+        hdg_acc: 0,
+        yaw: 0,
     }
 }

@@ -11,5 +11,7 @@ pub mod events;
 #[allow(deprecated)]
 pub mod messages;
 pub mod power;
+pub mod sensor_messages;
 #[allow(deprecated)]
 pub mod streams;
+pub mod time;

@@ -38,12 +38,30 @@ pub fn sys_status(s: &Status, faults: &crate::model::params::Faults) -> SYS_STAT
     if faults.battery_sag_ohm > 0.0 {
         health.remove(F::MAV_SYS_STATUS_SENSOR_BATTERY);
     }
+    // The sensors' own health (injected failures, a lost fix).
+    use crate::sim::sensors::readout::*;
+    let ok = s.sensed.healthy;
+    for (bit, sensor) in [
+        (GPS_OK, F::MAV_SYS_STATUS_SENSOR_GPS),
+        (BARO_OK, F::MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE),
+        (MAG_OK, F::MAV_SYS_STATUS_SENSOR_3D_MAG),
+        (GYRO_OK, F::MAV_SYS_STATUS_SENSOR_3D_GYRO),
+        (ACCEL_OK, F::MAV_SYS_STATUS_SENSOR_3D_ACCEL),
+        (BATT_OK, F::MAV_SYS_STATUS_SENSOR_BATTERY),
+    ] {
+        if ok & bit == 0 {
+            health.remove(sensor);
+        }
+    }
+    if s.sensed.ekf.flags & flags::POS_HORIZ_ABS == 0 {
+        health.remove(F::MAV_SYS_STATUS_AHRS);
+    }
     SYS_STATUS_DATA {
         onboard_control_sensors_present: sensors,
         onboard_control_sensors_enabled: sensors,
         onboard_control_sensors_health: health,
         load: 100,
-        voltage_battery: (s.snap.batt_voltage * 1000.0).round() as u16,
+        voltage_battery: millivolts(s),
         current_battery: (s.snap.batt_current * 100.0).round() as i16,
         drop_rate_comm: 0,
         errors_comm: 0,
@@ -58,9 +76,24 @@ pub fn sys_status(s: &Status, faults: &crate::model::params::Faults) -> SYS_STAT
     }
 }
 
+/// The battery monitor's voltage, mV (`u16::MAX`: no reading).
+fn millivolts(s: &Status) -> u16 {
+    let v = s.sensed.batt_voltage;
+    if v.is_finite() {
+        (f64::from(v) * 1000.0).round() as u16
+    } else {
+        u16::MAX
+    }
+}
+
 pub fn battery_status(s: &Status, p: &Params) -> BATTERY_STATUS_DATA {
     let cells = p.battery.cells.min(10) as usize;
-    let cell_mv = (s.snap.batt_voltage / p.battery.cells as f64 * 1000.0).round() as u16;
+    let mv = millivolts(s);
+    let cell_mv = if mv == u16::MAX {
+        u16::MAX
+    } else {
+        (f64::from(mv) / p.battery.cells as f64).round() as u16
+    };
     let mut voltages = [u16::MAX; 10];
     for v in voltages.iter_mut().take(cells) {
         *v = cell_mv;

@@ -14,7 +14,10 @@ pub use super::flight_io::{FlightEvent, ManualInput, Refusal};
 pub use super::nav::{Fence, MissionEntry, MissionState, NavItem, RTL_ALT_M};
 pub use super::sequence::Sequence;
 
+mod ekf;
 mod mission;
+
+pub use ekf::Nav;
 
 /// Flight logic state.
 #[derive(Debug, Clone)]
@@ -50,6 +53,9 @@ pub struct Flight {
     pub mission: Sequence,
     /// Events since the last drain.
     pub events: Vec<FlightEvent>,
+    /// What the estimate offers (a position, its variances), as the sensors report it.
+    pub nav: Nav,
+    ekf_check: ekf::EkfCheck,
     landing: bool,
     landed_for: f64,
     time: f64,
@@ -76,6 +82,8 @@ impl Flight {
             monitor: Monitor::default(),
             mission: Sequence::default(),
             events: Vec::new(),
+            nav: Nav::default(),
+            ekf_check: ekf::EkfCheck::default(),
             landing: false,
             landed_for: 0.0,
             time: 0.0,
@@ -103,6 +111,11 @@ impl Flight {
             return Ok(());
         }
         if arm {
+            if !force && self.mode.requires_position() && !self.nav.position {
+                let why = "Need 3D Fix";
+                self.events.push(FlightEvent::PreArm(why));
+                return Err(Refusal::PreArm(why));
+            }
             if !force {
                 let p = v.state.p_n;
                 let inside = self.inside_fence(&[p.x, p.y, p.z]);
@@ -128,6 +141,7 @@ impl Flight {
         self.armed = false;
         self.landing = false;
         self.monitor.disarmed();
+        self.reset_ekf_check();
         self.events.push(FlightEvent::Disarmed(why));
     }
 
@@ -157,6 +171,9 @@ impl Flight {
         }
         if mode == self.mode {
             return Ok(());
+        }
+        if self.armed && mode.requires_position() && !self.nav.position {
+            return Err(Refusal::Denied); // ArduCopter: "requires position"
         }
         self.mode = mode;
         self.landing = false;
@@ -272,9 +289,10 @@ impl Flight {
                         let _ = self.set_mode(m, v);
                     }
                 }
-                Alarm::Fence(_) => {}
+                Alarm::Fence(_) | Alarm::Ekf | Alarm::EkfCleared => {}
             }
         }
+        self.check_ekf(v, dt);
         if self.fence.enabled && !v.landed {
             let p = v.state.p_n;
             let inside = self.inside_fence(&[p.x, p.y, p.z]);

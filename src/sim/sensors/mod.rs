@@ -1,0 +1,292 @@
+//! The sensors between the plant and everything that reads the vehicle: a GPS, a barometer, a
+//! compass and an IMU with their noise, biases and failures ([`crate::model::sim_params`]),
+//! and the estimate made from them ([`estimate`]) that the flight logic flies on and the
+//! telemetry reports, as ArduCopter flies on and reports its EKF's estimate.
+//!
+//! Seeded and stepped with the physics, so the same seed gives the same bits. Off (`SIM_TRUTH`
+//! 1) there is no `Sensors` at all: the flight logic and telemetry see the exact state.
+//!
+//! Imports: `model` only. Called by the craft (`sim/craft.rs`) every step, and by the
+//! physics port's status (`sim/stepper.rs`) for what the telemetry shows.
+
+pub mod channel;
+pub mod estimate;
+pub mod gps;
+pub mod readout;
+
+use nalgebra::Vector3;
+use rand_chacha::ChaCha8Rng;
+use rand_core::SeedableRng;
+
+use self::channel::{Channel, Ranges};
+use self::estimate::Estimator;
+use self::gps::GpsModel;
+use self::readout::*;
+use crate::model::noise::standard_normal;
+use crate::model::quat::rotation;
+use crate::model::sim_params::{FailureKind, SimParams};
+use crate::model::Vehicle;
+
+/// Barometer and compass sample periods, s.
+const BARO_PERIOD_S: f64 = 0.02;
+const MAG_PERIOD_S: f64 = 0.01;
+/// IMU sample period for its reported reading, s (the estimate predicts every step).
+const IMU_PERIOD_S: f64 = 0.01;
+
+/// One vehicle's sensors and estimate.
+#[derive(Debug, Clone)]
+pub struct Sensors {
+    rng: ChaCha8Rng,
+    gps: GpsModel,
+    /// The estimate.
+    pub est: Estimator,
+    next_baro: f64,
+    next_mag: f64,
+    next_imu: f64,
+    baro: Channel,
+    mag: Channel,
+    accel: Channel,
+    gyro: Channel,
+    out: Sensed,
+    yaw_err: f64,
+    /// The barometer's accumulated drift, m (`SIM_BARO_DRIFT` integrated, as ArduPilot SITL
+    /// integrates it).
+    baro_drift_m: f64,
+}
+
+impl Sensors {
+    /// Sensors for vehicle `index` of a fleet (its noise seeded by `SIM_SEED` + `index`),
+    /// starting from the vehicle's state.
+    pub fn new(v: &Vehicle, index: u64) -> Sensors {
+        let seed = u64::from(v.params.sim.seed).wrapping_add(index);
+        let s = &v.state;
+        let mut out = Sensed::default();
+        out.gps.hdop = f64::from(v.params.sim.gps_hdop) as f32 / 100.0;
+        Sensors {
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5e45_0125),
+            gps: GpsModel::fixed_at(v.time_s),
+            est: Estimator::new(s.p_n, s.v_n, v.time_s),
+            next_baro: 0.0,
+            next_mag: 0.0,
+            next_imu: 0.0,
+            baro: Channel::default(),
+            mag: Channel::default(),
+            accel: Channel::default(),
+            gyro: Channel::default(),
+            out,
+            yaw_err: 0.0,
+            baro_drift_m: 0.0,
+        }
+    }
+
+    /// What the sensors and the estimate show now.
+    pub fn sensed(&self) -> Sensed {
+        let mut s = self.out;
+        s.est_pos_n = self.est.pos.map(|x| x as f32).into();
+        s.est_vel_n = self.est.vel.map(|x| x as f32).into();
+        s
+    }
+
+    /// Whether the estimate has an absolute position (a position mode can fly).
+    pub fn has_position(&self, t: f64) -> bool {
+        self.est.has_position(t)
+    }
+
+    /// Measures the vehicle after a step of `dt` s and updates the estimate.
+    pub fn step(&mut self, v: &Vehicle, dt: f64) {
+        let p = &v.params.sim;
+        let t = v.time_s;
+        let s = &v.state;
+        let r = rotation(&s.q_nb);
+        let bias = Vector3::from(p.accel_bias);
+        let imu_err_b = if p.accel_noise > 0.0 {
+            bias + Vector3::from([0, 1, 2].map(|_| p.accel_noise * standard_normal(&mut self.rng)))
+        } else {
+            bias
+        };
+        self.est.predict(s.v_n, r * imu_err_b, dt);
+        let est = (self.est.pos, self.est.vel);
+        let lat = v.params.simulation.home_lat_deg;
+        let now = gps::Instant {
+            t,
+            pos: s.p_n,
+            vel: s.v_n,
+            est,
+        };
+        if let Some(m) = self.gps.step(p, lat, &now, &mut self.rng) {
+            let sigma = p.gps_noise_m * f64::from(p.gps_hdop) / 100.0;
+            self.est.fuse_gps(&m, sigma, t);
+            self.out.gps.pos_n = m.pos.map(|x| x as f32).into();
+            self.out.gps.vel_n = m.vel.map(|x| x as f32).into();
+        }
+        let fix = self.gps.has_fix(p, t);
+        self.out.gps.fix = if fix { 3 } else { 0 };
+        self.out.gps.sats = if p.gps_disable != 0 {
+            0
+        } else {
+            p.gps_numsats.min(255) as u8
+        };
+        self.out.gps.hdop = if fix {
+            p.gps_hdop as f32 / 100.0
+        } else {
+            99.99
+        };
+        self.out.gps.vdop = self.out.gps.hdop * 1.5;
+        set(&mut self.out.healthy, GPS_OK, fix);
+        self.baro_drift_m += p.baro_drift_m_s * dt;
+        if t + 1e-9 >= self.next_baro {
+            self.next_baro = t + BARO_PERIOD_S;
+            self.sample_baro(p, t, -s.p_n.z);
+        }
+        if t + 1e-9 >= self.next_mag {
+            self.next_mag = t + MAG_PERIOD_S;
+            self.sample_mag(p, t, &r);
+        }
+        if t + 1e-9 >= self.next_imu {
+            self.next_imu = t + IMU_PERIOD_S;
+            self.sample_imu(p, t, v, imu_err_b);
+        }
+        let (_, _, yaw) = s.euler();
+        self.out.est_yaw = (yaw - self.yaw_err) as f32;
+        self.out.batt_voltage = battery_reading(v);
+        set(&mut self.out.healthy, BATT_OK, p.fail_batt == 0);
+        self.out.ekf = self.est.report(t);
+    }
+
+    fn sample_baro(&mut self, p: &SimParams, t: f64, alt: f64) {
+        let mut x = alt + self.baro_drift_m;
+        if p.baro_noise_m > 0.0 {
+            x += p.baro_noise_m * standard_normal(&mut self.rng);
+        }
+        let kind = p.failure(p.fail_baro);
+        let r = Ranges {
+            garbage: 1000.0,
+            wrong: [20.0, 0.0, 0.0],
+        };
+        let got = self.baro.pass(kind, t, [x, 0.0, 0.0], &r, &mut self.rng);
+        set(
+            &mut self.out.healthy,
+            BARO_OK,
+            got.is_some() || kind == FailureKind::Slow,
+        );
+        if let Some([alt, _, _]) = got {
+            self.out.baro_alt_m = alt as f32;
+            self.est.fuse_baro(alt, p.baro_noise_m, t);
+        }
+    }
+
+    fn sample_mag(&mut self, p: &SimParams, t: f64, r: &nalgebra::Matrix3<f64>) {
+        let field = Vector3::from(EARTH_FIELD_N);
+        let mut m = r.transpose() * field;
+        if p.mag_noise_mgauss > 0.0 {
+            for i in 0..3 {
+                m[i] += p.mag_noise_mgauss * 1e-3 * standard_normal(&mut self.rng);
+            }
+        }
+        let kind = p.failure(p.fail_mag);
+        let ranges = Ranges {
+            garbage: 1.0,
+            wrong: [-2.0 * m.x, -2.0 * m.y, 0.0],
+        };
+        let got = self.mag.pass(kind, t, m.into(), &ranges, &mut self.rng);
+        set(&mut self.out.healthy, MAG_OK, got.is_some());
+        let Some(mb) = got else {
+            self.est.compass_ratio = 0.0;
+            return;
+        };
+        self.out.mag_b = mb.map(|x| x as f32);
+        // The heading the reading gives, against the truth's: accepted within the gate, the
+        // estimate's yaw follows it (low-passed), otherwise it is rejected.
+        let mn = r * Vector3::from(mb);
+        let err = wrap(mn.y.atan2(mn.x) - field.y.atan2(field.x));
+        self.est.compass_ratio = err.abs() / 0.3;
+        if self.est.compass_ratio <= 1.0 {
+            self.yaw_err += 0.05 * (err - self.yaw_err);
+        }
+    }
+
+    fn sample_imu(&mut self, p: &SimParams, t: f64, v: &Vehicle, accel_err_b: Vector3<f64>) {
+        let a = v.accel_b() + accel_err_b;
+        let mut w = v.state.w_b;
+        if p.gyro_noise_deg_s > 0.0 {
+            let g = p.gyro_noise_deg_s.to_radians();
+            for i in 0..3 {
+                w[i] += g * standard_normal(&mut self.rng);
+            }
+        }
+        let ka = p.failure(p.fail_accel);
+        let ra = Ranges {
+            garbage: 160.0,
+            wrong: [3.0, 3.0, 3.0],
+        };
+        let got = self.accel.pass(ka, t, a.into(), &ra, &mut self.rng);
+        set(&mut self.out.healthy, ACCEL_OK, ka == FailureKind::Ok);
+        self.out.accel_b = got.unwrap_or([0.0; 3]).map(|x| x as f32);
+        let kg = p.failure(p.fail_gyro);
+        let rg = Ranges {
+            garbage: 35.0,
+            wrong: [0.5, 0.5, 0.5],
+        };
+        let got = self.gyro.pass(kg, t, w.into(), &rg, &mut self.rng);
+        set(&mut self.out.healthy, GYRO_OK, kg == FailureKind::Ok);
+        self.out.gyro_b = got.unwrap_or([0.0; 3]).map(|x| x as f32);
+    }
+}
+
+/// What the battery monitor reads, V: the pack's voltage, as `SIM_BATT_VOLTAGE` scales it, a
+/// cell short when wrong, NaN when off.
+pub fn battery_reading(v: &Vehicle) -> f32 {
+    let p = &v.params;
+    let mut volts = v.battery.voltage;
+    if p.sim.batt_voltage > 0.0 {
+        volts *= p.sim.batt_voltage / (4.2 * f64::from(p.battery.cells.max(1)));
+    }
+    match p.sim.fail_batt {
+        1 => f32::NAN,
+        4 => {
+            (volts * f64::from(p.battery.cells.saturating_sub(1))
+                / f64::from(p.battery.cells.max(1))) as f32
+        }
+        _ => volts as f32,
+    }
+}
+
+/// What the sensors show of a vehicle flown on the exact state (`SIM_TRUTH` 1).
+pub fn truth(v: &Vehicle) -> Sensed {
+    let s = &v.state;
+    let r = rotation(&s.q_nb);
+    let f32s = |x: Vector3<f64>| -> [f32; 3] { x.map(|x| x as f32).into() };
+    let (_, _, yaw) = s.euler();
+    Sensed {
+        est_pos_n: f32s(s.p_n),
+        est_vel_n: f32s(s.v_n),
+        est_yaw: yaw as f32,
+        gps: Gps {
+            fix: 3,
+            sats: 12,
+            hdop: 0.8,
+            vdop: 1.2,
+            pos_n: f32s(s.p_n),
+            vel_n: f32s(s.v_n),
+        },
+        baro_alt_m: -s.p_n.z as f32,
+        mag_b: f32s(r.transpose() * Vector3::from(EARTH_FIELD_N)),
+        accel_b: f32s(v.accel_b()),
+        gyro_b: f32s(s.w_b),
+        batt_voltage: v.battery.voltage as f32,
+        healthy: ALL_OK,
+        ekf: Ekf::good(),
+    }
+}
+
+fn set(bits: &mut u8, bit: u8, on: bool) {
+    if on {
+        *bits |= bit;
+    } else {
+        *bits &= !bit;
+    }
+}
+
+fn wrap(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
