@@ -154,15 +154,14 @@ fn on_estimate<T>(
     flight: &mut Flight,
     f: impl FnOnce(&Vehicle, &mut Flight) -> T,
 ) -> T {
-    let sensed = s.sensed();
     flight.nav = Nav {
         position: s.has_position(v.time_s),
-        ekf: sensed.ekf,
+        ekf: s.ekf(),
     };
     let (p, vel, volts) = (v.state.p_n, v.state.v_n, v.battery.voltage);
     v.state.p_n = s.est.pos;
     v.state.v_n = s.est.vel;
-    v.battery.voltage = f64::from(sensed.batt_voltage);
+    v.battery.voltage = f64::from(s.battery_voltage());
     let out = f(v, flight);
     v.state.p_n = p;
     v.state.v_n = vel;

@@ -3,7 +3,6 @@
 //! (`SIM_WIND_SPD` from `SIM_WIND_DIR`) acts in the airframe itself (`model/vehicle.rs`).
 
 use nalgebra::Vector3;
-use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
 
 use crate::model::noise::standard_normal;
@@ -15,7 +14,7 @@ const TAU_S: f64 = 2.0;
 /// The gust's state.
 #[derive(Debug, Clone)]
 pub struct Gust {
-    rng: ChaCha8Rng,
+    rng: super::sensors::SensorRng,
     g: Vector3<f64>,
 }
 
@@ -23,7 +22,7 @@ impl Gust {
     /// A calm gust seeded by `seed`.
     pub fn new(seed: u64) -> Gust {
         Gust {
-            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x0057_1d00),
+            rng: super::sensors::SensorRng::seed_from_u64(seed ^ 0x0057_1d00),
             g: Vector3::zeros(),
         }
     }

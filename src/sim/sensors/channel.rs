@@ -1,13 +1,12 @@
 //! One sensor's output through its failure (MAVLink's `FAILURE_TYPE`): off, stuck, garbage,
 //! wrong, slow, delayed by a second, intermittent.
 
-use rand_chacha::ChaCha8Rng;
 use rand_core::RngCore;
 
 use crate::model::sim_params::FailureKind;
 
 /// A uniform sample in [−1, 1).
-pub fn uniform(rng: &mut ChaCha8Rng) -> f64 {
+pub fn uniform<R: RngCore>(rng: &mut R) -> f64 {
     ((rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
 }
 
@@ -33,13 +32,13 @@ impl Channel {
     /// The reading a sample `x` taken at `t` s gives under `kind`, or `None` when the sensor
     /// delivers nothing this time (off, a slow or intermittent gap, a delayed sample not yet
     /// due).
-    pub fn pass(
+    pub fn pass<R: RngCore>(
         &mut self,
         kind: FailureKind,
         t: f64,
         x: [f64; 3],
         r: &Ranges,
-        rng: &mut ChaCha8Rng,
+        rng: &mut R,
     ) -> Option<[f64; 3]> {
         self.count += 1;
         if kind != FailureKind::Stuck {

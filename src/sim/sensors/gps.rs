@@ -1,12 +1,10 @@
 //! The GPS receiver: samples of the true position and velocity at its rate, delivered after
 //! its lag, with its noise, a glitch's offset and its failure; satellites and HDOP as set.
 
-use std::collections::VecDeque;
-
 use nalgebra::Vector3;
-use rand_chacha::ChaCha8Rng;
 
 use super::channel::{Channel, Ranges};
+use super::SensorRng;
 use crate::model::noise::standard_normal;
 use crate::model::sim_params::{FailureKind, SimParams};
 
@@ -46,9 +44,11 @@ pub struct Instant {
 #[derive(Debug, Clone, Default)]
 pub struct GpsModel {
     next_sample: f64,
-    queue: VecDeque<Pending>,
-    pos_channel: Channel,
-    vel_channel: Channel,
+    /// Measurements on their way, oldest first (one at a time with the defaults: the lag is
+    /// shorter than the period).
+    queue: Vec<Pending>,
+    /// The position's and velocity's failure memories, made at the first failure.
+    channels: Option<Box<[Channel; 2]>>,
     /// When the last measurement was delivered, s (NEG_INFINITY: never).
     pub last_delivered: Option<f64>,
     /// The last measurement delivered.
@@ -73,6 +73,12 @@ impl GpsModel {
             && self.last_delivered.is_some_and(|d| t - d <= 1.0)
     }
 
+    /// Whether a sample is due or a measurement arrives at `t` (else [`GpsModel::step`] has
+    /// nothing to do: most steps).
+    pub fn wants(&self, t: f64) -> bool {
+        t + 1e-9 >= self.next_sample || self.queue.first().is_some_and(|m| m.due <= t + 1e-9)
+    }
+
     /// Takes a sample of the truth `now` when one is due, and returns the measurement that
     /// arrives now, if any.
     pub fn step(
@@ -80,7 +86,7 @@ impl GpsModel {
         p: &SimParams,
         home_lat_deg: f64,
         now: &Instant,
-        rng: &mut ChaCha8Rng,
+        rng: &mut SensorRng,
     ) -> Option<Pending> {
         let t = now.t;
         if t + 1e-9 >= self.next_sample {
@@ -89,14 +95,18 @@ impl GpsModel {
                 self.sample(p, home_lat_deg, now, rng);
             }
         }
-        let due = self.queue.front().is_some_and(|m| m.due <= t + 1e-9);
-        let m = if due { self.queue.pop_front() } else { None }?;
+        let due = self.queue.first().is_some_and(|m| m.due <= t + 1e-9);
+        let m = if due {
+            Some(self.queue.remove(0))
+        } else {
+            None
+        }?;
         self.last_delivered = Some(t);
         self.last = Some((m.pos, m.vel));
         Some(m)
     }
 
-    fn sample(&mut self, p: &SimParams, home_lat_deg: f64, now: &Instant, rng: &mut ChaCha8Rng) {
+    fn sample(&mut self, p: &SimParams, home_lat_deg: f64, now: &Instant, rng: &mut SensorRng) {
         let Instant { t, pos, vel, est } = *now;
         let [gx, gy, gz] = p.gps_glitch;
         let glitch = Vector3::new(
@@ -119,10 +129,20 @@ impl GpsModel {
             garbage: 30.0,
             wrong: [0.0; 3],
         };
-        let got_p = self.pos_channel.pass(kind, t, mp.into(), &pos_r, rng);
-        let got_v = self.vel_channel.pass(kind, t, vel.into(), &vel_r, rng);
+        let (got_p, got_v) = if kind == FailureKind::Ok && self.channels.is_none() {
+            (Some(mp.into()), Some(vel.into()))
+        } else {
+            let c = self.channels.get_or_insert_with(Default::default);
+            (
+                c[0].pass(kind, t, mp.into(), &pos_r, rng),
+                c[1].pass(kind, t, vel.into(), &vel_r, rng),
+            )
+        };
         if let (Some(mp), Some(mv)) = (got_p, got_v) {
-            self.queue.push_back(Pending {
+            if self.queue.capacity() == 0 {
+                self.queue.reserve_exact(1); // not the four a first push would take
+            }
+            self.queue.push(Pending {
                 due: t + f64::from(p.gps_lag_ms) * 1e-3,
                 pos: Vector3::from(mp),
                 vel: Vector3::from(mv),

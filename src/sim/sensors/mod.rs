@@ -15,7 +15,6 @@ pub mod gps;
 pub mod readout;
 
 use nalgebra::Vector3;
-use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
 
 use self::channel::{Channel, Ranges};
@@ -27,6 +26,15 @@ use crate::model::quat::rotation;
 use crate::model::sim_params::{FailureKind, SimParams};
 use crate::model::Vehicle;
 
+/// The sensors' random numbers: a small, fast, seeded generator (32 bytes a vehicle).
+pub type SensorRng = rand_xoshiro::Xoshiro256PlusPlus;
+
+/// Indices of [`Sensors`]' failure memories.
+const BARO: usize = 0;
+const MAG: usize = 1;
+const ACCEL: usize = 2;
+const GYRO: usize = 3;
+
 /// Barometer and compass sample periods, s.
 const BARO_PERIOD_S: f64 = 0.02;
 const MAG_PERIOD_S: f64 = 0.01;
@@ -36,17 +44,16 @@ const IMU_PERIOD_S: f64 = 0.01;
 /// One vehicle's sensors and estimate.
 #[derive(Debug, Clone)]
 pub struct Sensors {
-    rng: ChaCha8Rng,
+    rng: SensorRng,
     gps: GpsModel,
     /// The estimate.
     pub est: Estimator,
     next_baro: f64,
     next_mag: f64,
     next_imu: f64,
-    baro: Channel,
-    mag: Channel,
-    accel: Channel,
-    gyro: Channel,
+    /// The barometer's, compass's, accelerometer's and gyro's failure memories, made at the
+    /// first failure (a healthy sensor needs none).
+    channels: Option<Box<[Channel; 4]>>,
     out: Sensed,
     yaw_err: f64,
     /// The barometer's accumulated drift, m (`SIM_BARO_DRIFT` integrated, as ArduPilot SITL
@@ -59,20 +66,23 @@ impl Sensors {
     /// starting from the vehicle's state.
     pub fn new(v: &Vehicle, index: u64) -> Sensors {
         let seed = u64::from(v.params.sim.seed).wrapping_add(index);
+        let mut sensors = Sensors::blank(v, seed);
+        sensors.report(v, v.time_s);
+        sensors
+    }
+
+    fn blank(v: &Vehicle, seed: u64) -> Sensors {
         let s = &v.state;
         let mut out = Sensed::default();
         out.gps.hdop = f64::from(v.params.sim.gps_hdop) as f32 / 100.0;
         Sensors {
-            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5e45_0125),
+            rng: SensorRng::seed_from_u64(seed ^ 0x5e45_0125),
             gps: GpsModel::fixed_at(v.time_s),
             est: Estimator::new(s.p_n, s.v_n, v.time_s),
             next_baro: 0.0,
             next_mag: 0.0,
             next_imu: 0.0,
-            baro: Channel::default(),
-            mag: Channel::default(),
-            accel: Channel::default(),
-            gyro: Channel::default(),
+            channels: None,
             out,
             yaw_err: 0.0,
             baro_drift_m: 0.0,
@@ -97,60 +107,103 @@ impl Sensors {
         let p = &v.params.sim;
         let t = v.time_s;
         let s = &v.state;
-        let r = rotation(&s.q_nb);
+        // The accelerometer's error (noise and bias) moves the prediction; without any, no
+        // rotation is needed (the common case, every step of every vehicle).
         let bias = Vector3::from(p.accel_bias);
         let imu_err_b = if p.accel_noise > 0.0 {
             bias + Vector3::from([0, 1, 2].map(|_| p.accel_noise * standard_normal(&mut self.rng)))
         } else {
             bias
         };
-        self.est.predict(s.v_n, r * imu_err_b, dt);
-        let est = (self.est.pos, self.est.vel);
-        let lat = v.params.simulation.home_lat_deg;
-        let now = gps::Instant {
-            t,
-            pos: s.p_n,
-            vel: s.v_n,
-            est,
+        let err_n = if imu_err_b == Vector3::zeros() {
+            imu_err_b
+        } else {
+            rotation(&s.q_nb) * imu_err_b
         };
-        if let Some(m) = self.gps.step(p, lat, &now, &mut self.rng) {
-            let sigma = p.gps_noise_m * f64::from(p.gps_hdop) / 100.0;
-            self.est.fuse_gps(&m, sigma, t);
-            self.out.gps.pos_n = m.pos.map(|x| x as f32).into();
-            self.out.gps.vel_n = m.vel.map(|x| x as f32).into();
+        self.est.predict(s.v_n, err_n, dt);
+        if self.gps.wants(t) {
+            let now = gps::Instant {
+                t,
+                pos: s.p_n,
+                vel: s.v_n,
+                est: (self.est.pos, self.est.vel),
+            };
+            let lat = v.params.simulation.home_lat_deg;
+            if let Some(m) = self.gps.step(p, lat, &now, &mut self.rng) {
+                let sigma = p.gps_noise_m * f64::from(p.gps_hdop) / 100.0;
+                self.est.fuse_gps(&m, sigma, t);
+                self.out.gps.pos_n = m.pos.map(|x| x as f32).into();
+                self.out.gps.vel_n = m.vel.map(|x| x as f32).into();
+            }
         }
-        let fix = self.gps.has_fix(p, t);
-        self.out.gps.fix = if fix { 3 } else { 0 };
-        self.out.gps.sats = if p.gps_disable != 0 {
-            0
-        } else {
-            p.gps_numsats.min(255) as u8
-        };
-        self.out.gps.hdop = if fix {
-            p.gps_hdop as f32 / 100.0
-        } else {
-            99.99
-        };
-        self.out.gps.vdop = self.out.gps.hdop * 1.5;
-        set(&mut self.out.healthy, GPS_OK, fix);
         self.baro_drift_m += p.baro_drift_m_s * dt;
         if t + 1e-9 >= self.next_baro {
             self.next_baro = t + BARO_PERIOD_S;
             self.sample_baro(p, t, -s.p_n.z);
         }
-        if t + 1e-9 >= self.next_mag {
-            self.next_mag = t + MAG_PERIOD_S;
-            self.sample_mag(p, t, &r);
-        }
         if t + 1e-9 >= self.next_imu {
             self.next_imu = t + IMU_PERIOD_S;
             self.sample_imu(p, t, v, imu_err_b);
         }
-        let (_, _, yaw) = s.euler();
+        if t + 1e-9 >= self.next_mag {
+            self.next_mag = t + MAG_PERIOD_S;
+            let r = rotation(&s.q_nb);
+            self.sample_mag(p, t, &r);
+            self.report(v, t);
+        }
+    }
+
+    /// Refreshes what the sensors show that is not a sample of its own (at the compass's rate:
+    /// the telemetry reads it at 50 Hz at most, the EKF check at 10 Hz): the fix, the heading,
+    /// the battery monitor, the estimate's health.
+    fn report(&mut self, v: &Vehicle, t: f64) {
+        let p = &v.params.sim;
+        let fix = self.gps.has_fix(p, t);
+        let g = &mut self.out.gps;
+        g.fix = if fix { 3 } else { 0 };
+        g.sats = if p.gps_disable != 0 {
+            0
+        } else {
+            p.gps_numsats.min(255) as u8
+        };
+        g.hdop = if fix {
+            p.gps_hdop as f32 / 100.0
+        } else {
+            99.99
+        };
+        g.vdop = g.hdop * 1.5;
+        set(&mut self.out.healthy, GPS_OK, fix);
+        let (_, _, yaw) = v.state.euler();
         self.out.est_yaw = (yaw - self.yaw_err) as f32;
         self.out.batt_voltage = battery_reading(v);
         set(&mut self.out.healthy, BATT_OK, p.fail_batt == 0);
         self.out.ekf = self.est.report(t);
+    }
+
+    /// The battery monitor's reading, V, as last reported (NaN: none).
+    pub fn battery_voltage(&self) -> f32 {
+        self.out.batt_voltage
+    }
+
+    /// The estimate's health, as last reported.
+    pub fn ekf(&self) -> Ekf {
+        self.out.ekf
+    }
+
+    /// Sensor `which`'s sample `x` through its failure `kind`.
+    fn pass(
+        &mut self,
+        which: usize,
+        kind: FailureKind,
+        t: f64,
+        x: [f64; 3],
+        r: &Ranges,
+    ) -> Option<[f64; 3]> {
+        if kind == FailureKind::Ok && self.channels.is_none() {
+            return Some(x);
+        }
+        let c = self.channels.get_or_insert_with(Default::default);
+        c[which].pass(kind, t, x, r, &mut self.rng)
     }
 
     fn sample_baro(&mut self, p: &SimParams, t: f64, alt: f64) {
@@ -163,7 +216,7 @@ impl Sensors {
             garbage: 1000.0,
             wrong: [20.0, 0.0, 0.0],
         };
-        let got = self.baro.pass(kind, t, [x, 0.0, 0.0], &r, &mut self.rng);
+        let got = self.pass(BARO, kind, t, [x, 0.0, 0.0], &r);
         set(
             &mut self.out.healthy,
             BARO_OK,
@@ -188,7 +241,7 @@ impl Sensors {
             garbage: 1.0,
             wrong: [-2.0 * m.x, -2.0 * m.y, 0.0],
         };
-        let got = self.mag.pass(kind, t, m.into(), &ranges, &mut self.rng);
+        let got = self.pass(MAG, kind, t, m.into(), &ranges);
         set(&mut self.out.healthy, MAG_OK, got.is_some());
         let Some(mb) = got else {
             self.est.compass_ratio = 0.0;
@@ -219,7 +272,7 @@ impl Sensors {
             garbage: 160.0,
             wrong: [3.0, 3.0, 3.0],
         };
-        let got = self.accel.pass(ka, t, a.into(), &ra, &mut self.rng);
+        let got = self.pass(ACCEL, ka, t, a.into(), &ra);
         set(&mut self.out.healthy, ACCEL_OK, ka == FailureKind::Ok);
         self.out.accel_b = got.unwrap_or([0.0; 3]).map(|x| x as f32);
         let kg = p.failure(p.fail_gyro);
@@ -227,7 +280,7 @@ impl Sensors {
             garbage: 35.0,
             wrong: [0.5, 0.5, 0.5],
         };
-        let got = self.gyro.pass(kg, t, w.into(), &rg, &mut self.rng);
+        let got = self.pass(GYRO, kg, t, w.into(), &rg);
         set(&mut self.out.healthy, GYRO_OK, kg == FailureKind::Ok);
         self.out.gyro_b = got.unwrap_or([0.0; 3]).map(|x| x as f32);
     }
