@@ -70,7 +70,7 @@ impl Craft {
     /// What the sensors read and the estimate (the exact state without sensors).
     pub fn sensed(&self) -> crate::sim::sensors::readout::Sensed {
         match &self.sensors {
-            Some(s) => s.sensed(),
+            Some(s) => s.sensed(&self.vehicle),
             None => crate::sim::sensors::truth(&self.vehicle),
         }
     }
@@ -159,8 +159,7 @@ fn on_estimate<T>(
         ekf: s.ekf(),
     };
     let (p, vel, volts) = (v.state.p_n, v.state.v_n, v.battery.voltage);
-    v.state.p_n = s.est.pos;
-    v.state.v_n = s.est.vel;
+    (v.state.p_n, v.state.v_n) = s.estimate(v);
     v.battery.voltage = f64::from(s.battery_voltage());
     let out = f(v, flight);
     v.state.p_n = p;

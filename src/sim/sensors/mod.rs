@@ -38,8 +38,9 @@ const GYRO: usize = 3;
 /// Barometer and compass sample periods, s.
 const BARO_PERIOD_S: f64 = 0.02;
 const MAG_PERIOD_S: f64 = 0.01;
-/// IMU sample period for its reported reading, s (the estimate predicts every step).
-const IMU_PERIOD_S: f64 = 0.01;
+/// IMU sample period for its reported reading, s (50 Hz: faster than any default stream; the
+/// estimate predicts every step).
+const IMU_PERIOD_S: f64 = 0.02;
 
 /// One vehicle's sensors and estimate.
 #[derive(Debug, Clone)]
@@ -72,13 +73,12 @@ impl Sensors {
     }
 
     fn blank(v: &Vehicle, seed: u64) -> Sensors {
-        let s = &v.state;
         let mut out = Sensed::default();
         out.gps.hdop = f64::from(v.params.sim.gps_hdop) as f32 / 100.0;
         Sensors {
             rng: SensorRng::seed_from_u64(seed ^ 0x5e45_0125),
             gps: GpsModel::fixed_at(v.time_s),
-            est: Estimator::new(s.p_n, s.v_n, v.time_s),
+            est: Estimator::new(v.time_s),
             next_baro: 0.0,
             next_mag: 0.0,
             next_imu: 0.0,
@@ -89,12 +89,18 @@ impl Sensors {
         }
     }
 
-    /// What the sensors and the estimate show now.
-    pub fn sensed(&self) -> Sensed {
+    /// What the sensors and the estimate of vehicle `v` show now.
+    pub fn sensed(&self, v: &Vehicle) -> Sensed {
         let mut s = self.out;
-        s.est_pos_n = self.est.pos.map(|x| x as f32).into();
-        s.est_vel_n = self.est.vel.map(|x| x as f32).into();
+        let (pos, vel) = self.estimate(v);
+        s.est_pos_n = pos.map(|x| x as f32).into();
+        s.est_vel_n = vel.map(|x| x as f32).into();
         s
+    }
+
+    /// The estimated position, NED from home, m, and velocity, m/s, of vehicle `v`.
+    pub fn estimate(&self, v: &Vehicle) -> (Vector3<f64>, Vector3<f64>) {
+        self.est.of(v.state.p_n, v.state.v_n)
     }
 
     /// Whether the estimate has an absolute position (a position mode can fly).
@@ -115,23 +121,19 @@ impl Sensors {
         } else {
             bias
         };
-        let err_n = if imu_err_b == Vector3::zeros() {
-            imu_err_b
-        } else {
-            rotation(&s.q_nb) * imu_err_b
-        };
-        self.est.predict(s.v_n, err_n, dt);
+        let err_n = (imu_err_b != Vector3::zeros()).then(|| rotation(&s.q_nb) * imu_err_b);
+        self.est.predict(err_n, dt);
         if self.gps.wants(t) {
             let now = gps::Instant {
                 t,
                 pos: s.p_n,
                 vel: s.v_n,
-                est: (self.est.pos, self.est.vel),
+                est: self.est.of(s.p_n, s.v_n),
             };
             let lat = v.params.simulation.home_lat_deg;
             if let Some(m) = self.gps.step(p, lat, &now, &mut self.rng) {
                 let sigma = p.gps_noise_m * f64::from(p.gps_hdop) / 100.0;
-                self.est.fuse_gps(&m, sigma, t);
+                self.est.fuse_gps(&m, sigma, t, (s.p_n, s.v_n));
                 self.out.gps.pos_n = m.pos.map(|x| x as f32).into();
                 self.out.gps.vel_n = m.vel.map(|x| x as f32).into();
             }
@@ -139,7 +141,7 @@ impl Sensors {
         self.baro_drift_m += p.baro_drift_m_s * dt;
         if t + 1e-9 >= self.next_baro {
             self.next_baro = t + BARO_PERIOD_S;
-            self.sample_baro(p, t, -s.p_n.z);
+            self.sample_baro(p, t, s.p_n.z);
         }
         if t + 1e-9 >= self.next_imu {
             self.next_imu = t + IMU_PERIOD_S;
@@ -206,8 +208,8 @@ impl Sensors {
         c[which].pass(kind, t, x, r, &mut self.rng)
     }
 
-    fn sample_baro(&mut self, p: &SimParams, t: f64, alt: f64) {
-        let mut x = alt + self.baro_drift_m;
+    fn sample_baro(&mut self, p: &SimParams, t: f64, truth_z: f64) {
+        let mut x = -truth_z + self.baro_drift_m;
         if p.baro_noise_m > 0.0 {
             x += p.baro_noise_m * standard_normal(&mut self.rng);
         }
@@ -224,7 +226,7 @@ impl Sensors {
         );
         if let Some([alt, _, _]) = got {
             self.out.baro_alt_m = alt as f32;
-            self.est.fuse_baro(alt, p.baro_noise_m, t);
+            self.est.fuse_baro(alt, p.baro_noise_m, t, truth_z);
         }
     }
 
