@@ -11,13 +11,13 @@ use rayon::prelude::*;
 use tokio::sync::{mpsc::UnboundedSender, watch};
 
 use super::craft::Craft;
-use super::flight::{Flight, FlightEvent};
+use super::flight::FlightEvent;
 use super::pacing::{AsFast, RealTime};
 use super::plant::Plant;
 use super::pool::on_own_pool;
 use super::port::{Addressed, Fleet, Pacing, Request, Status};
 use super::stepping::{self, Measured, Publish, Rate, World};
-use crate::model::{Params, Vehicle};
+use crate::model::Params;
 
 /// Fleets at least this large step their vehicles in parallel (rayon), each vehicle independent,
 /// so the result does not depend on the thread count.
@@ -82,12 +82,7 @@ impl World for Crafts {
     }
 
     fn fleet(&self, m: &Measured) -> Fleet {
-        let of = |c: &Craft| {
-            let mut s = status_of(&c.vehicle, &c.flight, m.realtime_factor, m.overruns);
-            s.finite = c.vehicle.is_finite();
-            s.sensed = c.sensed();
-            s
-        };
+        let of = |c: &Craft| status_of(c, m.realtime_factor, m.overruns);
         let fleet = if self.crafts.len() >= PARALLEL_FROM {
             self.crafts.par_iter().map(of).collect()
         } else {
@@ -178,7 +173,9 @@ impl Stepper {
     }
 }
 
-pub(crate) fn status_of(v: &Vehicle, f: &Flight, rtf: f64, overruns: u64) -> Status {
+/// What craft `c` publishes: its state, flight logic and sensors.
+pub(crate) fn status_of(c: &Craft, rtf: f64, overruns: u64) -> Status {
+    let (v, f) = (&c.vehicle, &c.flight);
     Status {
         snap: Plant::snapshot_of(v),
         mode: f.mode,
@@ -190,10 +187,10 @@ pub(crate) fn status_of(v: &Vehicle, f: &Flight, rtf: f64, overruns: u64) -> Sta
         realtime_factor: rtf,
         steps: v.steps,
         overruns,
-        finite: true,
+        finite: v.is_finite(),
         external: false,
         target_n: [f.goal.pos_n.x, f.goal.pos_n.y, f.goal.pos_n.z],
-        sensed: crate::sim::sensors::truth(v),
+        sensed: c.sensed(),
     }
 }
 

@@ -102,7 +102,7 @@ mod tests {
 
     fn live(n: usize) -> Live {
         let c = crate::sim::craft::Craft::new(crate::model::Params::default());
-        let s = crate::sim::stepper::status_of(&c.vehicle, &c.flight, 1.0, 0);
+        let s = crate::sim::stepper::status_of(&c, 1.0, 0);
         let (_tx, status) = watch::channel(Arc::new(vec![s; n]));
         let (_wtx, waypoints) = watch::channel(Arc::new(vec![vec![[1.0, 2.0, -3.0]]]));
         Live {

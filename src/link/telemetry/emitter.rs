@@ -124,7 +124,7 @@ mod tests {
         let t0 = Instant::now();
         let p = Params::default();
         let craft = Craft::new(p.clone());
-        let s = crate::sim::stepper::status_of(&craft.vehicle, &craft.flight, 1.0, 0);
+        let s = crate::sim::stepper::status_of(&craft, 1.0, 0);
         let (home, id) = (
             Home::of(&p),
             Identity {
