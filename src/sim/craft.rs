@@ -125,9 +125,7 @@ impl Craft {
             }),
         }
     }
-}
 
-impl Craft {
     /// New parameters for the airframe and its sensors (validated; the controller kept): the
     /// sensors come or go when `SIM_TRUTH` changes.
     pub fn set_airframe_params(&mut self, p: Params) {
@@ -170,40 +168,38 @@ fn on_estimate<T>(
 
 /// Applies a request other than new parameters to the flight logic of `v`.
 fn apply(v: &Vehicle, f: &mut Flight, r: Request) {
-    {
-        match r {
-            Request::Arm { arm, force, reply } => {
-                reply.send(f.arm(arm, force, v));
-            }
-            Request::SetMode(m, reply) => {
-                reply.send(f.set_mode(m, v));
-            }
-            Request::Takeoff(alt, reply) => {
-                reply.send(f.takeoff(alt, v));
-            }
-            Request::Goto(p, yaw, reply) => {
-                reply.send(f.goto(p, yaw, v));
-            }
-            Request::MissionStart(first, reply) => {
-                reply.send(f.mission_start(first, v));
-            }
-            Request::SetCurrent(seq, reply) => {
-                reply.send(f.set_current(seq));
-            }
-            Request::Mission(m) => f.set_mission(m),
-            Request::Manual(m) => f.set_manual(&m),
-            Request::Guidance(limits, rtl_alt_m, fence, safety) => {
-                f.limits = limits;
-                f.rtl_alt_m = rtl_alt_m;
-                f.fence = fence;
-                f.safety = safety;
-            }
-            Request::Plan(shapes, rally) => {
-                f.shapes = shapes;
-                f.rally = rally;
-            }
-            Request::Params(_) => {} // taken by `Craft::handle`
+    match r {
+        Request::Arm { arm, force, reply } => {
+            reply.send(f.arm(arm, force, v));
         }
+        Request::SetMode(m, reply) => {
+            reply.send(f.set_mode(m, v));
+        }
+        Request::Takeoff(alt, reply) => {
+            reply.send(f.takeoff(alt, v));
+        }
+        Request::Goto(p, yaw, reply) => {
+            reply.send(f.goto(p, yaw, v));
+        }
+        Request::MissionStart(first, reply) => {
+            reply.send(f.mission_start(first, v));
+        }
+        Request::SetCurrent(seq, reply) => {
+            reply.send(f.set_current(seq));
+        }
+        Request::Mission(m) => f.set_mission(m),
+        Request::Manual(m) => f.set_manual(&m),
+        Request::Guidance(limits, rtl_alt_m, fence, safety) => {
+            f.limits = limits;
+            f.rtl_alt_m = rtl_alt_m;
+            f.fence = fence;
+            f.safety = safety;
+        }
+        Request::Plan(shapes, rally) => {
+            f.shapes = shapes;
+            f.rally = rally;
+        }
+        Request::Params(_) => {} // taken by `Craft::handle`
     }
 }
 
