@@ -57,7 +57,8 @@ enum Command {
     },
     /// Print A, B, ranks, a gain K and the closed-loop eigenvalues it gives.
     Gains(cli::gains::GainsArgs),
-    /// Run a scenario file as fast as possible; write telemetry CSV, a summary and plots.
+    /// Run a scenario file, or fly a recorded flight (FLIGHT.tlog) again, as fast as possible;
+    /// write telemetry CSV, a summary and plots.
     Replay(cli::replay::ReplayArgs),
     /// Thrust against rotor speed (thesis Figs 4.12-4.15) and the step response of eq 4.4.
     Thrust(cli::thrust::ThrustArgs),

@@ -9,6 +9,7 @@ pub mod gains;
 pub mod out;
 pub mod params_reference;
 pub mod replay;
+pub mod replay_flight;
 pub mod replay_swarm;
 pub mod run;
 pub mod run_sitl;

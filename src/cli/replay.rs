@@ -17,7 +17,8 @@ use serde_json::json;
 /// Options of `coaxsim replay`.
 #[derive(clap::Args, Debug)]
 pub struct ReplayArgs {
-    /// Scenario file (TOML; format in the README).
+    /// Scenario file (TOML; format in the README), or a flight recorded with `coaxsim run
+    /// --record FLIGHT.tlog` (its replay journal beside it).
     pub file: PathBuf,
     /// Output directory (created if missing).
     #[arg(long, default_value = "out")]
@@ -28,10 +29,32 @@ pub struct ReplayArgs {
     /// Also draw PNG figures like the thesis's Fig 4.1.
     #[arg(long)]
     pub plot: bool,
+    /// A recorded flight only: fly its inputs with another controller's gains (computed,
+    /// thesis-printed, thesis-matlab) and compare.
+    #[arg(long, value_name = "PRESET")]
+    pub gains: Option<String>,
+    /// A recorded flight only: fly its inputs with a parameter changed (dotted key or MAVLink
+    /// name, e.g. VEH_MASS=1.6; repeatable) and compare.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
 }
 
 /// Runs the command; returns the process exit code.
 pub fn run_replay(args: &ReplayArgs, base: Option<Params>) -> Result<u8> {
+    if args.file.extension().is_some_and(|e| e == "tlog") {
+        let f = super::replay_flight::FlightArgs {
+            file: args.file.clone(),
+            out: args.out.clone(),
+            json: args.json,
+            plot: args.plot,
+            gains: args.gains.clone(),
+            set: args.set.clone(),
+        };
+        return super::replay_flight::run(&f, base);
+    }
+    if args.gains.is_some() || !args.set.is_empty() {
+        bail!("--gains and --set change a recorded flight (FILE.tlog); a scenario sets `gains` and its parameters in its file");
+    }
     let sc = Scenario::load_with(&args.file, base.as_ref())?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;

@@ -16,6 +16,7 @@ use crate::link::wire::signing::Signer;
 use crate::model::swarm::GROUP_VEHICLES;
 use crate::model::Params;
 use crate::sim::geo::Home;
+use crate::sim::journal::PortJournal;
 use crate::sim::port::{Addressed, Fleet};
 
 /// The parameters of vehicle `i` of a fleet: vehicle 0 at home, the others where the
@@ -80,8 +81,10 @@ impl Shape {
     }
 }
 
-/// One protocol per vehicle of `params`, with system ids by group, the failsafe, the signer
-/// and the preloaded mission of `cfg`.
+/// One protocol per vehicle of `params`, started at `now`, with system ids by group, the
+/// failsafe, the signer and the preloaded mission of `cfg`; with a `journal`, what goes
+/// through their ports is written to it.
+#[allow(clippy::too_many_arguments)]
 pub fn protocols(
     cfg: &DaemonConfig,
     params: &[Params],
@@ -89,6 +92,27 @@ pub fn protocols(
     requests: &Sender<Addressed>,
     status: &watch::Receiver<Fleet>,
     signer: Option<&Arc<Signer>>,
+    now: Instant,
+    journal: Option<&Arc<dyn PortJournal>>,
+) -> Result<Vec<Protocol>, DaemonError> {
+    let port = |i| {
+        let p = Physics::new(i, requests.clone(), status.clone());
+        match journal {
+            Some(j) => p.journaled(j.clone(), false),
+            None => p,
+        }
+    };
+    protocols_on(cfg, params, per, port, signer, now)
+}
+
+/// [`protocols`] with vehicle `i` reached through `port(i)`.
+pub fn protocols_on(
+    cfg: &DaemonConfig,
+    params: &[Params],
+    per: usize,
+    port: impl Fn(usize) -> Physics,
+    signer: Option<&Arc<Signer>>,
+    now: Instant,
 ) -> Result<Vec<Protocol>, DaemonError> {
     let mut protos = Vec::with_capacity(params.len());
     for (i, p) in params.iter().enumerate() {
@@ -96,8 +120,7 @@ pub fn protocols(
             sysid: cfg.identity.sysid + (i % per) as u8,
             ..cfg.identity
         };
-        let physics = Physics::new(i, requests.clone(), status.clone());
-        let mut proto = Protocol::new(id, p.clone(), physics, Instant::now());
+        let mut proto = Protocol::new(id, p.clone(), port(i), now);
         proto.set_failsafe(cfg.failsafe_s);
         if i > 0 {
             proto.emitter.unmeasured(); // the report is the first vehicle's

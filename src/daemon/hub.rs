@@ -11,12 +11,15 @@ use tokio::sync::broadcast;
 
 use super::report::behind_real_time;
 use super::visits::Visits;
+use super::waypoints::Waypoints;
 use crate::link::protocol::Protocol;
 use crate::link::wire::broadcast::{Batcher, Broadcast};
 use crate::link::wire::listeners::{default_heard, Listeners};
 use crate::link::wire::routes::{LinkId, Routes};
 use crate::link::wire::signing::Signer;
 use crate::link::wire::transport::{self, Dest, Incoming, LinkStats};
+use crate::record::journal::Entry;
+use crate::record::journal_writer::JournalWriter;
 use crate::record::recorder::Recorder;
 use crate::sim::flight::FlightEvent;
 use crate::sim::port::Pacing;
@@ -25,35 +28,6 @@ use crate::sim::port::Pacing;
 const REFUSAL_NOTICE_EVERY: Duration = Duration::from_secs(5);
 /// How often progress is logged.
 const PROGRESS_EVERY: Duration = Duration::from_secs(10);
-
-/// Where the hub publishes every vehicle's mission waypoints for the view in the browser, and
-/// the mission generations it last published.
-pub struct Waypoints {
-    tx: tokio::sync::watch::Sender<Arc<Vec<Vec<[f64; 3]>>>>,
-    seen: Vec<u64>,
-}
-
-impl Waypoints {
-    /// Publishing on `tx`.
-    pub fn new(tx: tokio::sync::watch::Sender<Arc<Vec<Vec<[f64; 3]>>>>) -> Waypoints {
-        Waypoints {
-            tx,
-            seen: Vec::new(),
-        }
-    }
-
-    /// Publishes the waypoints if any vehicle's mission changed since the last time.
-    fn update(&mut self, protos: &[Protocol]) {
-        // Runs after every inbound frame: compare in place, allocate only on a change.
-        let generations = protos.iter().map(|p| p.missions.generation);
-        if generations.clone().eq(self.seen.iter().copied()) {
-            return;
-        }
-        self.seen = generations.collect();
-        let all = protos.iter().map(|p| p.missions.waypoints()).collect();
-        self.tx.send_replace(Arc::new(all));
-    }
-}
 
 /// The event loop's state.
 pub struct Hub {
@@ -69,6 +43,12 @@ pub struct Hub {
     pub routes: Arc<Routes>,
     /// The `.tlog`, if recording.
     pub tlog: Option<Recorder>,
+    /// The replay journal beside it (not with SITL pairing).
+    pub journal: Option<Arc<JournalWriter>>,
+    /// In a replay: the recorded sets of open links, one per progress report, in order.
+    pub open_links: Option<std::collections::VecDeque<Vec<LinkId>>>,
+    /// In a replay: every frame sent, in order, in place of the sockets.
+    pub capture: Option<Vec<Vec<u8>>>,
     /// Vehicles per endpoint group.
     pub per: usize,
     /// The first vehicle's system id.
@@ -103,8 +83,8 @@ impl Hub {
         base_sysid: u8,
         signer: Option<Arc<Signer>>,
         pacing: Pacing,
+        now: Instant,
     ) -> Hub {
-        let now = Instant::now();
         let progress_sim_t = protos.first().map_or(0.0, |p| p.status().snap.t);
         let visits = Visits::new(protos.iter().map(|p| p.next_due(now)).collect(), now);
         Hub {
@@ -114,6 +94,9 @@ impl Hub {
             listeners: Vec::new(),
             routes,
             tlog,
+            journal: None,
+            open_links: None,
+            capture: None,
             per,
             base_sysid,
             signer,
@@ -137,7 +120,7 @@ impl Hub {
     /// A frame from a transport: refused (counted, not recorded: an unauthenticated flood
     /// cannot fill the disk) or recorded and handled by the vehicle it is for — one, or all of
     /// its group's for broadcasts and heartbeats.
-    pub async fn on_incoming(&mut self, inc: Incoming) {
+    pub async fn on_incoming(&mut self, inc: Incoming, now: Instant) {
         if let Some(s) = &self.signer {
             if !transport::admitted(s, inc.auth, &inc.body) {
                 self.refusals.refuse(inc.auth);
@@ -147,11 +130,19 @@ impl Hub {
         if let Some(t) = self.tlog.as_mut() {
             t.record(&inc.raw);
         }
+        if let Some(j) = &self.journal {
+            j.write(&Entry::Incoming {
+                now_ns: j.ns(now),
+                link: inc.link,
+                group: inc.group as u32,
+                from: inc.from,
+                frame: inc.raw.to_vec(),
+            });
+        }
         let n = self.protos.len();
         let first = inc.group * self.per;
         let members = &mut self.protos[first.min(n)..(first + self.per).min(n)];
         let target = inc.target_system();
-        let now = Instant::now();
         if target == 0 {
             for (k, p) in members.iter_mut().enumerate() {
                 p.handle(inc.clone(), now).await;
@@ -178,6 +169,12 @@ impl Hub {
 
     /// A flight event of vehicle `i`.
     pub fn on_event(&mut self, i: usize, ev: FlightEvent) {
+        if let Some(j) = &self.journal {
+            j.write(&Entry::Event {
+                vehicle: i as u32,
+                what: format!("{ev:?}"),
+            });
+        }
         if let Some(p) = self.protos.get_mut(i) {
             p.on_event(ev);
             self.visits.touch(i);
@@ -185,19 +182,29 @@ impl Hub {
     }
 
     /// The record's own clock: flush, and tell every vehicle's links about write trouble.
-    pub fn on_record_timer(&mut self) {
+    pub fn on_record_timer(&mut self, now: Instant) {
         let Some(t) = self.tlog.as_mut() else {
             return;
         };
-        t.tick(Instant::now());
-        for text in t.take_notices() {
+        t.tick(now);
+        let mut notices = t.take_notices();
+        if let Some(j) = &self.journal {
+            if !t.is_writing() {
+                j.stop("the tlog beside it stopped");
+            }
+            j.flush();
+            notices.extend(j.take_notice());
+        }
+        for text in notices {
             self.tell_all(MavSeverity::MAV_SEVERITY_ERROR, &text);
         }
     }
 
     /// A telemetry tick: due streams, then the periodic notices and progress.
-    pub fn on_tick(&mut self) {
-        let now = Instant::now();
+    pub fn on_tick(&mut self, now: Instant) {
+        if let Some(j) = &self.journal {
+            j.write(&Entry::Tick { now_ns: j.ns(now) });
+        }
         // One shared borrow of the fleet's statuses for every vehicle, not a copy each.
         let fleet = self.protos.first().map(|p| p.fleet()).unwrap_or_default();
         // Each group's open links, to skip default streams nobody would read (all of them are
@@ -230,7 +237,14 @@ impl Hub {
         }
     }
 
-    fn tell_all(&mut self, severity: MavSeverity, text: &str) {
+    /// Tells every vehicle's links `text`.
+    pub fn tell_all(&mut self, severity: MavSeverity, text: &str) {
+        if let Some(j) = &self.journal {
+            j.write(&Entry::Notice {
+                severity: severity as u8,
+                text: text.to_string(),
+            });
+        }
         self.visits.touch_all();
         for p in self.protos.iter_mut() {
             p.statustext(severity, text);
@@ -263,9 +277,17 @@ impl Hub {
             tracing::warn!("fell behind real time: {w:.3} of the requested pace over the last {wall:.1} s ({} overrun(s) so far)", s.overruns);
         }
         self.progress_sim_t = s.snap.t;
-        let routes = &self.routes;
+        let open = match self.open_links.as_mut() {
+            Some(recorded) => recorded.pop_front().unwrap_or_default(),
+            None => self.routes.open_links(),
+        };
+        if let Some(j) = &self.journal {
+            j.write(&Entry::Open {
+                links: open.clone(),
+            });
+        }
         for (i, p) in self.protos.iter_mut().enumerate() {
-            p.forget_closed_links(|l| routes.is_open(l));
+            p.forget_closed_links(|l| open.contains(&l));
             self.visits.set_due(i, p.next_due(now));
         }
         let mode = if s.external {
@@ -295,6 +317,9 @@ impl Hub {
             for f in p.out.drain_frames() {
                 if let Some(t) = self.tlog.as_mut() {
                     t.record(&f.frame);
+                }
+                if let Some(c) = self.capture.as_mut() {
+                    c.push(f.frame.clone());
                 }
                 match f.to {
                     Dest::All { except } => {

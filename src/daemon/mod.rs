@@ -12,9 +12,11 @@ pub mod config;
 pub mod fleet;
 pub mod hub;
 pub mod physics;
+pub mod replay;
 pub mod report;
 pub mod view;
 pub mod visits;
+pub mod waypoints;
 
 use std::future::Future;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -36,7 +38,10 @@ use crate::link::wire::routes::Routes;
 use crate::link::wire::signing::Signer;
 use crate::link::wire::transport::{LinkStats, Wiring};
 use crate::model::Params;
+use crate::record::journal;
+use crate::record::journal_writer::JournalWriter;
 use crate::record::recorder::Recorder;
+use crate::sim::journal::PortJournal;
 use crate::sim::port::Pacing;
 use hub::Hub;
 
@@ -78,18 +83,30 @@ pub enum DaemonError {
     },
 }
 
-/// The `.tlog` `cfg` asks for, created (or none).
-fn open_record(cfg: &DaemonConfig) -> Result<Option<Recorder>, DaemonError> {
+/// The `.tlog` `cfg` asks for, created (or none), and beside it the replay journal (not with
+/// SITL pairing: the autopilot's servo packets are not recorded), its times from `epoch`.
+fn open_record(
+    cfg: &DaemonConfig,
+    per: usize,
+    epoch: Instant,
+) -> Result<(Option<Recorder>, Option<Arc<JournalWriter>>), DaemonError> {
     let Some(path) = &cfg.record else {
-        return Ok(None);
+        return Ok((None, None));
     };
-    let r = Recorder::create(path, cfg.limits.record_max_bytes).map_err(|source| {
-        DaemonError::Record {
-            path: path.display().to_string(),
-            source,
-        }
-    })?;
-    Ok(Some(r))
+    let err = |p: &std::path::Path| {
+        let path = p.display().to_string();
+        move |source| DaemonError::Record { path, source }
+    };
+    let max = cfg.limits.record_max_bytes;
+    let r = Recorder::create(path, max).map_err(err(path))?;
+    if cfg.sitl.is_some() {
+        tracing::info!("recording {}; with SITL pairing it cannot be replayed (the autopilot's servo packets are not in it)", path.display());
+        return Ok((Some(r), None));
+    }
+    let jpath = journal::path_for(path);
+    let header = serde_json::to_string(&replay::session::Session::of(cfg, per)).unwrap_or_default();
+    let j = JournalWriter::create(&jpath, max, epoch, header).map_err(err(&jpath))?;
+    Ok((Some(r), Some(Arc::new(j))))
 }
 
 /// Transports of every endpoint group: their tasks, each group's outbound channel, and each
@@ -155,7 +172,9 @@ pub async fn run_grouped(
     let params: Vec<Params> = (0..shape.vehicles)
         .map(|i| fleet_params(&cfg.params, i))
         .collect();
-    let tlog = open_record(&cfg)?;
+    let epoch = Instant::now();
+    let (tlog, journal) = open_record(&cfg, shape.per, epoch)?;
+    let port_journal = journal.clone().map(|j| j as Arc<dyn PortJournal>);
     let (req_tx, req_rx) = std::sync::mpsc::channel();
     let (ev_tx, mut ev_rx) = mpsc::unbounded_channel();
     let stop = Arc::new(AtomicBool::new(false));
@@ -173,6 +192,7 @@ pub async fn run_grouped(
         req_rx,
         ev_tx,
         stop.clone(),
+        port_journal.clone(),
     )?;
     let signer = cfg
         .signing
@@ -185,6 +205,8 @@ pub async fn run_grouped(
         &req_tx,
         &status_rx,
         signer.as_ref(),
+        epoch,
+        port_journal.as_ref(),
     )?;
 
     let (in_tx, mut in_rx) = mpsc::channel(4096);
@@ -203,10 +225,10 @@ pub async fn run_grouped(
     };
     let groups = groups.into_iter().take(shape.groups);
     let transports = spawn_transports(groups, template);
-    let web = cfg
-        .web
-        .take()
-        .map(|w| view::spawn(w, &params, &protos, &req_tx, &status_rx, sd_rx));
+    let web = cfg.web.take().map(|w| {
+        let j = port_journal.as_ref();
+        view::spawn(w, &params, &protos, &req_tx, &status_rx, sd_rx, j)
+    });
     drop(req_tx);
     let mut hub = Hub::new(
         protos,
@@ -217,7 +239,9 @@ pub async fn run_grouped(
         cfg.identity.sysid,
         signer,
         pacing,
+        epoch,
     );
+    hub.journal = journal;
     hub.listeners = transports.listeners.clone();
     hub.waypoints = web.map(|w| w.1);
     hub.update_view();
@@ -244,20 +268,20 @@ async fn event_loop(
         tokio::select! {
             _ = &mut shutdown => return Ok(()),
             Some(inc) = in_rx.recv() => {
-                hub.on_incoming(inc).await;
+                hub.on_incoming(inc, Instant::now()).await;
                 hub.update_view();
             }
             Some((i, ev)) = ev_rx.recv() => hub.on_event(i, ev),
             _ = clock.ticked() => {
                 clock.consumed();
-                hub.on_tick();
+                hub.on_tick(Instant::now());
             }
             // The tlog is flushed on a clock of its own, whatever the traffic.
-            _ = flush.tick(), if hub.tlog.is_some() => hub.on_record_timer(),
+            _ = flush.tick(), if hub.tlog.is_some() => hub.on_record_timer(Instant::now()),
             // A fallback should a wake-up from the clock thread ever be missed.
             _ = tokio::time::sleep_until((due + Duration::from_millis(20)).into()) => {
                 clock.consumed();
-                hub.on_tick();
+                hub.on_tick(Instant::now());
             }
         }
         hub.send_frames();
@@ -288,6 +312,9 @@ async fn shut_down(
         if let Err(e) = t.finish() {
             tracing::error!("tlog: {e}");
         }
+    }
+    if let Some(Err(e)) = hub.journal.as_ref().map(|j| j.finish()) {
+        tracing::error!("replay journal: {e}");
     }
     tokio::time::sleep(Duration::from_millis(50)).await;
     let _ = sd_tx.send(true);

@@ -12,6 +12,7 @@ use tokio::sync::{mpsc, watch};
 use super::{DaemonError, SitlSetup};
 use crate::model::{Params, Vehicle};
 use crate::sim::flight::FlightEvent;
+use crate::sim::journal::PortJournal;
 use crate::sim::port::{Addressed, Fleet, Pacing};
 use crate::sim::stepper::Stepper;
 use crate::sitl::{server, Lockstep, LockstepStats};
@@ -20,7 +21,8 @@ use crate::sitl::{server, Lockstep, LockstepStats};
 pub type PhysicsThread = JoinHandle<Option<LockstepStats>>;
 
 /// Starts the physics thread for `params` (one vehicle each; only the first with `sitl`),
-/// taking requests from `requests` and sending flight events to `events`, until `stop`.
+/// taking requests from `requests` and sending flight events to `events`, until `stop`; with a
+/// `journal`, the step each request took effect at is written to it.
 pub fn spawn(
     params: Vec<Params>,
     pacing: Pacing,
@@ -28,12 +30,13 @@ pub fn spawn(
     requests: Receiver<Addressed>,
     events: mpsc::UnboundedSender<(usize, FlightEvent)>,
     stop: Arc<AtomicBool>,
+    journal: Option<Arc<dyn PortJournal>>,
 ) -> Result<(PhysicsThread, watch::Receiver<Fleet>), DaemonError> {
     let builder = std::thread::Builder::new().name("physics".into());
     let stopped = move || stop.load(Ordering::Relaxed);
     let (h, status) = match sitl {
         None => {
-            let (stepper, status) = Stepper::new(params, pacing, requests, events);
+            let (stepper, status) = Stepper::new(params, pacing, requests, events, journal);
             let h = builder.spawn(move || {
                 stepper.run(stopped);
                 None

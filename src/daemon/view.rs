@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use tokio::sync::watch;
 
-use super::{hub, WebSetup};
+use super::WebSetup;
 use crate::link::vehicle::physics::Physics;
 use crate::model::Params;
 
@@ -20,7 +20,8 @@ pub fn spawn(
     requests: &std::sync::mpsc::Sender<crate::sim::port::Addressed>,
     status: &watch::Receiver<crate::sim::port::Fleet>,
     mut shutdown: watch::Receiver<bool>,
-) -> (tokio::task::JoinHandle<()>, hub::Waypoints) {
+    journal: Option<&Arc<dyn crate::sim::journal::PortJournal>>,
+) -> (tokio::task::JoinHandle<()>, super::waypoints::Waypoints) {
     let origin = crate::sim::geo::Home::of(&params[0]);
     let offsets = params
         .iter()
@@ -36,7 +37,14 @@ pub fn spawn(
         offsets,
         waypoints: rx,
         control: web.control.then(|| {
-            let each = (0..params.len()).map(|i| Physics::new(i, requests.clone(), status.clone()));
+            // The page's requests are journaled whole: no recorded frame makes them again.
+            let each = (0..params.len()).map(|i| {
+                let p = Physics::new(i, requests.clone(), status.clone());
+                match journal {
+                    Some(j) => p.journaled(j.clone(), true),
+                    None => p,
+                }
+            });
             Arc::new(each.collect())
         }),
     };
@@ -51,5 +59,5 @@ pub fn spawn(
             tracing::error!("web view: {e}");
         }
     });
-    (task, hub::Waypoints::new(tx))
+    (task, super::waypoints::Waypoints::new(tx))
 }

@@ -121,7 +121,7 @@ pub fn state_response(
 }
 
 /// Draws one panel with its legend to the right of the data.
-fn draw_panel(
+pub(super) fn draw_panel(
     area: &DrawingArea<BitMapBackend, Shift>,
     panel: &Panel,
     t_end: f64,

@@ -6,6 +6,7 @@ pub mod flight;
 pub mod flight_io;
 pub mod geo;
 pub mod geofence;
+pub mod journal;
 pub mod mode;
 pub mod nav;
 pub mod pacing;

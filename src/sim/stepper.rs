@@ -12,6 +12,7 @@ use tokio::sync::{mpsc::UnboundedSender, watch};
 
 use super::craft::Craft;
 use super::flight::FlightEvent;
+use super::journal::PortJournal;
 use super::pacing::{AsFast, RealTime};
 use super::plant::Plant;
 use super::pool::on_own_pool;
@@ -42,12 +43,51 @@ pub struct Crafts {
     events: UnboundedSender<(usize, FlightEvent)>,
     steps: u64,
     dt: f64,
+    /// Where each request's step is written, when the session is recorded.
+    journal: Option<Arc<dyn PortJournal>>,
+}
+
+impl Crafts {
+    /// One craft per parameter set, each from rest at its home, disarmed, in STABILIZE (vehicle
+    /// `i` seeded as the `i`-th of a fleet); flight events go to `events`. All share `dt` (the
+    /// first vehicle's).
+    pub fn new(
+        params: Vec<Params>,
+        events: UnboundedSender<(usize, FlightEvent)>,
+        journal: Option<Arc<dyn PortJournal>>,
+    ) -> Crafts {
+        let crafts: Vec<Craft> = (0u64..)
+            .zip(params)
+            .map(|(i, p)| Craft::in_fleet(p, i))
+            .collect();
+        let dt = crafts.first().map(|c| c.vehicle.dt()).unwrap_or(1e-3);
+        Crafts {
+            crafts,
+            events,
+            steps: 0,
+            dt,
+            journal,
+        }
+    }
+
+    /// The crafts.
+    pub fn crafts(&self) -> &[Craft] {
+        &self.crafts
+    }
+
+    /// The crafts, to change before the first step.
+    pub fn crafts_mut(&mut self) -> &mut [Craft] {
+        &mut self.crafts
+    }
 }
 
 impl World for Crafts {
     type Input = ();
 
     fn handle(&mut self, index: usize, r: Request) {
+        if let Some(j) = &self.journal {
+            j.applied(index, self.steps);
+        }
         if let Some(c) = self.crafts.get_mut(index) {
             c.handle(r);
         }
@@ -62,6 +102,9 @@ impl World for Crafts {
         self.steps += 1;
         for (i, c) in self.crafts.iter_mut().enumerate() {
             for e in c.flight.events.drain(..) {
+                if let Some(j) = &self.journal {
+                    j.emitted(i, self.steps);
+                }
                 let _ = self.events.send((i, e));
             }
         }
@@ -103,23 +146,15 @@ pub struct Stepper {
 impl Stepper {
     /// A stepper flying one vehicle per parameter set, each from rest at its home, disarmed,
     /// in STABILIZE. All share `dt` (the first vehicle's).
+    /// With a `journal`, the step each request takes effect at is written to it.
     pub fn new(
         params: Vec<Params>,
         pacing: Pacing,
         requests: Receiver<Addressed>,
         events: UnboundedSender<(usize, FlightEvent)>,
+        journal: Option<Arc<dyn PortJournal>>,
     ) -> (Stepper, watch::Receiver<Fleet>) {
-        let crafts: Vec<Craft> = (0u64..)
-            .zip(params)
-            .map(|(i, p)| Craft::in_fleet(p, i))
-            .collect();
-        let dt = crafts.first().map(|c| c.vehicle.dt()).unwrap_or(1e-3);
-        let world = Crafts {
-            crafts,
-            events,
-            steps: 0,
-            dt,
-        };
+        let world = Crafts::new(params, events, journal);
         let (tx, rx) = watch::channel(world.fleet(&Measured::default()));
         let stepper = Stepper {
             world,
@@ -169,6 +204,9 @@ impl Stepper {
                 };
                 stepping::run(w, &mut AsFast, req, Some(st), publish, rate, stop)
             }
+        }
+        if let Some(j) = &self.world.journal {
+            j.ended(self.world.steps);
         }
     }
 }

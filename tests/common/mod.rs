@@ -81,6 +81,25 @@ impl Daemon {
         Daemon::start_config(speedup, autopilot, mission, vehicles, failsafe_s, None)
     }
 
+    /// Starts a daemon flying `vehicles` vehicles that records the session to `tlog` (and its
+    /// replay journal beside it), with a link-loss failsafe of `failsafe_s` s.
+    pub fn start_recorded(
+        speedup: f64,
+        vehicles: usize,
+        failsafe_s: f64,
+        tlog: std::path::PathBuf,
+    ) -> Daemon {
+        Daemon::start_cfg(
+            speedup,
+            AutopilotKind::ArduPilot,
+            None,
+            vehicles,
+            failsafe_s,
+            None,
+            Some(tlog),
+        )
+    }
+
     fn start_config(
         speedup: f64,
         autopilot: AutopilotKind,
@@ -88,6 +107,21 @@ impl Daemon {
         vehicles: usize,
         failsafe_s: f64,
         signing: Option<SigningSetup>,
+    ) -> Daemon {
+        Daemon::start_cfg(
+            speedup, autopilot, mission, vehicles, failsafe_s, signing, None,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn start_cfg(
+        speedup: f64,
+        autopilot: AutopilotKind,
+        mission: Option<Vec<MISSION_ITEM_INT_DATA>>,
+        vehicles: usize,
+        failsafe_s: f64,
+        signing: Option<SigningSetup>,
+        record: Option<std::path::PathBuf>,
     ) -> Daemon {
         let (addr_tx, addr_rx) = std::sync::mpsc::channel();
         let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
@@ -118,7 +152,7 @@ impl Daemon {
                     mission,
                     sitl: None,
                     vehicles,
-                    record: None,
+                    record,
                     failsafe_s,
                     signing,
                     limits: Default::default(),

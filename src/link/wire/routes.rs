@@ -89,6 +89,13 @@ impl Routes {
         self.tables().links.contains_key(&id)
     }
 
+    /// Every open link, in id order.
+    pub fn open_links(&self) -> Vec<LinkId> {
+        let mut v: Vec<LinkId> = self.tables().links.keys().copied().collect();
+        v.sort_unstable();
+        v
+    }
+
     fn queued(&self, ok: bool) -> bool {
         if !ok {
             self.dropped.fetch_add(1, Ordering::Relaxed);
