@@ -22,6 +22,7 @@ const TOPICS: &[&str] = &[
     "docs/ground-stations.md",
     "docs/ardupilot-sitl.md",
     "docs/scenarios.md",
+    "docs/replay.md",
     "docs/sweeps.md",
     "docs/web-view.md",
     "docs/security.md",

@@ -38,14 +38,33 @@ def state_slice(name):
     raise KeyError(f"no state field {name!r}; the fields are {[f for f, _ in STATE_FIELDS]}")
 
 
-def replay(scenario):
-    """Replays a scenario as ``coaxsim replay`` does.
+def replay(scenario, params=None, gains=None):
+    """Replays a scenario, or a recorded flight, as ``coaxsim replay`` does.
 
     ``scenario`` is a path to a scenario file, or a dict with the file's keys (as
-    ``tomllib.load`` would give). Returns ``{"columns": {name: numpy array}, "summary": dict}``:
-    the columns of the CLI's ``telemetry.csv`` with the same numbers bit for bit (``mode`` a
-    list of str) and its ``summary.json`` without the wall-clock fields.
+    ``tomllib.load`` would give), or a flight recorded with ``coaxsim run --record
+    FLIGHT.tlog`` (a path ending in ``.tlog``, its replay journal beside it). Returns
+    ``{"columns": {name: numpy array}, "summary": dict}``: the columns of the CLI's
+    ``telemetry.csv`` with the same numbers bit for bit (``mode`` a list of str) and its
+    ``summary.json`` without the wall-clock fields.
+
+    For a flight, ``summary["identical"]`` says whether the replay sent exactly the recorded
+    frames. ``params`` (a path to another parameter file, or a dict of parameters changed by
+    name on the recorded vehicle, e.g. ``{"VEH_MASS": 1.26}``) and ``gains`` (``"computed"``,
+    ``"thesis-printed"``, ``"thesis-matlab"``) fly the same inputs on a changed vehicle or
+    controller: ``columns`` are then that flight's, ``recorded`` the recorded flight's, and
+    ``summary["changed"]`` holds its figures of merit and their differences.
     """
+    path = _os.fspath(scenario) if isinstance(scenario, (str, _os.PathLike)) else None
+    if path is not None and path.endswith(".tlog"):
+        if isinstance(params, dict):
+            return _core.replay_flight(path, set=[(k, float(v)) for k, v in params.items()],
+                                       gains=gains)
+        params_path = None if params is None else _os.fspath(params)
+        return _core.replay_flight(path, params_path=params_path, gains=gains)
+    if params is not None or gains is not None:
+        raise TypeError("replay: params and gains change a recorded flight (a .tlog); a "
+                        "scenario sets them in its file")
     if isinstance(scenario, dict):
         return _core.replay(toml_text=_to_toml(scenario))
     if isinstance(scenario, (str, _os.PathLike)):

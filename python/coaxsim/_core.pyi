@@ -59,6 +59,9 @@ class Feedback:
     def gains(self) -> Dict[str, Any]: ...
 
 def replay(path: Optional[str] = None, toml_text: Optional[str] = None) -> Dict[str, Any]: ...
+def replay_flight(path: str, params_path: Optional[str] = None,
+                  set: Optional[List[Tuple[str, float]]] = None,
+                  gains: Optional[str] = None) -> Dict[str, Any]: ...
 def sweep_csv(kinds: Optional[List[str]] = None, durations: Optional[List[float]] = None, signs: str = "both",
               gains: Optional[List[str]] = None, vary: Optional[str] = None, altitude: float = 7.0,
               horizon: float = 30.0, tol: float = 0.01, model: str = "planar", params: Params = None,

@@ -7,6 +7,7 @@ mod feedback;
 mod fit;
 mod fleet;
 mod replay;
+mod replay_flight;
 mod sweep;
 mod vehicle;
 
@@ -25,6 +26,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<fleet::Fleet>()?;
     m.add_class::<feedback::Feedback>()?;
     m.add_function(wrap_pyfunction!(replay::replay, m)?)?;
+    m.add_function(wrap_pyfunction!(replay_flight::replay_flight, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_csv, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::merge_csv, m)?)?;
     m.add_function(wrap_pyfunction!(fit::fit_thrust, m)?)?;

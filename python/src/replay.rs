@@ -44,11 +44,32 @@ pub fn replay<'py>(
             Ok::<_, String>((String::from_utf8(bytes).map_err(|e| e.to_string())?, done))
         })
         .map_err(value_error)?;
+    let columns = columns_of(py, &text, done.rows)?;
+    let summary = serde_json::json!({
+        "name": sc.name,
+        "model": sc.model,
+        "gains": sc.gain_label,
+        "dt_s": sc.params.simulation.dt,
+        "sim_time_s": done.plant.time(),
+        "rows": done.rows,
+        "finite": done.plant.is_finite(),
+        "metrics": done.metrics,
+    });
+    let json = py.import("json")?;
+    let summary = json.call_method1("loads", (summary.to_string(),))?;
+    let out = PyDict::new(py);
+    out.set_item("columns", columns)?;
+    out.set_item("summary", summary)?;
+    Ok(out)
+}
+
+/// The columns of a telemetry CSV `text` of `rows` rows: numpy arrays, `mode` a list of str.
+pub fn columns_of<'py>(py: Python<'py>, text: &str, rows: usize) -> PyResult<Bound<'py, PyDict>> {
     let mut lines = text.lines();
     let names: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(done.rows); names.len()];
+    let mut cols: Vec<Vec<f64>> = vec![Vec::with_capacity(rows); names.len()];
     let mode_at = names.iter().position(|n| *n == "mode");
-    let mut modes = Vec::with_capacity(done.rows);
+    let mut modes = Vec::with_capacity(rows);
     for line in lines {
         for (j, v) in line.split(',').enumerate() {
             if Some(j) == mode_at {
@@ -68,20 +89,5 @@ pub fn replay<'py>(
             columns.set_item(*name, col.into_pyarray(py))?;
         }
     }
-    let summary = serde_json::json!({
-        "name": sc.name,
-        "model": sc.model,
-        "gains": sc.gain_label,
-        "dt_s": sc.params.simulation.dt,
-        "sim_time_s": done.plant.time(),
-        "rows": done.rows,
-        "finite": done.plant.is_finite(),
-        "metrics": done.metrics,
-    });
-    let json = py.import("json")?;
-    let summary = json.call_method1("loads", (summary.to_string(),))?;
-    let out = PyDict::new(py);
-    out.set_item("columns", columns)?;
-    out.set_item("summary", summary)?;
-    Ok(out)
+    Ok(columns)
 }

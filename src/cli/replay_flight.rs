@@ -130,69 +130,34 @@ pub fn run(args: &FlightArgs, base: Option<Params>) -> Result<u8> {
             plots.push(path.display().to_string());
         }
     }
-    let sim_time = r.recorded.merits.first().map_or(0.0, |m| m.duration_s);
-    let cut = r.recording.journal.cut.as_ref();
-    let vehicles = &r.recorded.merits;
-    let summary = json!({
-        "name": args.file.file_stem().map(|s| s.to_string_lossy().to_string()),
-        "kind": "flight",
-        "recorded_by": r.recording.session.version,
-        "vehicles": r.recording.session.vehicles,
-        "sim_time_s": sim_time,
-        "steps": r.recorded.steps,
-        "wall_time_s": wall,
-        "identical": r.identical(),
-        "frames_compared": r.comparison.compared,
-        "frames_recorded": r.comparison.recorded,
-        "frames_replayed": r.comparison.replayed,
-        "divergence": r.comparison.divergence,
-        "physics_departures": r.recorded.problems,
-        "record_cut": cut.map(|c| json!({"offset": c.offset, "records": c.records, "why": c.why})),
-        "csv": csv_path.display().to_string(),
-        "plots": plots,
-        "metrics": vehicles.first(),
-        "metrics_per_vehicle": if vehicles.len() > 1 { json!(vehicles) } else { json!(null) },
-        "changed": r.changed.as_ref().map(|c| json!({
-            "with": describe(args, params_given),
-            "metrics": c.merits.first(),
-            "difference": match (vehicles.first(), c.merits.first()) {
-                (Some(a), Some(b)) => replay::merit::difference(a, b),
-                _ => json!(null),
-            },
-        })),
-    });
+    let with = describe(args, params_given);
+    let mut summary = r.summary(&with);
+    summary["name"] = json!(args
+        .file
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string()));
+    summary["wall_time_s"] = json!(wall);
+    summary["csv"] = json!(csv_path.display().to_string());
+    summary["plots"] = json!(plots);
     std::fs::write(args.out.join("summary.json"), format!("{summary}\n"))?;
     if args.json {
         outln!("{summary}");
     }
-    if let Some(c) = cut {
+    if let Some(c) = r.recording.journal.cut.as_ref() {
         eprintln!(
             "note: the journal ends early at byte {} after {} records ({}): replayed to there",
             c.offset, c.records, c.why
         );
     }
-    let text = if r.identical() {
-        format!("replay identical: {} frames", r.comparison.compared)
-    } else if let Some(d) = &r.comparison.divergence {
-        format!(
-            "replay diverged at frame {} (t = {:.3} s, system {}): {} {}: recorded {}, replayed {}",
-            d.frame, d.t_s, d.sysid, d.message, d.field, d.recorded, d.replayed
-        )
-    } else {
-        format!(
-            "replay diverged: the physics departed from the record: {}",
-            r.recorded.problems.join("; ")
-        )
-    };
+    let text = r.verdict();
     if !args.json {
         outln!("{text}");
-        if let Some(c) = &r.changed {
-            outln!("with {}:", describe(args, params_given));
-            let d = match (vehicles.first(), c.merits.first()) {
-                (Some(a), Some(b)) => replay::merit::difference(a, b),
-                _ => json!(null),
-            };
-            outln!("{}", serde_json::to_string_pretty(&d)?);
+        if r.changed.is_some() {
+            outln!("with {with}, the figures of merit changed by:");
+            outln!(
+                "{}",
+                serde_json::to_string_pretty(&summary["changed"]["difference"])?
+            );
         }
         for p in &plots {
             outln!("wrote {p}");

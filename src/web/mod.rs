@@ -41,7 +41,7 @@ use crate::sim::port::Fleet;
 pub const PAGE: &str = include_str!("page.html");
 
 /// The page's script (served as `/page.js`: the CSP allows no inline script).
-pub const SCRIPT: &str = include_str!("page.js");
+pub const SCRIPT: &str = concat!(include_str!("page.js"), include_str!("page_replay.js"));
 
 /// The page's style sheet (`/page.css`).
 pub const STYLE: &str = include_str!("page.css");

@@ -194,6 +194,8 @@ class View {
 // smallest span (a hovering vehicle shows flat lines, not its 1e-13 m noise blown up), and the
 // axis is labelled in plain numbers with the unit.
 const SPANS = { alt: 1, att: 2, thrust: 1, rpm: 100, gimbal: 2, batt: 0.2 };
+// Pixels left of a chart's data, for its labels.
+const CHART_LEFT = 58;
 function tickText(x, span, unit) {
   const digits = Math.max(0, Math.min(3, Math.ceil(-Math.log10(span / 4))));
   const t = x.toFixed(digits);
@@ -205,7 +207,8 @@ function chart(id, series, colours, minSpan, unit) {
   const g = c.getContext("2d"); g.fillStyle = "#0d1115"; g.fillRect(0, 0, c.width, c.height);
   c.dataset.lo = ""; c.dataset.hi = "";
   const v = state.vehicles.get(state.selected); if (!v || v.samples.length < 2) return;
-  const tEnd = v.samples[v.samples.length - 1].t, t0 = tEnd - state.window;
+  const tEnd = v.samples[v.samples.length - 1].t, t0 = state.window ? tEnd - state.window : v.samples[0].t;
+  const span = Math.max(tEnd - t0, 1e-9);
   const rows = v.samples.filter((s) => s.t >= t0);
   let lo = Infinity, hi = -Infinity;
   for (const s of rows) for (const f of series) { const x = f(s); if (Number.isFinite(x)) { lo = Math.min(lo, x); hi = Math.max(hi, x); } }
@@ -213,8 +216,8 @@ function chart(id, series, colours, minSpan, unit) {
   if (hi - lo < minSpan) { const mid = (hi + lo) / 2; lo = mid - minSpan / 2; hi = mid + minSpan / 2; }
   const pad = (hi - lo) * 0.1; lo -= pad; hi += pad;
   c.dataset.lo = tickText(lo, hi - lo, unit); c.dataset.hi = tickText(hi, hi - lo, unit);
-  const L = 58;
-  const X = (t) => ((t - t0) / state.window) * (c.width - L - 4) + L, Y = (x) => c.height - 4 - ((x - lo) / (hi - lo)) * (c.height - 8);
+  const L = CHART_LEFT;
+  const X = (t) => ((t - t0) / span) * (c.width - L - 4) + L, Y = (x) => c.height - 4 - ((x - lo) / (hi - lo)) * (c.height - 8);
   g.fillStyle = "#6c7a88"; g.font = "10px system-ui";
   g.fillText(c.dataset.hi, 2, 10); g.fillText(tickText((hi + lo) / 2, hi - lo, unit), 2, c.height / 2 + 3); g.fillText(c.dataset.lo, 2, c.height - 4);
   series.forEach((f, i) => {
@@ -226,6 +229,7 @@ function chart(id, series, colours, minSpan, unit) {
 }
 const DEG = 180 / Math.PI;
 function charts() {
+  if (state.replay) { REPLAY_CHARTS.forEach(replayChart); return; }
   chart("c_alt", [(s) => -s.pos[2], (s) => (s.target ? -s.target[2] : NaN)], ["#e4572e", "#6c7a88"], SPANS.alt, "m");
   chart("c_att", [(s) => s.euler[0] * DEG, (s) => s.euler[1] * DEG, (s) => s.euler[2] * DEG], ["#e4572e", "#29a0f0", "#f2c14e"], SPANS.att, "°");
   chart("c_thrust", [(s) => s.thrust], ["#29a0f0"], SPANS.thrust, "N");
@@ -239,11 +243,12 @@ function panels() {
   const s = v.last;
   $("sys").textContent = v.id;
   $("mode").textContent = s.mode;
-  $("armed").textContent = s.armed ? "ARMED" : "disarmed";
+  // A quantity the record does not hold (null) is shown absent, not as 0.
+  $("armed").textContent = s.armed === null ? "–" : s.armed ? "ARMED" : "disarmed";
   $("landed").textContent = s.landed ? "on ground" : "in air";
   $("alt").textContent = (-s.pos[2]).toFixed(2);
-  $("batt").textContent = s.batt_v.toFixed(2) + " V " + Math.round(s.batt_pct) + " %";
-  $("seq").textContent = s.seq;
+  $("batt").textContent = s.batt_v === null ? "–" : s.batt_v.toFixed(2) + " V " + Math.round(s.batt_pct) + " %";
+  $("seq").textContent = s.seq === null ? "–" : s.seq;
   $("t").textContent = s.t.toFixed(2);
   $("rtf").textContent = s.rtf.toFixed(3);
 }
@@ -314,49 +319,6 @@ function live() {
     if (m.waypoints) { for (const w of m.waypoints) vehicle(w.id).waypoints = w.points; return; }
     for (const s of m.vehicles) record(vehicle(s.id), s);
   };
-}
-
-// Replay: the recorded CSVs, a slider, play and speed.
-function replay(data) {
-  $("player").style.display = "flex";
-  $("conn").textContent = "replay: " + data.name; $("conn").className = "ok";
-  const tracks = data.vehicles.map((d) => ({ v: vehicle(d.id), d }));
-  const tmax = Math.max(...data.vehicles.map((d) => d.t[d.t.length - 1]));
-  const slider = $("slider"); slider.max = tmax;
-  let playing = false, last = null;
-  const at = (d, i) => ({
-    t: d.t[i], pos: [d.north[i], d.east[i], d.down[i]], euler: [d.roll[i], d.pitch[i], d.yaw[i]],
-    thrust: d.thrust[i], gimbal: [d.gimbal_roll[i], d.gimbal_pitch[i]], rpm: [d.rpm_upper[i], d.rpm_lower[i]],
-    landed: d.landed[i] > 0, batt_v: d.batt_voltage[i], batt_pct: d.batt_remaining[i], mode: d.mode[i],
-    armed: true, seq: 0, rtf: Number($("speed").value),
-  });
-  const index = (ts, t) => { let lo = 0, hi = ts.length - 1; while (lo < hi) { const m = (lo + hi + 1) >> 1; if (ts[m] <= t + 1e-9) lo = m; else hi = m - 1; } return lo; };
-  const show = (t) => {
-    $("tslider").textContent = t.toFixed(2);
-    for (const { v, d } of tracks) {
-      const i = index(d.t, t);
-      v.samples = []; v.trail = [];
-      const step = Math.max(1, Math.floor(i / 3000));
-      for (let j = 0; j <= i; j += step) record(v, at(d, j));
-      if ((i % step) !== 0) record(v, at(d, i));
-      v.last = at(d, i);
-    }
-  };
-  slider.addEventListener("input", () => { show(Number(slider.value)); });
-  $("play").onclick = () => { playing = !playing; $("play").textContent = playing ? "pause" : "play"; last = null; };
-  const tick = (now) => {
-    if (playing) {
-      if (last !== null) {
-        const t = Math.min(tmax, Number(slider.value) + ((now - last) / 1000) * Number($("speed").value));
-        slider.value = t; show(t);
-        if (t >= tmax) { playing = false; $("play").textContent = "play"; }
-      }
-      last = now;
-    }
-    requestAnimationFrame(tick);
-  };
-  requestAnimationFrame(tick);
-  show(0);
 }
 
 const view = new View($("scene"));

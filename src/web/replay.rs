@@ -63,61 +63,80 @@ pub fn files(path: &Path) -> Result<Vec<(u16, PathBuf)>, ReplayError> {
     Ok(out)
 }
 
-/// The recording at `path` as the page's JSON: `{name, vehicles: [{id, t: [...], north: [...],
-/// ...}]}`, one array per CSV column (`mode` as strings, the rest as numbers).
-pub fn load(path: &Path) -> Result<String, ReplayError> {
+/// Columns a model may lack (the planar model has no battery): all zero in its CSV, they are
+/// sent as `null`, and the page shows them as absent rather than as 0 V.
+const MAY_BE_ABSENT: [&str; 3] = ["batt_voltage", "batt_current", "batt_remaining"];
+
+/// One telemetry CSV as the page's JSON object for vehicle `id`: one array per column (`mode`
+/// as strings, the rest as numbers, an absent quantity as `null`).
+fn vehicle_json(file: &Path, id: u16) -> Result<serde_json::Value, ReplayError> {
     let cols: Vec<&str> = HEADER.split(',').collect();
+    let name = file.display().to_string();
+    let text = std::fs::read_to_string(file).map_err(|source| ReplayError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    let bad = |line: usize, reason: String| ReplayError::Format {
+        path: name.clone(),
+        line,
+        reason,
+    };
+    let mut lines = text.lines();
+    if lines.next() != Some(HEADER) {
+        return Err(bad(1, "not a coaxsim telemetry header".into()));
+    }
+    let mut nums: Vec<Vec<f64>> = vec![Vec::new(); cols.len()];
+    let mut modes: Vec<String> = Vec::new();
+    for (k, line) in lines.enumerate() {
+        let fields: Vec<&str> = line.split(',').collect();
+        if fields.len() != cols.len() {
+            let reason = format!("{} fields, expected {}", fields.len(), cols.len());
+            return Err(bad(k + 2, reason));
+        }
+        for (j, f) in fields.iter().enumerate() {
+            if cols[j] == "mode" {
+                modes.push(f.to_string());
+            } else {
+                let x: f64 = f.parse().map_err(|_| {
+                    bad(
+                        k + 2,
+                        format!("`{f}` in column {} is not a number", cols[j]),
+                    )
+                })?;
+                // JSON has no NaN: a non-finite sample shows as 0.
+                nums[j].push(if x.is_finite() { x } else { 0.0 });
+            }
+        }
+    }
+    let mut v = serde_json::Map::new();
+    v.insert("id".into(), id.into());
+    for (j, c) in cols.iter().enumerate() {
+        let col = if *c == "mode" {
+            serde_json::json!(modes)
+        } else if MAY_BE_ABSENT.contains(c) && nums[j].iter().all(|x| *x == 0.0) {
+            serde_json::Value::Null
+        } else {
+            serde_json::json!(nums[j])
+        };
+        v.insert(c.to_string(), col);
+    }
+    Ok(serde_json::Value::Object(v))
+}
+
+/// The recording at `path` as the page's JSON: `{name, vehicles: [{id, t: [...], north: [...],
+/// ...}], compare}`, one array per CSV column; `compare` is the flight as recorded
+/// (`recorded.csv`, written beside a changed replay of a recorded flight), or `null`.
+pub fn load(path: &Path) -> Result<String, ReplayError> {
     let mut vehicles = Vec::new();
     for (id, file) in files(path)? {
-        let name = file.display().to_string();
-        let text = std::fs::read_to_string(&file).map_err(|source| ReplayError::Io {
-            path: name.clone(),
-            source,
-        })?;
-        let bad = |line: usize, reason: String| ReplayError::Format {
-            path: name.clone(),
-            line,
-            reason,
-        };
-        let mut lines = text.lines();
-        if lines.next() != Some(HEADER) {
-            return Err(bad(1, "not a coaxsim telemetry header".into()));
-        }
-        let mut nums: Vec<Vec<f64>> = vec![Vec::new(); cols.len()];
-        let mut modes: Vec<String> = Vec::new();
-        for (k, line) in lines.enumerate() {
-            let fields: Vec<&str> = line.split(',').collect();
-            if fields.len() != cols.len() {
-                let reason = format!("{} fields, expected {}", fields.len(), cols.len());
-                return Err(bad(k + 2, reason));
-            }
-            for (j, f) in fields.iter().enumerate() {
-                if cols[j] == "mode" {
-                    modes.push(f.to_string());
-                } else {
-                    let x: f64 = f.parse().map_err(|_| {
-                        bad(
-                            k + 2,
-                            format!("`{f}` in column {} is not a number", cols[j]),
-                        )
-                    })?;
-                    // JSON has no NaN: a non-finite sample shows as 0.
-                    nums[j].push(if x.is_finite() { x } else { 0.0 });
-                }
-            }
-        }
-        let mut v = serde_json::Map::new();
-        v.insert("id".into(), id.into());
-        for (j, c) in cols.iter().enumerate() {
-            let col = if *c == "mode" {
-                serde_json::json!(modes)
-            } else {
-                serde_json::json!(nums[j])
-            };
-            v.insert(c.to_string(), col);
-        }
-        vehicles.push(serde_json::Value::Object(v));
+        vehicles.push(vehicle_json(&file, id)?);
     }
+    let recorded = path.join("recorded.csv");
+    let compare = if path.is_dir() && recorded.is_file() {
+        vehicle_json(&recorded, 1)?
+    } else {
+        serde_json::Value::Null
+    };
     let name = path.display().to_string();
-    Ok(serde_json::json!({"name": name, "vehicles": vehicles}).to_string())
+    Ok(serde_json::json!({"name": name, "vehicles": vehicles, "compare": compare}).to_string())
 }

@@ -11,6 +11,7 @@ pub mod merit;
 pub mod port;
 pub mod recording;
 pub mod session;
+pub mod summary;
 
 use std::collections::VecDeque;
 use std::path::Path;
