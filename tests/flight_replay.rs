@@ -283,3 +283,85 @@ fn a_fleet_session_replays_each_vehicles_inputs_to_its_own_system_id() {
     );
     let _ = std::fs::remove_dir_all(d);
 }
+
+#[test]
+fn a_journal_of_valid_records_with_nonsense_in_them_is_replayed_without_a_panic_or_a_hang() {
+    use coaxsim::daemon::replay::session::Session;
+    use coaxsim::daemon::DaemonConfig;
+    use coaxsim::record::journal::{encode, Entry, MAGIC};
+    use coaxsim::sim::journal::Note;
+    use coaxsim::sim::port::Pacing;
+
+    let d = dir("nonsense");
+    let tlog = d.join("x.tlog");
+    std::fs::write(&tlog, [0u8; 5]).expect("tlog");
+    let cfg = DaemonConfig::new(coaxsim::model::Params::default(), Pacing::Speedup(1.0));
+    let header = serde_json::to_string(&Session::of(&cfg, 250)).expect("json");
+    let from: std::net::SocketAddr = "127.0.0.1:9".parse().expect("addr");
+    let garbage = Entry::Incoming {
+        now_ns: 5,
+        link: 99,
+        group: 7,
+        from,
+        frame: vec![0xFD, 200, 1, 2],
+    };
+    let heartbeat = coaxsim::link::wire::codec::encode(
+        255,
+        190,
+        0,
+        &MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            command: MavCmd::MAV_CMD_COMPONENT_ARM_DISARM,
+            param1: 1.0,
+            target_system: 1,
+            target_component: 1,
+            ..Default::default()
+        }),
+    );
+    let entries = [
+        Entry::Header(header),
+        garbage,
+        Entry::Tick { now_ns: u64::MAX },
+        Entry::Read {
+            step: u64::MAX,
+            requests: 0,
+        },
+        Entry::Applied {
+            vehicle: 999,
+            step: 5,
+        },
+        Entry::Sent {
+            vehicle: 7,
+            note: Some(Note::SetMode(999)),
+        },
+        Entry::Event {
+            vehicle: 3,
+            what: "nothing".into(),
+        },
+        Entry::Emitted {
+            vehicle: 3,
+            step: u64::MAX,
+        },
+        Entry::Open { links: vec![] },
+        Entry::Incoming {
+            now_ns: 6,
+            link: 1,
+            group: 0,
+            from,
+            frame: heartbeat,
+        },
+        Entry::Applied {
+            vehicle: 0,
+            step: 2,
+        },
+        Entry::End { step: 100 },
+    ];
+    let mut bytes = MAGIC.to_vec();
+    entries.iter().for_each(|e| encode(e, &mut bytes));
+    std::fs::write(journal::path_for(&tlog), bytes).expect("journal");
+    let t = std::time::Instant::now();
+    let r = replay::replay(&tlog, &Change::default()).expect("replays what it can");
+    assert!(t.elapsed() < Duration::from_secs(60), "{:?}", t.elapsed());
+    assert!(!r.identical() && !r.recorded.problems.is_empty());
+    assert!(r.recorded.steps <= 100, "no step past the recorded end");
+    let _ = std::fs::remove_dir_all(d);
+}

@@ -44,6 +44,7 @@ fn status(finite: bool) -> Status {
         steps: 10,
         overruns: 0,
         finite,
+        requests: 0,
         external: false,
         target_n: [0.0; 3],
         sensed: Default::default(),

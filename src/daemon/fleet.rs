@@ -105,7 +105,14 @@ pub fn protocols(
     protocols_on(cfg, params, per, port, signer, now)
 }
 
-/// [`protocols`] with vehicle `i` reached through `port(i)`.
+/// How much later each vehicle's telemetry schedule starts than the one before: a large
+/// fleet's streams then do not all fall due at the same instant (5,000 vehicles spread over
+/// 5 ms, about as building their protocols one after another spread them before), and a
+/// replay starts them where they started.
+pub const STAGGER: std::time::Duration = std::time::Duration::from_micros(1);
+
+/// [`protocols`] with vehicle `i` reached through `port(i)`, its schedule starting `i` ×
+/// [`STAGGER`] after `now`.
 pub fn protocols_on(
     cfg: &DaemonConfig,
     params: &[Params],
@@ -120,7 +127,8 @@ pub fn protocols_on(
             sysid: cfg.identity.sysid + (i % per) as u8,
             ..cfg.identity
         };
-        let mut proto = Protocol::new(id, p.clone(), port(i), now);
+        let start = now + STAGGER * i as u32;
+        let mut proto = Protocol::new(id, p.clone(), port(i), start);
         proto.set_failsafe(cfg.failsafe_s);
         if i > 0 {
             proto.emitter.unmeasured(); // the report is the first vehicle's

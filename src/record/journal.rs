@@ -89,10 +89,12 @@ pub enum Entry {
         /// Steps taken.
         step: u64,
     },
-    /// The protocol read a status published after `step` steps.
+    /// The protocol read a status published after `step` steps and `requests` requests.
     Read {
         /// Steps.
         step: u64,
+        /// Requests applied.
+        requests: u64,
     },
     /// The physics stopped after `step` steps.
     End {
@@ -177,8 +179,9 @@ pub fn encode(e: &Entry, out: &mut Vec<u8>) {
             p.extend_from_slice(&step.to_le_bytes());
             7
         }
-        Entry::Read { step } => {
+        Entry::Read { step, requests } => {
             p.extend_from_slice(&step.to_le_bytes());
+            p.extend_from_slice(&requests.to_le_bytes());
             8
         }
         Entry::End { step } => {
@@ -309,7 +312,10 @@ fn decode(kind: u8, p: &[u8]) -> Option<Entry> {
             vehicle: u32_at(0)?,
             step: u64_at(4)?,
         },
-        8 => Entry::Read { step: u64_at(0)? },
+        8 => Entry::Read {
+            step: u64_at(0)?,
+            requests: u64_at(8)?,
+        },
         9 => Entry::End { step: u64_at(0)? },
         10 => Entry::Emitted {
             vehicle: u32_at(0)?,

@@ -46,7 +46,10 @@ fn all() -> Vec<Entry> {
             vehicle: 1,
             step: 77,
         },
-        Entry::Read { step: 78 },
+        Entry::Read {
+            step: 78,
+            requests: 3,
+        },
         Entry::Emitted {
             vehicle: 1,
             step: 79,

@@ -153,8 +153,8 @@ impl PortJournal for JournalWriter {
         });
     }
 
-    fn read(&self, step: u64) {
-        self.write(&Entry::Read { step });
+    fn read(&self, step: u64, requests: u64) {
+        self.write(&Entry::Read { step, requests });
     }
 
     fn ended(&self, step: u64) {
@@ -174,7 +174,7 @@ mod tests {
         let path = dir.join("cap.journal");
         let w = JournalWriter::create(&path, 200, Instant::now(), "{}".into()).expect("create");
         for s in 0..100 {
-            w.read(s);
+            w.read(s, 0);
         }
         w.finish().expect("finish");
         assert!(w.take_notice().expect("notice").contains("size cap"));

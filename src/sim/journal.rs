@@ -61,8 +61,8 @@ pub trait PortJournal: Send + Sync {
     fn applied(&self, index: usize, step: u64);
     /// The physics emitted a flight event of vehicle `index` in its step to `step` steps.
     fn emitted(&self, index: usize, step: u64);
-    /// The protocol read a status published after `step` steps.
-    fn read(&self, step: u64);
+    /// The protocol read a status published after `step` steps and `requests` requests.
+    fn read(&self, step: u64, requests: u64);
     /// The physics stopped after `step` steps.
     fn ended(&self, step: u64);
 }

@@ -113,6 +113,9 @@ pub struct Status {
     pub overruns: u64,
     /// Whether the state is finite (false stops stepping).
     pub finite: bool,
+    /// Requests the physics had applied, to the whole fleet, when this was published (a
+    /// status of one step may be published before and after a request of that step).
+    pub requests: u64,
     /// An external autopilot flies the vehicle (ArduPilot SITL): no mode of ours is in force.
     pub external: bool,
     /// Where the guidance flies to (the goal), NED from home, m; the vehicle's own position

@@ -45,6 +45,8 @@ pub struct Crafts {
     dt: f64,
     /// Where each request's step is written, when the session is recorded.
     journal: Option<Arc<dyn PortJournal>>,
+    /// Requests applied.
+    applied: u64,
 }
 
 impl Crafts {
@@ -67,7 +69,13 @@ impl Crafts {
             steps: 0,
             dt,
             journal,
+            applied: 0,
         }
+    }
+
+    /// Requests applied so far.
+    pub fn applied(&self) -> u64 {
+        self.applied
     }
 
     /// The crafts.
@@ -88,6 +96,7 @@ impl World for Crafts {
         if let Some(j) = &self.journal {
             j.applied(index, self.steps);
         }
+        self.applied += 1;
         if let Some(c) = self.crafts.get_mut(index) {
             c.handle(r);
         }
@@ -125,7 +134,11 @@ impl World for Crafts {
     }
 
     fn fleet(&self, m: &Measured) -> Fleet {
-        let of = |c: &Craft| status_of(c, m.realtime_factor, m.overruns);
+        let requests = self.applied;
+        let of = |c: &Craft| Status {
+            requests,
+            ..status_of(c, m.realtime_factor, m.overruns)
+        };
         let fleet = if self.crafts.len() >= PARALLEL_FROM {
             self.crafts.par_iter().map(of).collect()
         } else {
@@ -227,6 +240,7 @@ pub(crate) fn status_of(c: &Craft, rtf: f64, overruns: u64) -> Status {
         overruns,
         finite: v.is_finite(),
         external: false,
+        requests: 0,
         target_n: [f.goal.pos_n.x, f.goal.pos_n.y, f.goal.pos_n.z],
         sensed: c.sensed(),
     }

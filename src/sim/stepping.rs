@@ -235,6 +235,7 @@ mod tests {
                 overruns: m.overruns,
                 finite: true,
                 external: false,
+                requests: 0,
                 target_n: [0.0; 3],
                 sensed: Default::default(),
             };

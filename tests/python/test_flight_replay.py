@@ -158,3 +158,23 @@ def test_a_session_flown_with_the_views_buttons_replays_identical(browser, tmp_p
         d.stop()
     s = assert_identical(tlog, tmp_path / "out", 100)
     assert s["metrics"]["max_altitude_m"] > 2.0, "the page's take-off is flown again"
+
+
+def test_a_record_cut_by_sigkill_replays_to_its_last_whole_record(tmp_path):
+    import signal
+    tlog = tmp_path / "killed.tlog"
+    d = Daemon("--record", str(tlog))
+    m = mavutil.mavlink_connection(f"tcp:127.0.0.1:{d.port}", source_system=255, source_component=190)
+    try:
+        assert m.wait_heartbeat(timeout=10)
+        command(m, mavutil.mavlink.MAV_CMD_DO_SET_MODE, 1, 4)
+        command(m, mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        command(m, mavutil.mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5)
+        wait_altitude(m, 2.0)
+    finally:
+        d.proc.send_signal(signal.SIGKILL)
+        d.proc.wait(timeout=10)
+        m.close()
+    rc, s = replay_cli(tlog, tmp_path / "out")
+    assert rc == 0 and s["identical"], (s["divergence"], s["physics_departures"])
+    assert s["frames_compared"] > 50 and s["metrics"]["max_altitude_m"] > 1.5, s

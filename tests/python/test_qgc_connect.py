@@ -22,15 +22,17 @@ Written from QGroundControl's source (mavlink/qgroundcontrol v5 and master, 2025
 - src/FirmwarePlugin/APM/ArduCopterFirmwarePlugin.cc: NAV_TAKEOFF with param7, the mode names
   (RTL, Smart RTL, Land, Brake), DO_CHANGE_SPEED, MISSION_START.
 """
+import json
 import os
 import struct
+import subprocess
 import threading
 import time
 
 import pytest
 from pymavlink import mavutil
 
-from conftest import Daemon, free_port
+from conftest import Daemon, coaxsim_bin, free_port
 from test_flight import wait
 
 GUIDED, RTL, LAND, BRAKE, SMART_RTL = 4, 6, 9, 17, 21
@@ -225,9 +227,10 @@ def fly_view(m):
 
 
 @pytest.mark.parametrize("kind", ["tcp", "udp"])
-def test_qgc_connects_and_flies_with_a_second_ground_station_alongside(kind, mavlink2):
+def test_qgc_connects_and_flies_with_a_second_ground_station_alongside(kind, mavlink2, tmp_path):
     udp = free_port()
-    d = Daemon("--endpoint", f"udpin:127.0.0.1:{udp}", speedup=4)
+    tlog = tmp_path / "qgc.tlog"
+    d = Daemon("--endpoint", f"udpin:127.0.0.1:{udp}", "--record", str(tlog), speedup=4)
     try:
         qgc = connect(kind, d, udp, 255)
         other_kind = "udp" if kind == "tcp" else "tcp"
@@ -264,3 +267,9 @@ def test_qgc_connects_and_flies_with_a_second_ground_station_alongside(kind, mav
         other.close()
     finally:
         d.stop()
+    # The session, both stations' at their own rates, replays identical from its record.
+    p = subprocess.run([coaxsim_bin(), "replay", str(tlog), "--json", "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True, timeout=300)
+    s = json.loads(p.stdout.strip().splitlines()[-1])
+    assert p.returncode == 0 and s["identical"], (s["divergence"], s["physics_departures"])
+    assert s["frames_compared"] > 1000, s["frames_compared"]

@@ -196,7 +196,11 @@ pub fn run(rec: &Recording, change: &Change) -> Result<Run, ReplayError> {
     let observer = Box::new(move |c: &[Craft]| {
         obs.lock().unwrap_or_else(|p| p.into_inner()).observe(c);
     });
-    let port = Arc::new(ReplayPort::new(params.clone(), rec.script(), observer));
+    let port = Arc::new(ReplayPort::new(
+        params.clone(),
+        rec.script(base.simulation.dt),
+        observer,
+    ));
     if let Some(g) = &change.gains {
         let mut err = None;
         port.with_crafts(|crafts| {
@@ -242,7 +246,7 @@ pub fn run(rec: &Recording, change: &Change) -> Result<Run, ReplayError> {
     let rt = tokio::runtime::Builder::new_current_thread()
         .build()
         .map_err(DaemonError::Thread)?;
-    let at = |ns: u64| epoch + Duration::from_nanos(ns);
+    let at = |ns: u64| epoch.checked_add(Duration::from_nanos(ns)).unwrap_or(epoch);
     for e in &rec.journal.entries {
         match e {
             Entry::Incoming {

@@ -22,13 +22,20 @@ pub struct Script {
     pub sent: VecDeque<(usize, Option<Note>)>,
     /// The step each request (in the same order) took effect at, and its vehicle.
     pub applied: VecDeque<(usize, u64)>,
-    /// The step of each status read.
-    pub reads: VecDeque<u64>,
+    /// The step and the count of requests applied of each status read.
+    pub reads: VecDeque<Pos>,
     /// The step each flight event was emitted in, in order.
     pub emitted: VecDeque<u64>,
     /// The step the physics stopped at.
     pub end: Option<u64>,
+    /// The furthest the replay steps (the end, or a bound from the record's duration): a
+    /// step past it in a damaged record is noted, not flown to.
+    pub limit: u64,
 }
+
+/// Where the physics is: steps taken, and requests applied (a status of one step may be
+/// published before and after a request of that step).
+pub type Pos = (u64, u64);
 
 /// Watches the replayed world after every step.
 pub type Observer = Box<dyn FnMut(&[Craft]) + Send>;
@@ -43,11 +50,8 @@ struct Inner {
     /// Requests made, and of them applied.
     made: u64,
     taken: u64,
-    /// Requests applied at the current step (a status of this step is then taken from
-    /// `kept`, as the live physics published it before they took effect).
-    dirty: bool,
-    /// The fleet after each step a read still to come asks for, once the world is past it.
-    kept: VecDeque<(u64, Fleet)>,
+    /// The fleet at each position a read still to come asks for, once the world is past it.
+    kept: VecDeque<(Pos, Fleet)>,
     observer: Observer,
     /// The first departures from the record.
     problems: Vec<String>,
@@ -71,12 +75,16 @@ impl Inner {
         self.world.fleet(&Measured::default())
     }
 
+    fn pos(&self) -> Pos {
+        (self.world.steps(), self.world.applied())
+    }
+
     /// Applies the requests due at the current step, in the record's order, as far as they
-    /// are available (a protocol's request not made yet waits).
-    fn apply_due(&mut self) {
+    /// are available (a protocol's request not made yet waits), until `upto` are applied.
+    fn apply_due(&mut self, upto: Option<u64>) {
         let now = self.world.steps();
         while let Some(&(vehicle, step)) = self.script.applied.front() {
-            if step > now {
+            if step > now || upto.is_some_and(|n| self.world.applied() >= n) {
                 break;
             }
             let note = self.script.sent.front().and_then(|s| s.1);
@@ -100,16 +108,21 @@ impl Inner {
             if step < now {
                 self.problem(format!("a request the record applies at step {step} was made by the replay only at step {now}"));
             }
-            if let Some(r) = r {
-                self.world.handle(vehicle, r);
-                self.dirty = true;
+            match r {
+                Some(r) => self.world.handle(vehicle, r),
+                // A request this build cannot make again (a mode it lacks): counted, as the
+                // live physics counted it, on no vehicle.
+                None => self
+                    .world
+                    .handle(usize::MAX, Request::Manual(Default::default())),
             }
+            self.keep();
         }
     }
 
     /// One step, keeping the state a later read will ask for.
     fn step(&mut self) {
-        self.apply_due();
+        self.apply_due(None);
         if let Some(&(_, s)) = self.script.applied.front() {
             if s <= self.world.steps() {
                 self.problem(format!(
@@ -120,7 +133,6 @@ impl Inner {
             }
         }
         self.world.step();
-        self.dirty = false;
         while let Ok(e) = self.events_rx.try_recv() {
             self.events.push_back(e);
         }
@@ -128,41 +140,52 @@ impl Inner {
         self.keep();
     }
 
-    /// Keeps the fleet now if a read still to come asks for this step (reads are in the order
-    /// of their steps: the live watch only moves forward).
+    /// Keeps the fleet now if a read still to come asks for this position (reads come in the
+    /// order of their positions: the live watch only moves forward).
     fn keep(&mut self) {
-        let s = self.world.steps();
-        let reads = self.script.reads.iter().take_while(|&&r| r <= s);
-        if reads.clone().any(|&r| r == s) && self.kept.back().is_none_or(|k| k.0 != s) {
+        let at = self.pos();
+        let mut reads = self.script.reads.iter().take_while(|&&r| r <= at);
+        if reads.any(|&r| r == at) && self.kept.back().is_none_or(|k| k.0 != at) {
             let f = self.fleet_now();
-            self.kept.push_back((s, f));
+            self.kept.push_back((at, f));
         }
     }
 
     fn advance_to(&mut self, step: u64) {
-        while self.world.steps() < step {
+        if step > self.script.limit {
+            let limit = self.script.limit;
+            self.problem(format!(
+                "the record asks for step {step}, past its end ({limit})"
+            ));
+        }
+        while self.world.steps() < step.min(self.script.limit) {
             self.step();
         }
     }
 
     /// The fleet as the live protocol read it next.
     fn read(&mut self) -> Fleet {
-        let Some(r) = self.script.reads.pop_front() else {
+        let Some(r) = self.script.reads.front().copied() else {
             return self.fleet_now(); // the record ended: the state now
         };
-        self.advance_to(r);
+        self.advance_to(r.0);
+        if self.world.steps() == r.0 && self.world.applied() < r.1 {
+            self.apply_due(Some(r.1));
+        }
+        self.script.reads.pop_front();
         while self.kept.front().is_some_and(|k| k.0 < r) {
             self.kept.pop_front();
         }
-        if self.world.steps() == r && !self.dirty {
+        if self.pos() == r {
             return self.fleet_now();
         }
         match self.kept.front() {
             Some((k, f)) if *k == r => f.clone(),
             _ => {
-                let now = self.world.steps();
+                let now = self.pos();
                 self.problem(format!(
-                    "the record reads the status of step {r}; the replay is at step {now}"
+                    "the record reads the status at step {} after {} requests; the replay is at step {} after {}",
+                    r.0, r.1, now.0, now.1
                 ));
                 self.fleet_now()
             }
@@ -183,7 +206,6 @@ impl ReplayPort {
             pending: VecDeque::new(),
             made: 0,
             taken: 0,
-            dirty: false,
             kept: VecDeque::new(),
             observer,
             problems: Vec::new(),
@@ -232,11 +254,11 @@ impl ReplayPort {
             .end
             .or_else(|| {
                 let a = g.script.applied.back().map(|a| a.1);
-                a.max(g.script.reads.back().copied())
+                a.max(g.script.reads.back().map(|r| r.0))
             })
             .unwrap_or(0);
         g.advance_to(last);
-        g.apply_due();
+        g.apply_due(None);
         if g.script.end.is_none() {
             return; // cut short: what became of the last requests is not known
         }
@@ -282,11 +304,11 @@ impl ScriptedPort for ReplayPort {
         }
         let n = g.made;
         loop {
-            g.apply_due();
+            g.apply_due(None);
             if g.taken >= n {
                 return;
             }
-            if g.script.applied.is_empty() {
+            if g.script.applied.is_empty() || g.world.steps() >= g.script.limit {
                 g.problem("the replay waits on a request the record never applied".to_string());
                 g.pending.pop_back(); // its verdict is dropped: the asker sees FAILED
                 g.made -= 1;

@@ -66,18 +66,28 @@ impl Recording {
     }
 
     /// The physics' part of the journal.
-    pub(super) fn script(&self) -> Script {
+    pub(super) fn script(&self, dt: f64) -> Script {
         let mut s = Script::default();
+        let mut last_ns = 0;
         for e in &self.journal.entries {
             match e {
                 Entry::Sent { vehicle, note } => s.sent.push_back((*vehicle as usize, *note)),
                 Entry::Applied { vehicle, step } => s.applied.push_back((*vehicle as usize, *step)),
-                Entry::Read { step } => s.reads.push_back(*step),
+                Entry::Read { step, requests } => s.reads.push_back((*step, *requests)),
                 Entry::Emitted { step, .. } => s.emitted.push_back(*step),
                 Entry::End { step } => s.end = Some(*step),
+                Entry::Incoming { now_ns, .. } | Entry::Tick { now_ns } => last_ns = *now_ns,
                 _ => {}
             }
         }
+        // Without its end (a record cut short), no further than its duration at its pace
+        // allows, with room to spare; as fast as possible, a day of simulated time.
+        let wall = last_ns as f64 * 1e-9 + 1.0;
+        let sim = self
+            .session
+            .speedup
+            .map_or(86_400.0, |k| 2.0 * k * wall + 60.0);
+        s.limit = s.end.unwrap_or((sim / dt.max(1e-6)) as u64);
         s
     }
 

@@ -47,6 +47,9 @@ pub enum SessionError {
     /// A mission item is not a MISSION_ITEM_INT frame.
     #[error("the journal's mission item {0} is not a MISSION_ITEM_INT frame")]
     Mission(usize),
+    /// The fleet is not one the daemon flies.
+    #[error("the journal's fleet is not one the daemon flies: {0}")]
+    Fleet(String),
 }
 
 impl Session {
@@ -78,9 +81,27 @@ impl Session {
         }
     }
 
-    /// Reads a header.
+    /// Reads a header, checking its fleet is one the daemon could have flown.
     pub fn parse(json: &str) -> Result<Session, SessionError> {
-        Ok(serde_json::from_str(json)?)
+        let s: Session = serde_json::from_str(json)?;
+        let max = crate::model::swarm::MAX_VEHICLES;
+        if !(1..=max).contains(&s.vehicles) {
+            return Err(SessionError::Fleet(format!(
+                "{} vehicles (1 to {max})",
+                s.vehicles
+            )));
+        }
+        let per = super::super::fleet::group_size(s.sysid);
+        if s.sysid == 0 || s.per != per {
+            return Err(SessionError::Fleet(format!(
+                "system id {} with {} vehicles per group (the daemon puts {per})",
+                s.sysid, s.per
+            )));
+        }
+        if !s.failsafe_s.is_finite() || s.failsafe_s < 0.0 {
+            return Err(SessionError::Fleet(format!("failsafe {} s", s.failsafe_s)));
+        }
+        Ok(s)
     }
 
     /// The parameters it flew.
@@ -157,6 +178,29 @@ mod tests {
         };
         let s = Session::of(&cfg, 250);
         let back = Session::parse(&serde_json::to_string(&s).expect("json")).expect("parse");
+        for bad in [
+            Session {
+                vehicles: 0,
+                ..s.clone()
+            },
+            Session {
+                per: 0,
+                ..s.clone()
+            },
+            Session {
+                sysid: 0,
+                ..s.clone()
+            },
+            Session {
+                failsafe_s: f64::NAN,
+                ..s.clone()
+            },
+        ] {
+            let text = serde_json::to_string(&bad)
+                .expect("json")
+                .replace("NaN", "null");
+            assert!(Session::parse(&text).is_err(), "{bad:?}");
+        }
         assert_eq!(back, s);
         assert_eq!(back.params().expect("params"), p);
         let again = back.config(p).expect("config");

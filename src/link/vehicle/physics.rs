@@ -82,7 +82,7 @@ impl Physics {
             } => {
                 let s = status.borrow()[self.index];
                 if let Some((j, _)) = journal {
-                    j.read(s.steps);
+                    j.read(s.steps, s.requests);
                 }
                 s
             }
@@ -99,7 +99,8 @@ impl Physics {
             } => {
                 let f = status.borrow().clone();
                 if let Some((j, _)) = journal {
-                    j.read(f.iter().map(|s| s.steps).max().unwrap_or(0));
+                    let steps = f.iter().map(|s| s.steps).max().unwrap_or(0);
+                    j.read(steps, f.first().map_or(0, |s| s.requests));
                 }
                 f
             }
