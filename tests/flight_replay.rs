@@ -179,6 +179,50 @@ fn a_live_session_replays_identical_and_a_heavier_vehicle_flies_another_flight()
     );
     assert!(out_dir.join("recorded.csv").exists() && out_dir.join("telemetry.csv").exists());
 
+    // Another parameter file (the global --params), and another controller's gains.
+    let heavy_file = d.join("heavy.toml");
+    let text = coaxsim::model::params::DEFAULT_TOML.replace("mass = 0.9\n", "mass = 1.1\n");
+    assert_ne!(
+        text,
+        coaxsim::model::params::DEFAULT_TOML,
+        "the mass line is found"
+    );
+    std::fs::write(&heavy_file, text).expect("write");
+    for (flag, value) in [
+        ("--params", heavy_file.display().to_string()),
+        ("--gains", "thesis-printed".into()),
+    ] {
+        let out_dir = d.join(flag.trim_start_matches('-'));
+        let o = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
+            .arg("replay")
+            .arg(&tlog)
+            .args([flag, &value, "--plot", "--json", "--out"])
+            .arg(&out_dir)
+            .output()
+            .expect("runs");
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{flag}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let s: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
+        assert!(
+            s["changed"]["with"]
+                .as_str()
+                .expect("with")
+                .starts_with(flag),
+            "{s}"
+        );
+        assert!(
+            s["changed"]["difference"]["energy_wh"]
+                .as_f64()
+                .expect("a number")
+                != 0.0
+        );
+        assert!(out_dir.join("comparison.png").exists());
+    }
+
     // A record whose tlog says something else: exit 4, and where.
     let tampered = d.join("tampered.tlog");
     let mut recs = coaxsim::record::tlog::read(&std::fs::read(&tlog).expect("tlog"));

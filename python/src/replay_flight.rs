@@ -55,7 +55,10 @@ pub fn replay_flight<'py>(
         gains,
     };
     let with = {
-        let mut w: Vec<String> = params_path.iter().map(|p| format!("params {}", p.display())).collect();
+        let mut w: Vec<String> = params_path
+            .iter()
+            .map(|p| format!("params {}", p.display()))
+            .collect();
         w.extend(change.set.iter().map(|(k, v)| format!("{k}={v}")));
         w.extend(change.gains.iter().map(|g| format!("gains {}", g.label())));
         w.join(", ")
