@@ -25,6 +25,18 @@ fn dir(name: &str) -> PathBuf {
     d
 }
 
+/// `coaxsim replay TLOG --out OUT EXTRA…`, run to its end.
+fn replay_cli(tlog: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_coaxsim"))
+        .arg("replay")
+        .arg(tlog)
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .output()
+        .expect("runs")
+}
+
 /// Uploads `items` as a ground station does; the vehicle's MISSION_ACK result.
 fn upload(c: &Client, items: &[MISSION_ITEM_INT_DATA]) -> MavMissionResult {
     c.send(&MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
@@ -153,13 +165,7 @@ fn a_live_session_replays_identical_and_a_heavier_vehicle_flies_another_flight()
 
     // The same from the command line: a comparison, and exit 0.
     let out_dir = d.join("heavier");
-    let o = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
-        .arg("replay")
-        .arg(&tlog)
-        .args(["--set", "VEH_MASS=1.26", "--json", "--out"])
-        .arg(&out_dir)
-        .output()
-        .expect("runs");
+    let o = replay_cli(&tlog, &out_dir, &["--set", "VEH_MASS=1.26", "--json"]);
     assert_eq!(
         o.status.code(),
         Some(0),
@@ -193,13 +199,7 @@ fn a_live_session_replays_identical_and_a_heavier_vehicle_flies_another_flight()
         ("--gains", "thesis-printed".into()),
     ] {
         let out_dir = d.join(flag.trim_start_matches('-'));
-        let o = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
-            .arg("replay")
-            .arg(&tlog)
-            .args([flag, &value, "--plot", "--json", "--out"])
-            .arg(&out_dir)
-            .output()
-            .expect("runs");
+        let o = replay_cli(&tlog, &out_dir, &[flag, &value, "--plot", "--json"]);
         assert_eq!(
             o.status.code(),
             Some(0),
@@ -238,13 +238,7 @@ fn a_live_session_replays_identical_and_a_heavier_vehicle_flies_another_flight()
         .collect();
     std::fs::write(&tampered, bytes).expect("write");
     std::fs::copy(journal::path_for(&tlog), journal::path_for(&tampered)).expect("copy");
-    let o = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
-        .arg("replay")
-        .arg(&tampered)
-        .arg("--out")
-        .arg(d.join("tampered"))
-        .output()
-        .expect("runs");
+    let o = replay_cli(&tampered, &d.join("tampered"), &[]);
     let text = String::from_utf8_lossy(&o.stdout);
     assert_eq!(o.status.code(), Some(4), "{text}");
     assert!(
@@ -277,13 +271,7 @@ fn a_record_cut_short_replays_to_its_last_whole_record_and_says_where() {
         r.recorded.problems
     );
     assert!(r.comparison.compared > 100);
-    let o = Command::new(env!("CARGO_BIN_EXE_coaxsim"))
-        .arg("replay")
-        .arg(&cut)
-        .arg("--out")
-        .arg(d.join("out"))
-        .output()
-        .expect("runs");
+    let o = replay_cli(&cut, &d.join("out"), &[]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(0), "{err}");
     assert!(

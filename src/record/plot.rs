@@ -107,13 +107,18 @@ pub fn state_response(
     rows: &[Snapshot],
     planar: bool,
 ) -> Result<(), PlotError> {
-    let panels = state_panels(rows, planar);
     let t_end = rows.last().map(|s| s.t).unwrap_or(1.0).max(1e-3);
+    six_panels(path, title, &state_panels(rows, planar), t_end)
+}
+
+/// Draws `panels` (up to six, three rows of two) under `title` over 0..`t_end` s into `path`
+/// (PNG, 1400 × 1000 px).
+pub fn six_panels(path: &Path, title: &str, panels: &[Panel], t_end: f64) -> Result<(), PlotError> {
     render(path, (1400, 1000), |root| {
         let root = root
             .titled(title, ("sans-serif", 26))
             .map_err(|e| e.to_string())?;
-        for (area, panel) in root.split_evenly((3, 2)).iter().zip(&panels) {
+        for (area, panel) in root.split_evenly((3, 2)).iter().zip(panels) {
             draw_panel(area, panel, t_end)?;
         }
         Ok(())
@@ -121,7 +126,7 @@ pub fn state_response(
 }
 
 /// Draws one panel with its legend to the right of the data.
-pub(super) fn draw_panel(
+fn draw_panel(
     area: &DrawingArea<BitMapBackend, Shift>,
     panel: &Panel,
     t_end: f64,

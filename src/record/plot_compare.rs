@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
-use super::figure::{render, PlotError, PALETTE};
-use super::plot::{draw_panel, Panel, Series};
+use super::figure::{PlotError, PALETTE};
+use super::plot::{six_panels, Panel, Series};
 use crate::sim::Snapshot;
 
 /// The six panels of two runs, `a` and `b`, named `names`.
@@ -54,13 +54,5 @@ pub fn comparison(
     let panels = comparison_panels(a, b, names);
     let end = |r: &[Snapshot]| r.last().map_or(0.0, |s| s.t);
     let t_end = end(a).max(end(b)).max(1e-3);
-    render(path, (1400, 1000), |root| {
-        let root = root
-            .titled(title, ("sans-serif", 26))
-            .map_err(|e| e.to_string())?;
-        for (area, panel) in root.split_evenly((3, 2)).iter().zip(&panels) {
-            draw_panel(area, panel, t_end)?;
-        }
-        Ok(())
-    })
+    six_panels(path, title, &panels, t_end)
 }

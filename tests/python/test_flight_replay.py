@@ -41,6 +41,13 @@ def command(m, cmd, *p):
     assert ack is not None and ack.result == 0, (cmd, ack)
 
 
+def take_off(m, alt):
+    """GUIDED, arm and take off to `alt` m, each accepted."""
+    command(m, mavutil.mavlink.MAV_CMD_DO_SET_MODE, 1, 4)
+    command(m, mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    command(m, mavutil.mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, alt)
+
+
 def wait_altitude(m, above, timeout=20):
     end = time.time() + timeout
     while time.time() < end:
@@ -68,9 +75,7 @@ def test_a_pymavlink_session_replays_identical_and_a_heavier_vehicle_flies_anoth
     m = mavutil.mavlink_connection(f"tcp:127.0.0.1:{d.port}", source_system=255, source_component=190)
     try:
         assert m.wait_heartbeat(timeout=10)
-        command(m, mavutil.mavlink.MAV_CMD_DO_SET_MODE, 1, 4)
-        command(m, mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-        command(m, mavutil.mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5)
+        take_off(m, 5)
         home = m.recv_match(type="GLOBAL_POSITION_INT", blocking=True, timeout=5)
         wait_altitude(m, 4.0)
         lat0, lon0 = home.lat / 1e7, home.lon / 1e7
@@ -167,9 +172,7 @@ def test_a_record_cut_by_sigkill_replays_to_its_last_whole_record(tmp_path):
     m = mavutil.mavlink_connection(f"tcp:127.0.0.1:{d.port}", source_system=255, source_component=190)
     try:
         assert m.wait_heartbeat(timeout=10)
-        command(m, mavutil.mavlink.MAV_CMD_DO_SET_MODE, 1, 4)
-        command(m, mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-        command(m, mavutil.mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5)
+        take_off(m, 5)
         wait_altitude(m, 2.0)
     finally:
         d.proc.send_signal(signal.SIGKILL)
