@@ -45,6 +45,7 @@ fn status(finite: bool) -> Status {
         overruns: 0,
         finite,
         requests: 0,
+        world_steps: 10,
         external: false,
         target_n: [0.0; 3],
         sensed: Default::default(),

@@ -116,6 +116,9 @@ pub struct Status {
     /// Requests the physics had applied, to the whole fleet, when this was published (a
     /// status of one step may be published before and after a request of that step).
     pub requests: u64,
+    /// Steps the whole fleet had taken when this was published (a vehicle whose state is no
+    /// longer finite stops its own `steps`).
+    pub world_steps: u64,
     /// An external autopilot flies the vehicle (ArduPilot SITL): no mode of ours is in force.
     pub external: bool,
     /// Where the guidance flies to (the goal), NED from home, m; the vehicle's own position

@@ -134,9 +134,10 @@ impl World for Crafts {
     }
 
     fn fleet(&self, m: &Measured) -> Fleet {
-        let requests = self.applied;
+        let (requests, world_steps) = (self.applied, self.steps);
         let of = |c: &Craft| Status {
             requests,
+            world_steps,
             ..status_of(c, m.realtime_factor, m.overruns)
         };
         let fleet = if self.crafts.len() >= PARALLEL_FROM {
@@ -241,6 +242,7 @@ pub(crate) fn status_of(c: &Craft, rtf: f64, overruns: u64) -> Status {
         finite: v.is_finite(),
         external: false,
         requests: 0,
+        world_steps: 0,
         target_n: [f.goal.pos_n.x, f.goal.pos_n.y, f.goal.pos_n.z],
         sensed: c.sensed(),
     }

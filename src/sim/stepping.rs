@@ -236,6 +236,7 @@ mod tests {
                 finite: true,
                 external: false,
                 requests: 0,
+                world_steps: 0,
                 target_n: [0.0; 3],
                 sensed: Default::default(),
             };

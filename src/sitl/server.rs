@@ -36,6 +36,7 @@ fn status_of(ls: &Lockstep, realtime_factor: f64) -> Status {
         finite: v.is_finite(),
         external: true,
         requests: 0,
+        world_steps: 0,
         target_n: snap.pos_n,
         sensed: crate::sim::sensors::truth(v),
     }

@@ -82,7 +82,7 @@ impl Physics {
             } => {
                 let s = status.borrow()[self.index];
                 if let Some((j, _)) = journal {
-                    j.read(s.steps, s.requests);
+                    j.read(s.world_steps, s.requests);
                 }
                 s
             }
@@ -99,8 +99,12 @@ impl Physics {
             } => {
                 let f = status.borrow().clone();
                 if let Some((j, _)) = journal {
-                    let steps = f.iter().map(|s| s.steps).max().unwrap_or(0);
-                    j.read(steps, f.first().map_or(0, |s| s.requests));
+                    // Every status of a fleet carries the fleet's steps and requests.
+                    let first = f.first();
+                    j.read(
+                        first.map_or(0, |s| s.world_steps),
+                        first.map_or(0, |s| s.requests),
+                    );
                 }
                 f
             }
