@@ -33,5 +33,8 @@ if [ -d tests/python ] && ls tests/python/test_*.py >/dev/null 2>&1; then
     echo "test.sh: the Python package's tests (pytest python/tests)"
     .venv/bin/python -m pytest -q python/tests
     echo "test.sh: Python tests (pytest tests/python) against target/debug/coaxsim"
-    .venv/bin/python -m pytest -q tests/python
+    .venv/bin/python -m pytest -q -m "not radio" tests/python
+    # Bad radios and the 3-minute soak wait on wall-clock time, not the CPU: side by side.
+    echo "test.sh: radio links and the soak (pytest -m radio -n 6 tests/python)"
+    .venv/bin/python -m pytest -q -m radio -n 6 tests/python
 fi

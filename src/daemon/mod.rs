@@ -14,6 +14,7 @@ pub mod hub;
 pub mod physics;
 pub mod replay;
 pub mod report;
+pub mod sandbox;
 pub mod view;
 pub mod visits;
 pub mod waypoints;

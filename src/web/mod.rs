@@ -133,20 +133,38 @@ pub async fn serve(
     listener.set_nonblocking(true)?;
     let bound = listener.local_addr()?;
     let listener = tokio::net::TcpListener::from_std(listener)?;
-    let served = Served {
-        source,
-        guard: Arc::new(guard::Guard::new(
-            bound,
-            access.allow_hosts,
-            access.allow_origins,
-            access.token,
-        )),
-        pages: Arc::new(tokio::sync::Semaphore::new(access.max_pages)),
-        max_pages: access.max_pages,
-        pages_refused: Arc::new(AtomicU64::new(0)),
-        frames: Arc::new(cache::FrameCache::default()),
-    };
-    let app = Router::new()
+    let app = router(Served::new(source, access, bound));
+    axum::serve(
+        listener,
+        app.into_make_service_with_connect_info::<SocketAddr>(),
+    )
+    .with_graceful_shutdown(shutdown)
+    .await
+}
+
+impl Served {
+    /// What the view bound to `bound` serves from `source`, for `access`.
+    pub fn new(source: Source, access: Access, bound: SocketAddr) -> Served {
+        Served {
+            source,
+            guard: Arc::new(guard::Guard::new(
+                bound,
+                access.allow_hosts,
+                access.allow_origins,
+                access.token,
+            )),
+            pages: Arc::new(tokio::sync::Semaphore::new(access.max_pages)),
+            max_pages: access.max_pages,
+            pages_refused: Arc::new(AtomicU64::new(0)),
+            frames: Arc::new(cache::FrameCache::default()),
+        }
+    }
+}
+
+/// Every route of the view behind the guard (the peer's address comes from the
+/// `ConnectInfo<SocketAddr>` the server puts on each request).
+pub fn router(served: Served) -> Router {
+    Router::new()
         .route("/", get(|| async { Html(PAGE) }))
         .route(
             "/page.js",
@@ -163,13 +181,7 @@ pub async fn serve(
             served.clone(),
             checked,
         ))
-        .with_state(served);
-    axum::serve(
-        listener,
-        app.into_make_service_with_connect_info::<SocketAddr>(),
-    )
-    .with_graceful_shutdown(shutdown)
-    .await
+        .with_state(served)
 }
 
 fn asset(kind: &'static str, body: &'static str) -> Response {

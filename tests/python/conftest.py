@@ -12,6 +12,11 @@ from pymavlink import mavutil
 ROOT = Path(__file__).resolve().parents[2]
 
 
+def pytest_configure(config):
+    config.addinivalue_line("markers", "radio: bound by wall-clock time over a (bad) radio link, not by "
+                                       "the CPU: scripts/test.sh runs these in parallel (pytest -n)")
+
+
 def free_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -28,11 +28,9 @@ use super::DaemonError;
 use crate::control::{Controller6, GainSpec};
 use crate::link::vehicle::physics::Physics;
 use crate::link::wire::broadcast::CHANNEL_BATCHES;
-use crate::link::wire::codec::{self, Decoded, Frame};
+use crate::link::wire::codec::{self, Decoded};
 use crate::link::wire::routes::Routes;
-use crate::link::wire::signing::Auth;
-use crate::link::wire::transport::{Body, Incoming};
-use crate::link::wire::unparsed::owed;
+use crate::link::wire::transport::{self, Incoming};
 use crate::model::Params;
 use crate::record::journal::Entry;
 use crate::sim::craft::Craft;
@@ -163,22 +161,14 @@ impl Observed {
     }
 }
 
-/// The inbound frame of an `Incoming` record as the transport would have handed it on.
+/// The inbound frame of an `Incoming` record as the transport would have handed it on (the
+/// signature was checked live: a refused frame is not recorded).
 fn incoming(link: u32, group: u32, from: std::net::SocketAddr, frame: &[u8]) -> Option<Incoming> {
-    let (header, body) = match codec::decode(frame) {
-        Decoded::Frame(Frame::Message(h, m)) => (h, Body::Msg(m)),
-        Decoded::Frame(Frame::Unparsed(u)) => (u.header, Body::Owed(owed(&u)?)),
+    let f = match codec::decode(frame) {
+        Decoded::Frame(f) => f,
         Decoded::Bad => return None,
     };
-    Some(Incoming {
-        header,
-        body,
-        from,
-        raw: Arc::new(frame.to_vec()),
-        auth: Auth::Unsigned,
-        group: group as usize,
-        link,
-    })
+    transport::incoming(f, frame.to_vec(), from, link, group as usize, None).map(|(i, _)| i)
 }
 
 /// Flies `rec` again with `change` (nothing changed: the recorded flight).

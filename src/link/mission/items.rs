@@ -1,22 +1,17 @@
-//! The mission protocol: upload (vehicle-driven MISSION_REQUEST_INT with retries), download,
+//! The mission protocol: upload (vehicle-driven MISSION_REQUEST_INT, asked again on timeout), download,
 //! clear, set current; and conversion of stored MAVLink items into flyable [`NavItem`]s.
 //!
 //! Items are stored exactly as received so that downloads round-trip every field. With the
 //! ArduPilot personality seq 0 is home (a client's seq 0 is kept but home is reported on download,
 //! as ArduPilot does); with the generic one seq 0 is the first item.
 
-use std::time::{Duration, Instant};
-
 use mavlink::dialects::ardupilotmega::*;
 
+use super::retry::Retry;
 use crate::link::vehicle::modes::AutopilotKind;
 use crate::sim::geo::Home;
 use crate::sim::{MissionEntry, NavItem};
 
-/// Time to wait for an item before asking again.
-pub const ITEM_TIMEOUT: Duration = Duration::from_millis(1500);
-/// Requests per item before the upload is abandoned.
-pub const MAX_RETRIES: u32 = 5;
 /// Largest mission accepted.
 pub const MAX_ITEMS: u16 = 1000;
 
@@ -29,12 +24,23 @@ pub struct Upload {
     pub items: Vec<MISSION_ITEM_INT_DATA>,
     /// Who is uploading (system, component).
     pub peer: (u8, u8),
-    /// When the last request went out.
-    pub asked: Instant,
-    /// Requests sent for the current item.
-    pub tries: u32,
+    /// When to ask again, and when to give up ([`super::retry`]).
+    pub retry: Retry,
     /// What is being uploaded: the mission, the fence or the rally points.
     pub mission_type: MavMissionType,
+}
+
+/// A finished upload, remembered to answer its last item again (its ACK may have been lost).
+#[derive(Debug, Clone)]
+pub struct Finished {
+    /// Who uploaded.
+    pub peer: (u8, u8),
+    /// What was uploaded.
+    pub mission_type: MavMissionType,
+    /// The last item's seq.
+    pub last: u16,
+    /// The MISSION_ACK it was answered with.
+    pub ack: MavMessage,
 }
 
 /// The mission and any transfer in progress.

@@ -12,5 +12,6 @@ pub mod items;
 pub mod mission_file;
 pub mod outcome;
 pub mod plan_items;
+pub mod retry;
 #[allow(deprecated)]
 pub mod transfer;

@@ -1,4 +1,4 @@
-//! The mission transfer handler: upload (vehicle-driven requests with retries), download and
+//! The mission transfer handler: upload (vehicle-driven requests, asked again on timeout), download and
 //! clear of the mission, the fence and the rally points, as a struct that owns the store and
 //! returns what to send. It takes the time as an
 //! argument, so tests drive its timeouts with a fake clock.
@@ -9,6 +9,7 @@ use std::time::Instant;
 use mavlink::dialects::ardupilotmega::*;
 
 use super::items::{self, MissionStore};
+use super::retry::Retry;
 use crate::link::vehicle::modes::AutopilotKind;
 use crate::sim::flight::Fence;
 use crate::sim::geo::Home;
@@ -31,6 +32,8 @@ pub struct MissionTransfer {
     pub rally_items: Vec<MISSION_ITEM_INT_DATA>,
     /// What they mean.
     pub plan: Plan,
+    /// The upload finished last, while no other has begun: its last item and ACK.
+    finished: Option<items::Finished>,
     home: Home,
     autopilot: AutopilotKind,
 }
@@ -52,6 +55,7 @@ impl MissionTransfer {
             fence_items: Vec::new(),
             rally_items: Vec::new(),
             plan: (Arc::new(Shapes::default()), Arc::from(Vec::new())),
+            finished: None,
             home,
             autopilot,
         }
@@ -99,12 +103,12 @@ impl MissionTransfer {
         if c.count == 0 {
             return self.clear(c.mission_type, peer);
         }
+        self.finished = None;
         self.store.upload = Some(items::Upload {
             count: c.count,
             items: Vec::with_capacity(c.count as usize),
             peer,
-            asked: now,
-            tries: 1,
+            retry: Retry::new(now),
             mission_type: c.mission_type,
         });
         Outcome::reply(items::request_of(0, peer, c.mission_type))
@@ -120,22 +124,59 @@ impl MissionTransfer {
         fence: &Fence,
     ) -> Outcome {
         let Some(up) = self.store.upload.as_mut() else {
-            return Outcome::default();
+            return self.acked_again(&it, peer);
         };
         if up.peer != peer || it.mission_type != up.mission_type {
             return Outcome::default();
         }
         let (expected, t) = (up.items.len() as u16, up.mission_type);
-        if it.seq != expected {
+        if it.seq < expected {
+            // A late or repeated item (a lossy link crosses requests and answers): the sender
+            // is there; the item expected is asked for when its time comes. Not at once: each
+            // answer to an extra request would be one more late item, and so on for the rest
+            // of the upload. (ArduPilot answers INVALID_SEQUENCE, which ends MAVSDK's upload.)
+            up.retry.heard_other(now);
+            return Outcome::default();
+        }
+        if it.seq > expected {
             return Outcome::reply(items::request_of(expected, peer, t));
         }
+        let seq = it.seq;
         up.items.push(it);
         if up.items.len() < up.count as usize {
-            up.asked = now;
-            up.tries = 1;
+            up.retry.answered(now);
             return Outcome::reply(items::request_of(up.items.len() as u16, peer, t));
         }
         let up = self.store.upload.take().expect("checked above");
+        let o = self.complete(up, peer, fence);
+        self.finished = o.send.iter().find_map(|(_, m)| match m {
+            MavMessage::MISSION_ACK(_) => Some(items::Finished {
+                peer,
+                mission_type: t,
+                last: seq,
+                ack: m.clone(),
+            }),
+            _ => None,
+        });
+        o
+    }
+
+    /// The last item of the upload just finished, from `peer` again: its ACK was lost (a client
+    /// sends the last item again when no ACK comes), so it is sent again; any other item with
+    /// no upload in progress is ignored.
+    fn acked_again(&self, it: &MISSION_ITEM_INT_DATA, peer: (u8, u8)) -> Outcome {
+        match &self.finished {
+            Some(f) if f.peer == peer && f.mission_type == it.mission_type && f.last == it.seq => {
+                Outcome::reply(f.ack.clone())
+            }
+            _ => Outcome::default(),
+        }
+    }
+
+    /// Stores (or refuses) what a finished upload `up` from `peer` holds, checked against
+    /// `fence`: the outcome with its MISSION_ACK.
+    fn complete(&mut self, up: items::Upload, peer: (u8, u8), fence: &Fence) -> Outcome {
+        let t = up.mission_type;
         if t != MISSION {
             return self.plan_uploaded(t, up.items, peer);
         }
@@ -176,17 +217,15 @@ impl MissionTransfer {
         }
     }
 
-    /// At `now`: asks again for an item not received within [`items::ITEM_TIMEOUT`], and
-    /// abandons the upload after [`items::MAX_RETRIES`] requests.
+    /// At `now`: asks again for an item not received within the re-request time, and
+    /// cancels the upload when no item has come for [`retry::UPLOAD_TIMEOUT`] (see
+    /// [`super::retry`]).
     pub fn tick(&mut self, now: Instant) -> Outcome {
         let Some(up) = self.store.upload.as_mut() else {
             return Outcome::default();
         };
-        if now.duration_since(up.asked) < items::ITEM_TIMEOUT {
-            return Outcome::default();
-        }
         let (peer, t) = (up.peer, up.mission_type);
-        if up.tries >= items::MAX_RETRIES {
+        if now >= up.retry.cancel_at() {
             self.store.upload = None;
             let cancelled = MavMissionResult::MAV_MISSION_OPERATION_CANCELLED;
             return Outcome {
@@ -194,19 +233,20 @@ impl MissionTransfer {
                 ..Outcome::default()
             };
         }
-        up.tries += 1;
-        up.asked = now;
+        if now < up.retry.ask_at() {
+            return Outcome::default();
+        }
+        up.retry.asked_again(now);
         Outcome {
             send: vec![(To::All, items::request_of(up.items.len() as u16, peer, t))],
             ..Outcome::default()
         }
     }
 
-    /// When [`MissionTransfer::tick`] next has something to do: the retry time of the upload in
-    /// progress (`None` without one).
+    /// When [`MissionTransfer::tick`] next has something to do: the upload's next request
+    /// or its cancel (`None` without an upload).
     pub fn next_due(&self) -> Option<Instant> {
-        let up = self.store.upload.as_ref()?;
-        up.asked.checked_add(items::ITEM_TIMEOUT)
+        Some(self.store.upload.as_ref()?.retry.due())
     }
 
     /// Ends `peer`'s upload, if it has one (an error ACK for it was sent elsewhere).

@@ -130,6 +130,15 @@ impl Protocol {
                 replies.push(messages::timesync_answer(&t, &self.status(), peer))
             }
             MavMessage::FILE_TRANSFER_PROTOCOL(f) => replies.push(ftp::nak(&f, peer)),
+            // A ping for everyone is answered at once, aimed at its sender (as PX4's
+            // `MavlinkReceiver::handle_message_ping` does): link tools time the link with it.
+            MavMessage::PING(p) if p.target_system == 0 && p.target_component == 0 => {
+                replies.push(MavMessage::PING(PING_DATA {
+                    target_system: peer.0,
+                    target_component: peer.1,
+                    ..p
+                }))
+            }
             _ => {}
         }
         if matches!(replies.first(), Some(MavMessage::COMMAND_ACK(_))) {

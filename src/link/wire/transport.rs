@@ -230,31 +230,48 @@ pub fn admitted(signer: &Signer, auth: Auth, body: &Body) -> bool {
     }
 }
 
+/// The inbound message a decoded `frame` (`raw` its bytes) makes as it arrived from `from` on
+/// `link` of `group`, its signature checked by `signer`, and whether it earns its sender
+/// telemetry (valid, and admitted by the signature check when signing is on); `None` for a
+/// frame the dialect cannot represent that is owed no answer. Every transport, and the
+/// socketless [`crate::daemon::sandbox`], make their inbound messages here.
+pub fn incoming(
+    frame: Frame,
+    raw: Vec<u8>,
+    from: SocketAddr,
+    link: LinkId,
+    group: usize,
+    signer: Option<&Signer>,
+) -> Option<(Incoming, bool)> {
+    let (header, body) = match frame {
+        Frame::Message(h, m) => (h, Body::Msg(m)),
+        Frame::Unparsed(u) => (u.header, Body::Owed(owed(&u)?)),
+    };
+    let auth = signer.map_or(Auth::Unsigned, |s| s.check(&raw));
+    let earned = signer.is_none_or(|s| admitted(s, auth, &body));
+    let inc = Incoming {
+        header,
+        body,
+        from,
+        raw: Arc::new(raw),
+        auth,
+        group,
+        link,
+    };
+    Some((inc, earned))
+}
+
 /// Decodes what `dec` holds and passes it on; returns whether any frame was valid and, with
 /// signing on, admitted by the signature check (what a UDP peer must send to earn telemetry).
 pub(super) async fn drain(dec: &mut Decoder, from: SocketAddr, link: LinkId, w: &Wiring) -> bool {
     let mut earned = false;
     while let Some((frame, raw)) = dec.next_any() {
         w.stats.rx_frames.fetch_add(1, Ordering::Relaxed);
-        let (header, body) = match frame {
-            Frame::Message(h, m) => (h, Body::Msg(m)),
-            Frame::Unparsed(u) => match owed(&u) {
-                Some(o) => (u.header, Body::Owed(o)),
-                None => continue, // counted in the decoder's unparsed_frames
-            },
+        // An unparsed frame owed nothing is counted in the decoder's unparsed_frames.
+        let Some((inc, ok)) = incoming(frame, raw, from, link, w.group, w.signer.as_deref()) else {
+            continue;
         };
-        let auth = w.signer.as_ref().map_or(Auth::Unsigned, |s| s.check(&raw));
-        earned |= w.signer.as_ref().is_none_or(|s| admitted(s, auth, &body));
-        let raw = Arc::new(raw);
-        let inc = Incoming {
-            header,
-            body,
-            from,
-            raw,
-            auth,
-            group: w.group,
-            link,
-        };
+        earned |= ok;
         // Waiting for room is what makes the inbound queue fair: senders get it in turn, so
         // a flooding link waits (and, over TCP, is slowed by its own socket) instead of
         // crowding out the others' frames.
