@@ -31,6 +31,7 @@ const TOPICS: &[&str] = &[
     "docs/control.md",
     "docs/fit.md",
     "docs/failures.md",
+    "docs/robustness.md",
     "docs/python.md",
     "docs/parameters.md",
     "docs/PERFORMANCE.md",

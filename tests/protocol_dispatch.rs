@@ -152,16 +152,17 @@ fn a_mission_upload_survives_a_lost_request_on_a_fake_clock() {
     assert_eq!(mission_requests(&sent(&mut p)), [(Dest::Peer(gcs), 0)]);
     rt.block_on(p.handle(from_gcs(waypoint(0), gcs), at(20)));
     assert_eq!(mission_requests(&sent(&mut p)), [(Dest::Peer(gcs), 1)]);
-    // The request for item 1 is lost. Ticks before 1.5 s ask nothing; the one at 1.5 s asks
-    // again (to every link: the requester may have come back on another).
-    for ms in [100, 800, 1519] {
+    // The request for item 1 is lost. The 20 ms round trip of item 0 puts the re-request
+    // time at its floor, 250 ms: ticks before it ask nothing; the one at it asks again (to
+    // every link: the requester may have come back on another).
+    for ms in [100, 200, 269] {
         p.tick(at(ms));
         assert!(
             mission_requests(&sent(&mut p)).is_empty(),
             "asked at {ms} ms"
         );
     }
-    p.tick(at(1520));
+    p.tick(at(270));
     let again = mission_requests(&sent(&mut p));
     assert_eq!(again.len(), 1);
     assert_eq!(again[0].1, 1);

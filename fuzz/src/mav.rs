@@ -14,10 +14,10 @@
 //!   length byte and the payload) with a valid CRC; tag bit 3: MAVLink 1 where the id fits;
 //! - 2: the same payload parsed as its message, aimed at the vehicle (tag bit 3: broadcast),
 //!   and encoded again; tag bit 4 signs it (with signing on);
-//! - 3: a GCS heartbeat; 4: time passes (a byte × 4 ms); 5: the last frame again;
+//! - 3: a GCS heartbeat; 4: time passes (a byte × 4 ms, 4 s in all); 5: the last frame again;
 //! - 6: the last frame with one byte flipped; 7: the last frame signed with another key.
 //!
-//! After the input, two simulated seconds pass, and then: every frame the vehicle sent since
+//! After the input, 1.2 simulated seconds pass, and then: every frame the vehicle sent since
 //! decodes with a valid CRC, it still sends its HEARTBEAT, its state is finite, and every
 //! message decoded from the input encodes to bytes that decode and encode to the same bytes.
 
@@ -98,6 +98,7 @@ pub fn run(data: &[u8]) -> Outcome {
     let mut last: Vec<u8> = Vec::new();
     let mut seq = 0u8;
     let mut frames = Vec::new();
+    let mut time_left = 4.0;
     while !b.is_empty() {
         let tag = b.u8();
         let bytes = match tag & 7 {
@@ -156,7 +157,11 @@ pub fn run(data: &[u8]) -> Outcome {
                 }
             }
             4 => {
-                sb.run(b.u8() as f64 * 0.004);
+                // At most 4 s of simulated time in all: an input is a moment of a session,
+                // and a slow input is a fuzzer that finds less.
+                let dt = (b.u8() as f64 * 0.004).min(time_left);
+                time_left -= dt;
+                sb.run(dt);
                 continue;
             }
             5 => last.clone(),
@@ -188,12 +193,12 @@ pub fn run(data: &[u8]) -> Outcome {
         last = bytes;
     }
     let before = sb.take_frames();
-    sb.run(2.0);
+    sb.run(1.2);
     let after = sb.take_frames();
     check_sent(before.iter().chain(&after), &mut out);
     assert!(
         after.iter().any(|f| is_heartbeat_of(f, 1)),
-        "the vehicle sent no HEARTBEAT in the 2 s after the input ({} frames)",
+        "the vehicle sent no HEARTBEAT (1 Hz) in the 1.2 s after the input ({} frames)",
         after.len()
     );
     let s = sb.status(0);

@@ -18,6 +18,8 @@ A profile (`Radio`) applies to each direction:
 what they carried and dropped (`stats`), and `cut()` stops everything crossing (a link lost).
 """
 import heapq
+import json
+import os
 import random
 import socket
 import threading
@@ -237,3 +239,11 @@ class RelayTcp:
             d.close()
         self.listener.close()
 
+
+
+def report(name, figures):
+    """Keeps a test's figures in out/radio/NAME.json (the runs side by side print nothing)."""
+    d = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "out", "radio")
+    os.makedirs(d, exist_ok=True)
+    with open(os.path.join(d, name + ".json"), "w") as f:
+        json.dump(figures, f, indent=1, default=str)

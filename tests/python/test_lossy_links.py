@@ -14,7 +14,7 @@ import pytest
 from pymavlink import mavutil
 
 from conftest import coaxsim_bin, free_port
-from radio import LOSSY_10, LOSSY_25, RelayUdp
+from radio import LOSSY_10, LOSSY_25, RelayUdp, report
 
 pytestmark = pytest.mark.radio  # wall-clock bound: run in parallel (scripts/test.sh)
 
@@ -77,8 +77,11 @@ class Lossy:
 @pytest.fixture(params=[("lossy10", LOSSY_10), ("lossy25", LOSSY_25)], ids=lambda p: p[0])
 def link(request):
     r = Lossy(request.param[1], SEED)
+    r.name = request.param[0]
+    r.figures = {}
     yield r
     r.close()
+    report(f"pymavlink_{r.name}", {**r.figures, "radio": r.relay.stats})
 
 
 def download_params(g):
@@ -171,6 +174,13 @@ def download(g, n):
 
 
 def command_acked(g, cmd, *params, tries=20):
+    """See below; the sends each command took are kept in `g.figures["command_sends"]`."""
+    result, confirmation = _command_acked(g, cmd, *params, tries=tries)
+    getattr(g, "figures", {}).setdefault("command_sends", []).append(confirmation + 1)
+    return result, confirmation
+
+
+def _command_acked(g, cmd, *params, tries=20):
     """COMMAND_LONG sent again every 1 s with `confirmation` counting up (the command protocol),
     until its COMMAND_ACK comes; returns (result, confirmation of the send that got it)."""
     p = list(params) + [0.0] * (7 - len(params))
@@ -203,8 +213,7 @@ def test_over_a_lossy_radio_parameters_missions_commands_and_a_flight_complete(l
     # ArduPilot reports home at seq 0; every other item comes back as sent.
     for a, b in zip(items[1:], back[1:]):
         assert (a.x, a.y, a.z, a.command) == (b.x, b.y, b.z, b.command), (a, b)
-    print(f"\n{len(names)} parameters in {rounds} round(s) of re-requests; 50 items up in {up_s:.1f} s, "
-          f"down in {down_s:.1f} s; radio {g.relay.stats}")
+    g.figures.update(params=len(names), param_rounds=rounds, upload_s=round(up_s, 1), download_s=round(down_s, 1))
     # Commands: each retransmission of an unanswered command is answered.
     for _ in range(3):
         result, _ = command_acked(g, M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)

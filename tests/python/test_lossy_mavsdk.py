@@ -23,7 +23,7 @@ from mavsdk.asyncio.plugins.param import ParamAsync
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
 from conftest import coaxsim_bin, free_port
-from radio import LOSSY_10, LOSSY_25, RelayUdp
+from radio import LOSSY_10, LOSSY_25, RelayUdp, report
 
 pytestmark = pytest.mark.radio  # wall-clock bound: run in parallel (scripts/test.sh)
 
@@ -98,8 +98,8 @@ def test_mavsdk_over_a_lossy_radio(name, radio, n_items):
     FAILED.clear()
     try:
         figures = asyncio.run(asyncio.wait_for(session(relay.port, n_items), timeout=420))
-        print(f"\nMAVSDK at {name} loss, {n_items} items: {figures}; MAVSDK's own failures {FAILED}; "
-              f"radio {relay.stats}")
+        report(f"mavsdk_{name.split()[0]}", {**figures, "items": n_items, "mavsdk_failures": list(FAILED),
+                                             "radio": relay.stats})
     finally:
         relay.close()
         proc.terminate()

@@ -11,7 +11,7 @@ import pytest
 from pymavlink import mavutil
 
 from conftest import coaxsim_bin, free_port
-from radio import SIK_57600, RelayTcp, RelayUdp
+from radio import SIK_57600, RelayTcp, RelayUdp, report
 from test_lossy_links import download_params
 
 pytestmark = pytest.mark.radio  # wall-clock bound: run in parallel (scripts/test.sh)
@@ -75,8 +75,8 @@ def test_the_default_telemetry_fits_a_57600_baud_radio(transport):
         overflow0 = relay.stats["down_overflow"]
         rates, bps = measure(c, 15.0)
         overflowed = relay.stats["down_overflow"] - overflow0
-        print(f"\n{transport} at 57,600 baud: {bps:.0f} bytes/s of 5,760 received, radio overflows "
-              f"{overflowed}; rates {dict(sorted(rates.items()))}")
+        figures = {"bytes_per_s": round(bps), "telemetry_overflows": overflowed,
+                   "rates_hz": {k: round(v, 2) for k, v in sorted(rates.items())}}
         assert bps < 5760 * 0.6, f"the default telemetry fills {bps / 5760:.0%} of the radio"
         assert overflowed == 0, "telemetry alone overflowed the radio's buffer"
         for name, hz in DEFAULT_HZ.items():
@@ -84,8 +84,9 @@ def test_the_default_telemetry_fits_a_57600_baud_radio(transport):
         # A full parameter download on top of the telemetry.
         t0 = time.time()
         names, rounds = download_params(c)
-        print(f"parameters: {len(names)} in {time.time() - t0:.1f} s, {rounds} round(s) of re-requests, "
-              f"radio overflows {relay.stats['down_overflow'] - overflow0}")
+        figures.update(params=len(names), params_s=round(time.time() - t0, 1), param_rounds=rounds,
+                       param_overflows=relay.stats["down_overflow"] - overflow0)
+        report(f"sik_{transport}", figures)
         assert len(names) > 100
     finally:
         c.m.close()

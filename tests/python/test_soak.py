@@ -17,8 +17,9 @@ pytestmark = pytest.mark.radio
 
 def test_a_three_minute_soak_holds():
     minutes = os.environ.get("SOAK_MINUTES", "3")
+    (ROOT / "out" / "radio").mkdir(parents=True, exist_ok=True)
     r = subprocess.run([sys.executable, str(ROOT / "scripts" / "soak.py"), "--minutes", minutes,
-                        "--bin", coaxsim_bin()], capture_output=True, text=True, timeout=60 * float(minutes) + 120)
+                        "--bin", coaxsim_bin(), "--out", str(ROOT / "out" / "radio" / "soak.jsonl")], capture_output=True, text=True, timeout=60 * float(minutes) + 120)
     rows = [json.loads(line) for line in r.stdout.splitlines() if line.startswith("{")]
     print("\n" + "\n".join(json.dumps(x) for x in rows))
     assert rows and rows[-1].get("summary"), r.stdout[-2000:] + r.stderr[-2000:]
