@@ -204,10 +204,13 @@ def flood(udp_port, rate=500):
             time.sleep(pause)
 
 
+DRIVERS = []  # the browsers, quit at the end however it comes
+
+
 def pages(web_port, n=2):
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
-    drivers = []
+    drivers = DRIVERS
     for _ in range(n):
         o = webdriver.ChromeOptions()
         o.binary_location = shutil.which("chromium") or "/usr/bin/chromium"
@@ -226,8 +229,6 @@ def pages(web_port, n=2):
             COUNT.add("page_reads" if t and t != seen[i] else "page_stuck")
             seen[i] = t
         STOP.wait(5)
-    for d in drivers:
-        d.quit()
 
 
 class Monitor:
@@ -360,5 +361,17 @@ def main():
     return 1 if problems else 0
 
 
+def quit_browsers():
+    STOP.set()
+    for d in DRIVERS:
+        try:
+            d.quit()
+        except Exception:  # already gone
+            pass
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    finally:
+        quit_browsers()
