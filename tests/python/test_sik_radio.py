@@ -93,5 +93,5 @@ def test_the_default_telemetry_fits_a_57600_baud_radio(transport):
         relay.close()
         proc.terminate()
         out, _ = proc.communicate(timeout=10)
-    report = json.loads(out.decode().strip().splitlines()[-1])
-    assert report["lagged_out"] == 0 and report["link_queue_drops"] == 0, report
+    counts = json.loads(out.decode().strip().splitlines()[-1])
+    assert counts["lagged_out"] == 0 and counts["link_queue_drops"] == 0, counts
