@@ -22,29 +22,14 @@ M = mavutil.mavlink
 SEED = int(os.environ.get("RADIO_SEED", "44"))
 
 
-class Lossy:
-    """`coaxsim run` on a UDP port behind a bad radio, real time, and a pymavlink client."""
+class Gcs:
+    """A pymavlink ground station on `url`: heartbeats each second while it waits, and the
+    STATUSTEXTs it saw."""
 
-    def __init__(self, radio, seed):
-        self.port = free_port()
-        self.proc = subprocess.Popen(
-            [coaxsim_bin(), "run", "--no-default-endpoints", "--endpoint", f"udpin:127.0.0.1:{self.port}",
-             "--gcs-failsafe", "5"],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-        time.sleep(0.3)
-        self.relay = RelayUdp(self.port, radio, seed=seed)
-        self.m = mavutil.mavlink_connection(f"udpout:127.0.0.1:{self.relay.port}", source_system=255,
-                                            source_component=190)
+    def __init__(self, url):
+        self.m = mavutil.mavlink_connection(url, source_system=255, source_component=190)
         self.texts = []
         self.last_beat = 0.0
-        deadline = time.time() + 20
-        while time.time() < deadline:
-            self.beat()
-            if self.m.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5):
-                break
-        else:
-            raise AssertionError("no heartbeat through the radio")
-        self.m.target_system, self.m.target_component = 1, 1
 
     def beat(self):
         """A GCS heartbeat each second, as ground stations send them."""
@@ -65,6 +50,23 @@ class Lossy:
             if msg.get_type() in types:
                 return msg
         return None
+
+
+class Lossy(Gcs):
+    """`coaxsim run` on a UDP port behind a bad radio, real time, and a pymavlink client."""
+
+    def __init__(self, radio, seed):
+        self.port = free_port()
+        self.proc = subprocess.Popen(
+            [coaxsim_bin(), "run", "--no-default-endpoints", "--endpoint", f"udpin:127.0.0.1:{self.port}",
+             "--gcs-failsafe", "5"],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        time.sleep(0.3)
+        self.relay = RelayUdp(self.port, radio, seed=seed)
+        super().__init__(f"udpout:127.0.0.1:{self.relay.port}")
+        if self.recv(["HEARTBEAT"], timeout=20) is None:
+            raise AssertionError("no heartbeat through the radio")
+        self.m.target_system, self.m.target_component = 1, 1
 
     def close(self):
         self.m.close()

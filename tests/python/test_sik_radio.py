@@ -12,7 +12,7 @@ from pymavlink import mavutil
 
 from conftest import coaxsim_bin, free_port
 from radio import SIK_57600, RelayTcp, RelayUdp, report
-from test_lossy_links import download_params
+from test_lossy_links import Gcs as Client, download_params
 
 pytestmark = pytest.mark.radio  # wall-clock bound: run in parallel (scripts/test.sh)
 
@@ -20,27 +20,6 @@ M = mavutil.mavlink
 # The default streams (Hz) a ground station gets without asking (docs/ground-stations.md).
 DEFAULT_HZ = {"ATTITUDE": 10, "GLOBAL_POSITION_INT": 5, "VFR_HUD": 4, "SYS_STATUS": 1, "HEARTBEAT": 1,
               "GPS_RAW_INT": 2, "BATTERY_STATUS": 1}
-
-
-class Client:
-    def __init__(self, url):
-        self.m = mavutil.mavlink_connection(url, source_system=255, source_component=190)
-        self.texts = []
-        self.last_beat = 0.0
-
-    def beat(self):
-        if time.time() - self.last_beat >= 1.0:
-            self.m.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-            self.last_beat = time.time()
-
-    def recv(self, types, timeout):
-        end = time.time() + timeout
-        while time.time() < end:
-            self.beat()
-            msg = self.m.recv_match(blocking=True, timeout=0.05)
-            if msg is not None and msg.get_type() in types:
-                return msg
-        return None
 
 
 def measure(c, seconds):
