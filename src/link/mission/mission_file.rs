@@ -147,16 +147,6 @@ fn parse_wpl(
     Ok(out)
 }
 
-fn line_of_item(text: &str, index: usize) -> usize {
-    // The n-th `"command"` key after `"items"` marks the item; good enough for a message.
-    let start = text.find("\"items\"").unwrap_or(0);
-    text[start..]
-        .match_indices("\"command\"")
-        .nth(index)
-        .map(|(o, _)| text[..start + o].lines().count())
-        .unwrap_or(0)
-}
-
 fn parse_plan(
     text: &str,
     home: &Home,
@@ -175,7 +165,7 @@ fn parse_plan(
         out.push(home_item(home, (0, 0)));
     }
     for (i, it) in items.iter().enumerate() {
-        let line = line_of_item(text, i);
+        let line = super::plan_lines::line_of_item(text, i);
         let bad = |r: &str| (line, format!("item {}: {r}", i + 1));
         if it.get("type").and_then(Value::as_str) != Some("SimpleItem") {
             return Err(bad("only SimpleItem is supported (survey/complex items: export them as waypoints in QGC)"));
@@ -254,6 +244,15 @@ mod tests {
         let bad = text.replace("\"command\": 16", "\"command\": \"x\"");
         let e = parse(&bad, "m.plan", &HOME, AutopilotKind::ArduPilot).unwrap_err();
         assert_eq!(e.line, 3, "{e}");
+        // An item without its `command` key (found by the fuzzer: it was named at line 0).
+        let bad = text.replace("\"command\": 16", "\"comand\": 16");
+        let e = parse(&bad, "m.plan", &HOME, AutopilotKind::ArduPilot).unwrap_err();
+        assert_eq!(e.line, 3, "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("m.plan:3: item 2: missing integer `command`"),
+            "{e}"
+        );
         let e = parse(
             "{\"fileType\": \"Plan\",",
             "m.plan",
