@@ -331,7 +331,7 @@ async fn shut_down(
         refusals: &hub.refusals,
         link_queue_drops,
         commands_acked: proto.commands_acked,
-        lateness_us: &mut proto.emitter.lateness_us,
+        lateness: proto.emitter.lateness.as_deref(),
         sitl,
     }))
 }

@@ -79,8 +79,8 @@ pub struct Inputs<'a> {
     pub link_queue_drops: u64,
     /// Commands the first vehicle acknowledged.
     pub commands_acked: u64,
-    /// Its telemetry lateness samples, µs (sorted in place).
-    pub lateness_us: &'a mut [u32],
+    /// Its telemetry lateness (none recorded: `None`).
+    pub lateness: Option<&'a crate::link::telemetry::lateness::Lateness>,
     /// Lock-step counters (SITL only).
     pub sitl: Option<LockstepStats>,
 }
@@ -125,8 +125,8 @@ impl Report {
             refused_bad_signature: ld(&i.refusals.refused_bad_signature),
             refused_replayed: ld(&i.refusals.refused_replayed),
             refused_future: ld(&i.refusals.refused_future),
-            telemetry_lateness_p50_ms: quantile(i.lateness_us, 0.5) as f64 / 1000.0,
-            telemetry_lateness_p99_ms: quantile(i.lateness_us, 0.99) as f64 / 1000.0,
+            telemetry_lateness_p50_ms: i.lateness.map_or(0, |l| l.quantile(0.5)) as f64 / 1000.0,
+            telemetry_lateness_p99_ms: i.lateness.map_or(0, |l| l.quantile(0.99)) as f64 / 1000.0,
             sitl: i.sitl,
             drivers,
         }

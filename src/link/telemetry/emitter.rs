@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 
 use mavlink::dialects::ardupilotmega::MavSeverity;
 
+use super::lateness::Lateness;
 use super::messages::{self, Context};
 use super::streams::{Due, Schedules};
 use crate::link::vehicle::outbox::Outbox;
@@ -16,9 +17,6 @@ use crate::sim::port::Status;
 /// Streams that carry no vehicle state and keep going after a numerical fault.
 const FAULT_SAFE: &[u32] = &[0, 1, 2, 42, 242, 436];
 
-/// Telemetry lateness samples kept for the report.
-const LATENESS_SAMPLES: usize = 1 << 20;
-
 /// Lateness is measured after this long (start-up is not representative).
 const WARM_UP: Duration = Duration::from_secs(1);
 
@@ -27,11 +25,11 @@ const WARM_UP: Duration = Duration::from_secs(1);
 pub struct Emitter {
     /// The schedules (default and per link).
     pub streams: Schedules,
-    /// How late each emission was relative to its schedule, µs (after the warm-up, default
-    /// and per-link schedules).
-    pub lateness_us: Vec<u32>,
+    /// How late the emissions were relative to their schedule (after the warm-up, default
+    /// and per-link schedules); made at the first one measured.
+    pub lateness: Option<Box<Lateness>>,
     /// Whether lateness is recorded (the report takes the first vehicle's; in a fleet the
-    /// others keep no samples, which grew by about 1.4 MB a second at 5,000 vehicles).
+    /// others keep none).
     measured: bool,
     /// The streams due now (kept to reuse its allocation).
     due_now: Vec<Due>,
@@ -44,7 +42,7 @@ impl Emitter {
     pub fn new(now: Instant) -> Emitter {
         Emitter {
             streams: Schedules::new(now),
-            lateness_us: Vec::new(),
+            lateness: None,
             measured: true,
             due_now: Vec::new(),
             started: now,
@@ -55,7 +53,7 @@ impl Emitter {
     /// Stops recording lateness (a vehicle of a fleet whose report is another's).
     pub fn unmeasured(&mut self) {
         self.measured = false;
-        self.lateness_us = Vec::new();
+        self.lateness = None;
     }
 
     /// Queues every stream due at `now` in `out`; a fault notice goes to `everyone`.
@@ -91,10 +89,8 @@ impl Emitter {
         );
         for due in due_now.drain(..) {
             if let Some(late) = due.late.filter(|_| warm && self.measured) {
-                if self.lateness_us.len() < LATENESS_SAMPLES {
-                    self.lateness_us
-                        .push(late.as_micros().min(u32::MAX as u128) as u32);
-                }
+                let us = late.as_micros().min(u32::MAX as u128) as u32;
+                self.lateness.get_or_insert_with(Box::default).record(us);
             }
             if let Some(m) = messages::build(due.id, c, s) {
                 out.push(due.to, m);
@@ -150,10 +146,13 @@ mod tests {
             not.tick(now, &c, &s, &mut b, &all, true);
         }
         assert!(
-            measured.lateness_us.len() > 100,
+            measured
+                .lateness
+                .as_ref()
+                .is_some_and(|l| l.samples() > 100),
             "the first vehicle's are kept"
         );
-        assert!(not.lateness_us.is_empty());
+        assert!(not.lateness.is_none());
         let ids = |o: &mut Outbox| -> Vec<(usize, u8)> {
             o.take_frames()
                 .iter()
