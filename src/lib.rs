@@ -26,7 +26,9 @@
 //! - [`daemon`]: assembles the fleet, the physics thread, protocols and transports of
 //!   `coaxsim run`, runs its event loop and reports.
 
-#![forbid(unsafe_code)]
+// No unsafe code but the one call into the batched plant's kernel compiled for the vector unit the
+// CPU was found to have (`model::batch`).
+#![deny(unsafe_code)]
 
 pub mod control;
 pub mod daemon;

@@ -4,6 +4,7 @@
 //! Pure: no I/O, no async, no clock. Same inputs, same bits.
 
 pub mod actuators;
+pub mod batch;
 pub mod battery;
 pub mod integrator;
 pub mod linearize;

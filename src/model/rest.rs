@@ -112,26 +112,59 @@ pub fn step(
     loads: &BodyLoads,
     dt: f64,
 ) -> (RigidState, Option<f64>) {
-    let key = memo.as_ref().map(|_| Key::of(model, s, loads, dt));
-    if let (Some(r), Some(k)) = (memo.as_deref(), key.as_ref()) {
-        if r.key == *k {
-            return (*s, Some(r.normal_n)); // the step would give this state again
-        }
+    let (key, recalled) = recall(memo, model, s, loads, dt);
+    if let Some(normal_n) = recalled {
+        return (*s, Some(normal_n)); // the step would give this state again
     }
     let next = model.step_loads(s, loads, dt);
-    if !same_bits(&next, s) {
+    let normal_n = remember(memo, key, model, s, loads, dt, &next);
+    (next, normal_n)
+}
+
+/// The first half of [`step`]: the key of this step (formed only when `memo` holds one) and,
+/// when the memo holds this very step, the ground normal force at the state, N (the step
+/// would leave the body where it is).
+#[inline]
+pub fn recall(
+    memo: &Option<Box<Rest>>,
+    model: &RigidModel,
+    s: &RigidState,
+    loads: &BodyLoads,
+    dt: f64,
+) -> (Option<Key>, Option<f64>) {
+    let key = memo.as_ref().map(|_| Key::of(model, s, loads, dt));
+    match (memo.as_deref(), key.as_ref()) {
+        (Some(r), Some(k)) if r.key == *k => (key, Some(r.normal_n)),
+        _ => (key, None),
+    }
+}
+
+/// The second half of [`step`], after the body was stepped from `s` to `next`: keeps the step
+/// in `memo` when it left the body where it was (and returns the normal force then, N),
+/// forgets the memo otherwise.
+#[inline]
+pub fn remember(
+    memo: &mut Option<Box<Rest>>,
+    key: Option<Key>,
+    model: &RigidModel,
+    s: &RigidState,
+    loads: &BodyLoads,
+    dt: f64,
+    next: &RigidState,
+) -> Option<f64> {
+    if !same_bits(next, s) {
         *memo = None;
-        return (next, None);
+        return None;
     }
     let r = Rest {
         key: key.unwrap_or_else(|| Key::of(model, s, loads, dt)),
-        normal_n: model.evaluate_loads(&next, loads).normal_n,
+        normal_n: model.evaluate_loads(next, loads).normal_n,
     };
     match memo.as_deref_mut() {
         Some(old) => *old = r, // the allocation stays while the body stays at rest
         None => *memo = Some(Box::new(r)),
     }
-    (next, Some(r.normal_n))
+    Some(r.normal_n)
 }
 
 #[cfg(test)]

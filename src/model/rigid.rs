@@ -10,10 +10,10 @@ use super::integrator::{rk4_step, OdeState};
 use super::params::Params;
 
 /// Time constant with which the ground stops roll/pitch rotation of a vehicle resting on it, s.
-const GROUND_SETTLE_S: f64 = 0.01;
+pub(crate) const GROUND_SETTLE_S: f64 = 0.01;
 
 /// Effective radius at which the feet's friction resists yaw on the ground, m.
-const FEET_RADIUS_M: f64 = 0.1;
+pub(crate) const FEET_RADIUS_M: f64 = 0.1;
 
 /// Rigid-body state. Field names carry frame and unit.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -124,7 +124,7 @@ pub struct RigidModel {
 }
 
 /// Forces and torques that are constant over one step.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct BodyLoads {
     /// Thrust force, body FRD, N.
     pub f_b: Vector3<f64>,
@@ -281,12 +281,19 @@ impl RigidModel {
             #[inline(always)]
             |x| self.evaluate_loads(x, loads).deriv,
         );
+        self.project(&mut n);
+        n
+    }
+
+    /// What follows each RK4 step: the quaternion renormalised, and a body that sank into the
+    /// ground put back on it, its downward speed stopped.
+    #[inline]
+    pub fn project(&self, n: &mut RigidState) {
         n.q_nb = renormalise(n.q_nb);
         if self.ground && n.p_n.z > 0.0 {
             n.p_n.z = 0.0;
             n.v_n.z = n.v_n.z.min(0.0);
         }
-        n
     }
 
     /// Specific force (what an accelerometer reads), body FRD, m/s²: `Rᵀ(a − g)`; at rest level

@@ -106,6 +106,15 @@ impl Vehicle {
     }
 
     fn advance(&mut self, cmd: &Command, dist: &Disturbance, dt: f64) {
+        let loads = self.begin(cmd, dist, dt);
+        let (state, normal_n) = rest::step(&mut self.rest, &self.model, &self.state, &loads, dt);
+        self.finish(state, normal_n, loads, dt);
+    }
+
+    /// The step's first stage: the actuators move toward `cmd` and the loads they and `dist`
+    /// put on the body over the step (held constant over it) follow.
+    #[inline]
+    pub(crate) fn begin(&mut self, cmd: &Command, dist: &Disturbance, dt: f64) -> BodyLoads {
         self.actuators.supply = self.battery.supply_ratio;
         self.act = self.actuators.step(&self.act, cmd, dt);
         let mut w = *dist;
@@ -114,8 +123,19 @@ impl Vehicle {
             w.wind_n += Vector3::from(self.params.sim.wind_n()); // SIM_WIND_SPD, SIM_WIND_DIR
         }
         // The inputs are held over the step: one set of loads for the step and the end state.
-        let loads = self.model.body_loads(&self.act.out, &w);
-        let (state, normal_n) = rest::step(&mut self.rest, &self.model, &self.state, &loads, dt);
+        self.model.body_loads(&self.act.out, &w)
+    }
+
+    /// The step's last stage, after the body moved to `state` under `loads` (with the ground
+    /// normal force there, N, when it is known): the landed flag, the battery, the count.
+    #[inline]
+    pub(crate) fn finish(
+        &mut self,
+        state: RigidState,
+        normal_n: Option<f64>,
+        loads: BodyLoads,
+        dt: f64,
+    ) {
         self.state = state;
         // The end state's normal force is evaluated only near the ground, where it can be > 0.
         self.landed = self.state.p_n.z >= -1e-6
@@ -124,6 +144,11 @@ impl Vehicle {
         self.end = Some(End::Loads(loads));
         self.battery = self.battery.step(&self.params, self.act.out.thrust_n, dt);
         self.steps += 1;
+    }
+
+    /// The resting memo and what the rigid body's step needs (for the batched step).
+    pub(crate) fn parts(&mut self) -> (&mut Option<Box<Rest>>, &RigidModel, &RigidState) {
+        (&mut self.rest, &self.model, &self.state)
     }
 
     /// Acceleration of the centre of mass at the end of the last step, NED, m/s² (None before
@@ -160,25 +185,31 @@ impl Vehicle {
     }
 }
 
+/// Every number of a vehicle's state, as bits (rigid body, specific force, actuators,
+/// battery, time, landed, steps): what the bit-for-bit tests compare.
+#[cfg(test)]
+pub(crate) fn words(v: &Vehicle) -> Vec<u64> {
+    let s = &v.state;
+    let b = &v.battery;
+    [s.p_n.as_slice(), s.v_n.as_slice(), s.w_b.as_slice()]
+        .concat()
+        .into_iter()
+        .chain([s.q_nb.w, s.q_nb.i, s.q_nb.j, s.q_nb.k])
+        .chain(v.accel_b().iter().copied())
+        .chain(v.act.rpm)
+        .chain(v.act.gimbal)
+        .chain([v.act.out.thrust_n, v.act.out.rotor_torque_nm])
+        .chain([b.voltage, b.current, b.consumed_mah, b.soc, b.supply_ratio])
+        .chain([v.time_s])
+        .map(f64::to_bits)
+        .chain([u64::from(v.landed), v.steps])
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::model::Throttle;
-
-    fn words(v: &Vehicle) -> Vec<u64> {
-        let s = &v.state;
-        let b = &v.battery;
-        [s.p_n.as_slice(), s.v_n.as_slice(), s.w_b.as_slice()]
-            .concat()
-            .into_iter()
-            .chain([s.q_nb.w, s.q_nb.i, s.q_nb.j, s.q_nb.k])
-            .chain(v.accel_b().iter().copied())
-            .chain([b.voltage, b.current, b.consumed_mah, v.time_s])
-            .chain(v.act.rpm)
-            .map(f64::to_bits)
-            .chain([u64::from(v.landed)])
-            .collect()
-    }
 
     #[test]
     fn any_non_finite_state_word_or_rotor_speed_is_caught() {

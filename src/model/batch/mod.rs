@@ -1,0 +1,230 @@
+//! The batched plant: a fleet's vehicles stepped `N` at a time by one kernel whose numbers sit
+//! in lanes ([`lanes`]), so that one vector instruction moves 4 vehicles (AVX2; 2 with SSE2
+//! alone, 8 with AVX-512) — with exactly the bits each [`Vehicle`] gets stepped by itself.
+//!
+//! A step of a group of vehicles: each vehicle's actuators, thrust model and loads
+//! ([`Vehicle::begin`], the scalar code); the resting memo of each ([`crate::model::rest`]);
+//! the rigid bodies' RK4 step in lanes ([`rigid`], the bulk of the arithmetic); then each
+//! vehicle's projection, landed flag and battery ([`Vehicle::finish`]). Lanes without a vehicle
+//! (the end of a fleet that is not a multiple of `N`, or a vehicle that does not step this
+//! time) compute on a copy of another lane and are dropped: the tail is the same kernel,
+//! masked.
+//!
+//! The rigid step's lanes are `f64` (one), SSE2 registers (two, every x86-64 CPU) or AVX
+//! registers (four, where the CPU has AVX2: found at run time, the kernel being compiled for
+//! both). Which one runs changes the speed, never the bits (the tests compare every width
+//! against the scalar vehicle).
+
+pub mod lanes;
+pub mod rigid;
+#[cfg(target_arch = "x86_64")]
+mod x86;
+
+use super::rest;
+use super::rigid::{BodyLoads, RigidModel, RigidState};
+use super::{Command, Disturbance, Vehicle};
+
+/// How many vehicles the kernel steps together.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Width {
+    /// One at a time (the scalar kernel).
+    One,
+    /// Two (an SSE2 register).
+    Two,
+    /// Four (an AVX register where the CPU has AVX2, two SSE2 registers elsewhere).
+    Four,
+}
+
+impl Width {
+    /// The width the batched plant uses: four lanes (docs/PERFORMANCE.md).
+    pub fn auto() -> Width {
+        Width::Four
+    }
+
+    /// The lanes of this width.
+    pub fn lanes(self) -> usize {
+        match self {
+            Width::One => 1,
+            Width::Two => 2,
+            Width::Four => 4,
+        }
+    }
+
+    /// The width of `lanes` lanes (1, 2 or 4).
+    pub fn of(lanes: usize) -> Option<Width> {
+        Some(match lanes {
+            1 => Width::One,
+            2 => Width::Two,
+            4 => Width::Four,
+            _ => return None,
+        })
+    }
+}
+
+/// One vehicle's part in a batched step: the vehicle, its command and its disturbance, for one
+/// step of its `dt`.
+pub type Staged<'a> = (&'a mut Vehicle, Command, Disturbance);
+
+/// Steps every item's vehicle once, `width` at a time, in the items' order: `stage` says what
+/// each item steps (its vehicle, command and disturbance; `None`: nothing this time), and is
+/// called once per item, in order, before the item's vehicle moves. Each vehicle ends where
+/// [`Vehicle::step`] would have taken it, to the bit.
+pub fn step_all<T>(
+    items: &mut [T],
+    width: Width,
+    mut stage: impl FnMut(&mut T) -> Option<Staged<'_>>,
+) {
+    match width {
+        Width::One => groups::<T, 1>(items, &mut stage),
+        Width::Two => groups::<T, 2>(items, &mut stage),
+        Width::Four => groups::<T, 4>(items, &mut stage),
+    }
+}
+
+/// Vehicles stepped by themselves: every one of `vehicles` with its command and disturbance.
+pub fn step_vehicles(
+    vehicles: &mut [Vehicle],
+    cmds: &[Command],
+    dists: &[Disturbance],
+    width: Width,
+) {
+    let mut i = 0;
+    step_all(vehicles, width, |v| {
+        let (c, d) = (cmds.get(i).copied()?, dists.get(i).copied()?);
+        i += 1;
+        Some((v, c, d))
+    });
+}
+
+/// Full groups of `N`, then the rest in groups of two and one (a lone vehicle is not stepped
+/// in four lanes, three of them idle).
+fn groups<T, const N: usize>(
+    items: &mut [T],
+    stage: &mut impl FnMut(&mut T) -> Option<Staged<'_>>,
+) {
+    let mut chunks = items.chunks_exact_mut(N);
+    for chunk in &mut chunks {
+        group::<T, N>(chunk, stage);
+    }
+    let rest = chunks.into_remainder();
+    let mut pairs = rest.chunks_exact_mut(2);
+    if N > 2 {
+        for pair in &mut pairs {
+            group::<T, 2>(pair, stage);
+        }
+    }
+    for one in pairs.into_remainder().chunks_mut(1) {
+        group::<T, 1>(one, stage);
+    }
+}
+
+/// One step of the vehicles `stage` gives for `chunk` (at most `N` items).
+fn group<T, const N: usize>(chunk: &mut [T], stage: &mut impl FnMut(&mut T) -> Option<Staged<'_>>) {
+    let mut it = chunk.iter_mut();
+    let mut lanes: [Option<Staged<'_>>; N] =
+        std::array::from_fn(|_| it.next().and_then(&mut *stage));
+    let mut loads = [BodyLoads::default(); N];
+    let mut dt = [0.0; N];
+    // The ground normal force of a body the resting memo says stays where it is, N.
+    let mut recalled: [Option<f64>; N] = [None; N];
+    for (i, lane) in lanes.iter_mut().enumerate() {
+        if let Some((v, cmd, dist)) = lane {
+            dt[i] = v.dt();
+            loads[i] = v.begin(cmd, dist, dt[i]);
+            let (memo, model, s) = v.parts();
+            recalled[i] = rest::recall(memo, model, s, &loads[i], dt[i]).1;
+        }
+    }
+    let Some(first) = lanes.iter().position(Option::is_some) else {
+        return;
+    };
+    let moving = (0..N).any(|i| lanes[i].is_some() && recalled[i].is_none());
+    if !moving {
+        for (i, lane) in lanes.iter_mut().enumerate() {
+            if let (Some((v, _, _)), Some(n)) = (lane, recalled[i]) {
+                let s = v.state;
+                v.finish(s, Some(n), loads[i], dt[i]);
+                v.time_s = v.steps as f64 * dt[i];
+            }
+        }
+        return;
+    }
+    // A lane without a vehicle computes on the first vehicle's numbers.
+    let of: [usize; N] = std::array::from_fn(|i| if lanes[i].is_some() { i } else { first });
+    let loads: [BodyLoads; N] = std::array::from_fn(|i| loads[of[i]]);
+    let dt: [f64; N] = std::array::from_fn(|i| dt[of[i]]);
+    let mut next = [RigidState::default(); N];
+    {
+        let body: [(&RigidModel, &RigidState); N] = std::array::from_fn(|i| match &lanes[of[i]] {
+            Some((v, _, _)) => (&v.model, &v.state),
+            None => unreachable!("`of` maps every lane to one with a vehicle"),
+        });
+        dispatch::rigid_step(&body, &loads, &dt, &mut next);
+    }
+    for (i, lane) in lanes.iter_mut().enumerate() {
+        let Some((v, _, _)) = lane else {
+            continue;
+        };
+        let (state, normal_n) = match recalled[i] {
+            Some(n) => (v.state, Some(n)),
+            None => {
+                let (mut n, s) = (next[i], v.state);
+                let (memo, model, _) = v.parts();
+                model.project(&mut n);
+                // The memo is formed again here when the body came to rest (rarely).
+                (
+                    n,
+                    rest::remember(memo, None, model, &s, &loads[i], dt[i], &n),
+                )
+            }
+        };
+        v.finish(state, normal_n, loads[i], dt[i]);
+        v.time_s = v.steps as f64 * dt[i];
+    }
+}
+
+#[allow(unsafe_code)]
+mod dispatch {
+    //! The rigid step in the registers this CPU has.
+    use super::rigid::{self, Bodies};
+    use crate::model::rigid::{BodyLoads, RigidModel, RigidState};
+
+    /// [`rigid::step`] of `N` lanes (1, 2 or 4): in AVX registers when `N` is 4 and the CPU
+    /// has AVX2, in SSE2 registers two by two otherwise. The same bits from each.
+    #[inline]
+    pub fn rigid_step<const N: usize>(
+        body: &[(&RigidModel, &RigidState); N],
+        loads: &[BodyLoads; N],
+        dt: &[f64; N],
+        out: &mut [RigidState; N],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use super::x86::X2;
+            if N == 4 && std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked just above), which `avx2` is compiled for.
+                unsafe { avx2(body, loads, dt, out) };
+                return;
+            }
+            if N.is_multiple_of(2) {
+                for k in (0..N).step_by(2) {
+                    rigid::step::<X2>(&body[k..], &loads[k..], &dt[k..], &mut out[k..]);
+                }
+                return;
+            }
+        }
+        for k in 0..N {
+            rigid::step::<f64>(&body[k..], &loads[k..], &dt[k..], &mut out[k..]);
+        }
+    }
+
+    /// Four lanes in AVX registers.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn avx2(body: &Bodies<'_>, loads: &[BodyLoads], dt: &[f64], out: &mut [RigidState]) {
+        rigid::step::<super::x86::X4>(body, loads, dt, out)
+    }
+}
+
+#[cfg(test)]
+mod batch_tests;
