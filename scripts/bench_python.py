@@ -3,7 +3,8 @@
 --runs runs, measured side by side in one process:
 
 1. the overhead of one `Vehicle.step` call through Python beyond the Rust step it runs;
-2. `Fleet(1000).step` through Python, one call per 1 ms step, in vehicle-steps/s;
+2. `Fleet(1000).step` through Python, one call per 1 ms step, in vehicle-steps/s, with the
+   batched plant one and four lanes wide, on one and two threads;
 3. the native vector environment (1,024 sub-environments at its 50 Hz control rate) in simulated
    vehicle-steps of 1 ms per second (environment steps/s × 20);
 4. RotorPy's 6-DOF multirotor (`rotorpy.vehicles.multirotor.Multirotor.step` at 1 ms), if the
@@ -42,8 +43,8 @@ def vehicle_step(n=100_000):
     return per_call * 1e6, per_step * 1e6
 
 
-def fleet_step(n=1000, steps=300):
-    f = coaxsim.Fleet(n)
+def fleet_step(n=1000, steps=300, lanes=4, threads=None):
+    f = coaxsim.Fleet(n, lanes=lanes, threads=threads)
     f.reset(positions=np.tile([0.0, 0.0, -50.0], (n, 1)))
     u = np.tile([8.83, 0.0, 0.0, 0.0], (n, 1))
     t = time.perf_counter()
@@ -140,8 +141,15 @@ def main():
     rows.append(("Vehicle.step, one call per step", fmt(per_call, "µs/step")))
     rows.append(("the Rust step it runs (step(u, steps=100000))", fmt(per_step, "µs/step")))
     rows.append(("overhead of the call through Python", fmt(overhead, "µs")))
-    m = [fleet_step() for _ in range(runs)]
-    rows.append(("Fleet(1000).step, one call per 1 ms step", fmt(m, "M vehicle-steps/s", 1e-6)))
+    # The batched plant's widths side by side, each run taking every case in turn.
+    cases = [(lanes, threads) for threads in (1, 2) for lanes in (1, 4)]
+    m = {c: [] for c in cases}
+    for _ in range(runs):
+        for lanes, threads in cases:
+            m[(lanes, threads)].append(fleet_step(lanes=lanes, threads=threads))
+    for (lanes, threads), xs in m.items():
+        rows.append((f"Fleet(1000, lanes={lanes}).step, {threads} thread(s), one call per 1 ms step",
+                     fmt(xs, "M vehicle-steps/s", 1e-6)))
     m = [vector_env() for _ in range(runs)]
     rows.append(("vector env, 1,024 sub-environments at 50 Hz", fmt(m, "M vehicle-steps/s", 1e-6)))
     m = [rotorpy_step() for _ in range(runs)]

@@ -112,17 +112,26 @@ pub fn model(name: &str) -> PyResult<ModelKind> {
 /// The command for u = [thrust N, gimbal roll rad, gimbal pitch rad, yaw torque N·m], refusing
 /// a non-finite value as the daemon does (`what` names the input in the message).
 pub fn command(u: &[f64], what: &str) -> PyResult<Command> {
+    command_of(u, || what.to_string())
+}
+
+/// [`command`], the name of what is read formed only for an error (a fleet reads a row a
+/// vehicle every step).
+pub fn command_of(u: &[f64], what: impl Fn() -> String) -> PyResult<Command> {
     if u.len() != 4 {
         return Err(value_error(format!(
-            "{what}: expected 4 values [thrust N, gimbal roll rad, gimbal pitch rad, yaw torque N·m], got {}",
+            "{}: expected 4 values [thrust N, gimbal roll rad, gimbal pitch rad, yaw torque N·m], got {}",
+            what(),
             u.len()
         )));
     }
     if let Some(i) = u.iter().position(|v| !v.is_finite()) {
         const NAMES: [&str; 4] = ["thrust", "gimbal roll", "gimbal pitch", "yaw torque"];
         return Err(value_error(format!(
-            "{what}: {} is {}: commands must be finite",
-            NAMES[i], u[i]
+            "{}: {} is {}: commands must be finite",
+            what(),
+            NAMES[i],
+            u[i]
         )));
     }
     Ok(Command {

@@ -1,6 +1,7 @@
 //! `coaxsim.Fleet`: n vehicles stepped in one call from a (n, 4) array, in parallel, with no
 //! Python object per vehicle.
 
+use coaxsim::model::batch::{self, Width};
 use coaxsim::model::{Command, Params};
 use coaxsim::sim::plant::{ModelKind, Plant};
 use nalgebra::Vector3;
@@ -9,7 +10,7 @@ use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntyped
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
-use crate::convert::{self, command, state_row, value_error, STATE_WIDTH};
+use crate::convert::{self, command_of, state_row, value_error, STATE_WIDTH};
 use crate::vehicle::{check_turbulence, Weather};
 
 /// One member: its plant and weather.
@@ -20,10 +21,11 @@ pub struct Member {
 
 /// n vehicles of the same parameters, each with its own state and disturbances.
 ///
-/// `Fleet(n, params=None, model="6dof", actuators="realistic", seed=0, threads=None)`: vehicle
-/// i's turbulence is seeded with `seed + i`; `threads` workers step them (default: one per
-/// core). The same seed gives the same bits for any number of threads: each vehicle is stepped
-/// by itself, in fixed steps.
+/// `Fleet(n, params=None, model="6dof", actuators="realistic", seed=0, threads=None, lanes=4)`:
+/// vehicle i's turbulence is seeded with `seed + i`; `threads` workers step them (default: one
+/// per core), `lanes` at a time (1, 2 or 4: the batched plant's width). The same seed gives the
+/// same bits for any number of threads and lanes: each vehicle gets the bits it would get
+/// stepped by itself, in fixed steps.
 #[pyclass(module = "coaxsim._core")]
 pub struct Fleet {
     pub members: Vec<Member>,
@@ -31,10 +33,14 @@ pub struct Fleet {
     pub kind: ModelKind,
     seed: u64,
     pool: rayon::ThreadPool,
+    width: Width,
 }
 
 /// Below this many vehicles a step runs on the calling thread.
 const PARALLEL_FROM: usize = 64;
+
+/// Vehicles a worker steps together (a multiple of every lane width).
+const CHUNK: usize = 32;
 
 impl Fleet {
     fn member(&self, i: usize) -> Member {
@@ -45,21 +51,18 @@ impl Fleet {
         }
     }
 
-    /// Runs `f` on every member with its index, in parallel when the fleet is large.
-    pub fn each(&mut self, f: impl Fn(usize, &mut Member) + Sync + Send) {
+    /// Runs `f` on runs of members with the index of the first, in parallel when the fleet is
+    /// large.
+    pub fn each_run(&mut self, f: impl Fn(usize, &mut [Member]) + Sync + Send) {
         if self.members.len() < PARALLEL_FROM {
-            self.members
-                .iter_mut()
-                .enumerate()
-                .for_each(|(i, m)| f(i, m));
+            f(0, &mut self.members);
         } else {
             let members = &mut self.members;
             self.pool.install(|| {
                 members
-                    .par_iter_mut()
+                    .par_chunks_mut(CHUNK)
                     .enumerate()
-                    .with_min_len(16)
-                    .for_each(|(i, m)| f(i, m))
+                    .for_each(|(k, run)| f(k * CHUNK, run))
             });
         }
     }
@@ -99,7 +102,7 @@ pub fn finite_rows<'a>(
 #[pymethods]
 impl Fleet {
     #[new]
-    #[pyo3(signature = (n, params=None, model="6dof", actuators="realistic", seed=0, threads=None))]
+    #[pyo3(signature = (n, params=None, model="6dof", actuators="realistic", seed=0, threads=None, lanes=4))]
     fn new(
         n: usize,
         params: Option<&Bound<'_, PyAny>>,
@@ -107,7 +110,10 @@ impl Fleet {
         actuators: &str,
         seed: u64,
         threads: Option<usize>,
+        lanes: usize,
     ) -> PyResult<Self> {
+        let width = Width::of(lanes)
+            .ok_or_else(|| value_error(format!("lanes {lanes}: expected 1, 2 or 4")))?;
         if !(1..=1_000_000).contains(&n) {
             return Err(value_error(format!(
                 "n {n}: expected 1 to 1000000 vehicles"
@@ -131,6 +137,7 @@ impl Fleet {
             kind,
             seed,
             pool,
+            width,
         };
         f.members = (0..n).map(|i| f.member(i)).collect();
         Ok(f)
@@ -151,13 +158,26 @@ impl Fleet {
         let cmds: Vec<Command> = data
             .chunks_exact(4)
             .enumerate()
-            .map(|(i, r)| command(r, &format!("u[{i}]")))
+            .map(|(i, r)| command_of(r, || format!("u[{i}]")))
             .collect::<PyResult<_>>()?;
+        let width = self.width;
         py.detach(|| {
-            self.each(|i, m| {
+            self.each_run(|first, run| {
+                let cmds = &cmds[first..];
                 for _ in 0..steps {
-                    let d = m.weather.next();
-                    m.plant.step(&cmds[i], &d);
+                    // The 6-DOF airframes step together in the batched plant, `width` at a time.
+                    let mut i = 0;
+                    batch::step_all(run, width, |m| {
+                        let (cmd, d) = (cmds[i], m.weather.next());
+                        i += 1;
+                        match &mut m.plant {
+                            Plant::SixDof(v) => Some((&mut **v, cmd, d)),
+                            planar => {
+                                planar.step(&cmd, &d);
+                                None
+                            }
+                        }
+                    });
                 }
             })
         });
@@ -306,5 +326,11 @@ impl Fleet {
     #[getter]
     fn threads(&self) -> usize {
         self.pool.current_num_threads()
+    }
+
+    /// How many vehicles the batched plant steps together (1, 2 or 4).
+    #[getter]
+    fn lanes(&self) -> usize {
+        self.width.lanes()
     }
 }

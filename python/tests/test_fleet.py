@@ -47,3 +47,29 @@ def test_shapes_and_values_are_checked():
     assert np.all(f.states()[:, 0] == 0.0)
     with pytest.raises(ValueError, match="n 0"):
         coaxsim.Fleet(0)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_every_lane_width_gives_each_vehicle_its_own_bits(threads):
+    # Vehicle i of a batched fleet against Vehicle(seed=i) stepped alone: commands that
+    # differ per vehicle and per step, turbulence, a fall onto the ground and the rest after.
+    n, steps = 70, 3000
+    rng = np.random.default_rng(5)
+    u = np.column_stack([rng.uniform(7.0, 11.0, n), rng.uniform(-0.1, 0.1, n),
+                         rng.uniform(-0.1, 0.1, n), rng.uniform(-0.01, 0.01, n)])
+    alone = [coaxsim.Vehicle(seed=i) for i in range(n)]
+    for v in alone:
+        v.set_disturbance(turbulence=1.5)
+    fleets = [coaxsim.Fleet(n, threads=threads, lanes=lanes) for lanes in (1, 2, 4)]
+    for f in fleets:
+        f.set_disturbance(turbulence=1.5)
+    for k in range(0, steps, 100):
+        uk = u * (1.0 if (k // 1000) % 3 != 2 else 0.0)  # a cut: the fleet falls and lands
+        for f in fleets:
+            f.step(uk, steps=100)
+        for i, v in enumerate(alone):
+            v.step(list(uk[i]), steps=100)
+    want = np.array([v.state_vector() for v in alone])
+    for f in fleets:
+        assert np.array_equal(f.states(), want), f"lanes {f.lanes}"
+    assert np.any(want[:, 2] == 0.0), "some vehicles ended on the ground"

@@ -4,9 +4,11 @@
 //!
 //! A room of its own beside `cli/`: the figures' live clients ([`live`], the jitter
 //! measurements [`jitter`], the SITL round trip [`sitl`]), their read timeouts
-//! ([`read_timeout`]) and small statistics ([`stats`]). Imports the library and `cli::out`;
+//! ([`read_timeout`]), the batched plant against the scalar one ([`batch`]) and small statistics
+//! ([`stats`]). Imports the library and `cli::out`;
 //! called by `main.rs` for `coaxsim bench`.
 
+pub mod batch;
 pub mod jitter;
 pub mod live;
 pub mod read_timeout;
@@ -64,6 +66,11 @@ pub struct BenchArgs {
     /// The plain timer loop of `--jitter` (internal): serve tcp:ADDR or udp:ADDR.
     #[arg(long, hide = true, value_name = "SPEC")]
     pub ticker: Option<String>,
+    /// Only measure the batched plant against the scalar one on one thread: ns per
+    /// vehicle-step of bare airframes and of the daemon's crafts at 1, 100, 1,000 and 5,000
+    /// vehicles, `--runs` rounds (median and range).
+    #[arg(long, conflicts_with_all = ["fleet", "sitl", "jitter"])]
+    pub batch: bool,
     /// Keep one core busy until killed (internal, the load of `--jitter`).
     #[arg(long, hide = true)]
     pub burn: bool,
@@ -287,6 +294,10 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
     }
     if args.sitl {
         return print(&sitl::sitl_figures(args.seconds, 5)?, args.json);
+    }
+    if args.batch {
+        let fig = batch::batch_figures(args.runs.into())?;
+        return print(&json!({ "batched_plant": fig }), args.json);
     }
     if let Some(n) = args.fleet {
         let (mut fig, r) = live_fleet(args.seconds, n.into())?;

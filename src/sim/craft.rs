@@ -9,7 +9,8 @@ use super::wind::{self, Gust};
 use super::{Mode, Refusal};
 use crate::control::gains::resolve;
 use crate::control::{Controller6, GainSpec};
-use crate::model::{Disturbance, Params, Vehicle};
+use crate::model::batch::Staged;
+use crate::model::{Command, Disturbance, Params, Vehicle};
 
 /// One simulated vehicle: the airframe, its sensors and its flight logic.
 #[derive(Debug, Clone)]
@@ -83,9 +84,24 @@ impl Craft {
     /// One physics step with a disturbance acting: the sensors measure, the flight logic
     /// decides on their estimate, the airframe moves.
     pub fn step_with(&mut self, dist: &Disturbance) {
+        if let Some((cmd, d)) = self.decide(dist) {
+            self.vehicle.step(&cmd, &d);
+        }
+    }
+
+    /// The first half of [`Craft::step_with`], for the batched plant: the sensors measure, the
+    /// flight logic decides, the wind blows; the vehicle with the command and the disturbance
+    /// for its airframe's step (`None`: a numerical fault froze this craft).
+    pub fn staged(&mut self) -> Option<Staged<'_>> {
+        let (cmd, d) = self.decide(&Disturbance::default())?;
+        Some((&mut self.vehicle, cmd, d))
+    }
+
+    /// The command and the disturbance of this step (`None`: frozen by a numerical fault).
+    fn decide(&mut self, dist: &Disturbance) -> Option<(Command, Disturbance)> {
         let dt = self.vehicle.dt();
         if !self.vehicle.is_finite() {
-            return; // a numerical fault freezes this craft; the others fly on
+            return None; // a numerical fault freezes this craft; the others fly on
         }
         let cmd = match self.sensors.as_deref_mut() {
             None => self.flight.step(&self.vehicle, dt),
@@ -104,9 +120,9 @@ impl Craft {
             });
             let mut d = *dist;
             d.wind_n += g.step(&self.vehicle.params.sim, dt);
-            self.vehicle.step(&cmd, &d);
+            Some((cmd, d))
         } else {
-            self.vehicle.step(&cmd, dist);
+            Some((cmd, *dist))
         }
     }
 

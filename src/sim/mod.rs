@@ -21,6 +21,9 @@ pub mod stepping;
 pub mod trajectory;
 pub mod wind;
 
+#[cfg(test)]
+mod craft_batch_tests;
+
 pub use flight::{Flight, FlightEvent, ManualInput, MissionEntry, MissionState, NavItem, Refusal};
 pub use mode::Mode;
 pub use plant::{Feedback, Inputs, ModelKind, Plant, Sample, Snapshot};

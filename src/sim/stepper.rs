@@ -18,6 +18,7 @@ use super::plant::Plant;
 use super::pool::on_own_pool;
 use super::port::{Addressed, Fleet, Pacing, Request, Status};
 use super::stepping::{self, Measured, Publish, Rate, World};
+use crate::model::batch::{self, Width};
 use crate::model::Params;
 
 /// Fleets at least this large step their vehicles in parallel (rayon), each vehicle independent,
@@ -28,13 +29,38 @@ pub const PARALLEL_FROM: usize = 16;
 /// parallel, the loop on a pool of its own) and returns the wall time the steps took, without
 /// the pool's start (for the benchmarks).
 pub fn time_parallel_steps(fleet: &mut [Craft], steps: u64) -> Duration {
+    time_parallel_steps_at(fleet, steps, Some(Width::auto()))
+}
+
+/// [`time_parallel_steps`] with the airframes stepped `width` at a time by the batched plant,
+/// or one by one by the scalar `Vehicle::step` (`None`), for benchmarks side by side.
+pub fn time_parallel_steps_at(fleet: &mut [Craft], steps: u64, width: Option<Width>) -> Duration {
     on_own_pool("physics", || {
         let t = std::time::Instant::now();
         for _ in 0..steps {
-            fleet.par_iter_mut().for_each(Craft::step);
+            match width {
+                Some(w) => step_batched(fleet, w),
+                None => fleet.par_iter_mut().for_each(Craft::step),
+            }
         }
         t.elapsed()
     })
+}
+
+/// Crafts a worker steps together in the batched plant (a multiple of every lane width).
+const RUN: usize = 32;
+
+/// One step of every craft: the flight logic of each, then the airframes `width` at a time
+/// in the batched plant, runs of crafts in parallel. Each craft gets the bits
+/// [`Craft::step`] gives it.
+pub fn step_batched(crafts: &mut [Craft], width: Width) {
+    if crafts.len() >= PARALLEL_FROM {
+        crafts
+            .par_chunks_mut(RUN)
+            .for_each(|run| batch::step_all(run, width, Craft::staged));
+    } else {
+        batch::step_all(crafts, width, Craft::staged);
+    }
 }
 
 /// The fleet as the stepping loop sees it.
@@ -103,11 +129,7 @@ impl World for Crafts {
     }
 
     fn step(&mut self) {
-        if self.crafts.len() >= PARALLEL_FROM {
-            self.crafts.par_iter_mut().for_each(Craft::step);
-        } else {
-            self.crafts.iter_mut().for_each(Craft::step);
-        }
+        step_batched(&mut self.crafts, Width::auto());
         self.steps += 1;
         for (i, c) in self.crafts.iter_mut().enumerate() {
             for e in c.flight.events.drain(..) {
