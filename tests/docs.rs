@@ -34,6 +34,7 @@ const TOPICS: &[&str] = &[
     "docs/robustness.md",
     "docs/python.md",
     "docs/parameters.md",
+    "docs/batched-plant.md",
     "docs/PERFORMANCE.md",
 ];
 
