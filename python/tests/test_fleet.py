@@ -47,6 +47,9 @@ def test_shapes_and_values_are_checked():
     assert np.all(f.states()[:, 0] == 0.0)
     with pytest.raises(ValueError, match="n 0"):
         coaxsim.Fleet(0)
+    with pytest.raises(ValueError, match="lanes 3: expected 1, 2 or 4"):
+        coaxsim.Fleet(2, lanes=3)
+    assert coaxsim.Fleet(2).lanes == 4
 
 
 @pytest.mark.parametrize("threads", [1, 2])

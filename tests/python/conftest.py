@@ -34,19 +34,26 @@ class Daemon:
     """A `coaxsim run` child process on a free loopback TCP port."""
 
     def __init__(self, *extra, port=None, speedup=5):
-        self.port = port or free_port()
-        self.proc = subprocess.Popen(
-            [coaxsim_bin(), "run", "--no-default-endpoints", "--endpoint", f"tcpin:127.0.0.1:{self.port}",
-             "--speedup", str(speedup), *extra],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-        )
-        deadline = time.time() + 10
-        while time.time() < deadline:
-            with socket.socket() as s:
-                if s.connect_ex(("127.0.0.1", self.port)) == 0:
-                    break
-            time.sleep(0.05)
+        # A port free_port() found can be taken by another process before the daemon binds it
+        # (then the daemon exits with code 2 at start): on a port of our choosing, try another.
+        for _ in range(3):
+            self.port = port or free_port()
+            self.proc = subprocess.Popen(
+                [coaxsim_bin(), "run", "--no-default-endpoints", "--endpoint", f"tcpin:127.0.0.1:{self.port}",
+                 "--speedup", str(speedup), *extra],
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+            )
+            deadline = time.time() + 10
+            while time.time() < deadline and self.proc.poll() is None:
+                with socket.socket() as s:
+                    if s.connect_ex(("127.0.0.1", self.port)) == 0:
+                        break
+                time.sleep(0.05)
+            time.sleep(0.2)  # a daemon that lost its port exits at once
+            if port is not None or self.proc.poll() is None:
+                return
+            self.proc.communicate(timeout=10)
 
     def stop(self):
         """SIGTERM; asserts a clean exit; returns the JSON report line."""
