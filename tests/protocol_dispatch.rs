@@ -43,6 +43,7 @@ fn status(finite: bool) -> Status {
         realtime_factor: 1.0,
         steps: 10,
         overruns: 0,
+        physics_busy_share: 0.0,
         finite,
         requests: 0,
         world_steps: 10,

@@ -10,7 +10,7 @@ use std::process::Command;
 use coaxsim::daemon::fleet_params;
 use coaxsim::model::swarm::{Layout, Swarm};
 use coaxsim::model::Params;
-use coaxsim::scenario::swarm::{min_separation, run_swarm};
+use coaxsim::scenario::swarm::{member, min_separation, run_swarm};
 use coaxsim::scenario::{Row, Scenario};
 
 fn grid() -> Scenario {
@@ -77,6 +77,49 @@ fn swarm_results_do_not_depend_on_the_thread_count() {
     for (a, b) in one.iter().zip(&two) {
         assert!(a.iter().zip(b).all(|(x, y)| x.snap == y.snap));
     }
+}
+
+/// Every row of every vehicle, to the bit (`{:?}` of an f64 is its shortest exact form, with
+/// the sign of zero).
+fn bits(rows: &[Row]) -> Vec<String> {
+    rows.iter()
+        .map(|r| format!("{:?} {}", r.snap, r.mode))
+        .collect()
+}
+
+/// The swarm's vehicle `i` against the same vehicle flown by itself; returns how many different
+/// end times the vehicles have.
+fn each_alone_matches(sc: &Scenario) -> usize {
+    let together = fly(sc);
+    let mut steps = Vec::new();
+    for (i, rows) in together.iter().enumerate() {
+        let mut alone = Vec::new();
+        coaxsim::scenario::run(&member(sc, i), |r| alone.push(*r));
+        assert!(!alone.is_empty());
+        assert_eq!(bits(rows), bits(&alone), "vehicle {i}");
+        steps.push(alone.last().map(|r| r.snap.t.to_bits()));
+    }
+    steps.sort_unstable();
+    steps.dedup();
+    steps.len()
+}
+
+#[test]
+fn each_vehicle_of_a_swarm_gets_the_bits_it_gets_flown_alone() {
+    // 7 vehicles: a group of four, a pair and a single; a torque pulse knocks them all down and
+    // each stops at its own step (its own turbulence), dropping out of its group.
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/scenarios/swarm_grid.toml"),
+    )
+    .unwrap()
+    .replace("vehicles = 16", "vehicles = 7")
+    .replace(
+        "end_time = 40.0",
+        "end_time = 12.0\nstop_at_ground_contact = true",
+    ) + "\n[[event]]\nat = 6.0\nduration = 0.3\ntorque = [2.0, 0.0, 0.0]\n";
+    let sc = Scenario::parse(&text, "knocked.toml", None).unwrap();
+    let ends = each_alone_matches(&sc);
+    assert!(ends > 1, "the vehicles stop at {ends} different times");
 }
 
 #[test]

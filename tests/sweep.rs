@@ -269,3 +269,71 @@ fn every_controller_of_the_envelope_plot_has_its_own_colour() {
         }
     }
 }
+
+/// One run flown the plain way, a step at a time (the reference for the batched runs).
+fn alone(s: &Setup, kind: Kind, f: f64, duration: f64) -> (Outcome, u64) {
+    use coaxsim::control::Setpoint;
+    use coaxsim::model::Disturbance;
+    use coaxsim::sim::Plant;
+    use nalgebra::Vector3;
+    let p = &s.params;
+    let dt = p.simulation.dt;
+    let mut plant = Plant::new(s.model, p.clone());
+    let sp = Setpoint::hold(Vector3::new(0.0, 0.0, -s.altitude), 0.0);
+    plant.set_state([0.0, 0.0, -s.altitude], [0.0; 3], [0.0; 3], [0.0; 3]);
+    let fb = plant.feedback(s.gain, p);
+    let steps = (s.horizon / dt).round() as u64;
+    let (start, end) = (
+        (1.0 / dt).round() as u64,
+        ((1.0 + duration) / dt).round() as u64,
+    );
+    for k in 0..steps {
+        let on = k >= start && k < end;
+        let d = if on {
+            kind.disturbance(f)
+        } else {
+            Disturbance::default()
+        };
+        let cmd = plant.feedback_command(&fb, &sp);
+        plant.step(&cmd, &d);
+        let alt = plant.altitude();
+        if alt.is_nan() || alt <= 0.0 {
+            return (Outcome::Crashed, k + 1);
+        }
+        let snap = plant.snapshot();
+        let settled = (Vector3::from(snap.pos_n) - sp.pos_n).norm() < 0.05
+            && Vector3::from(snap.vel_n).norm() < 0.05
+            && snap.euler[0].abs().max(snap.euler[1].abs()) < 0.01
+            && Vector3::from(snap.rates_b).norm() < 0.05;
+        if k > end && k.is_multiple_of(100) && settled {
+            return (Outcome::Recovered, k + 1);
+        }
+    }
+    let snap = plant.snapshot();
+    let back = (Vector3::from(snap.pos_n) - sp.pos_n).norm() < 0.1;
+    let o = if back {
+        Outcome::Recovered
+    } else {
+        Outcome::Survived
+    };
+    (o, steps)
+}
+
+#[test]
+fn magnitudes_flown_side_by_side_get_the_verdicts_they_get_alone() {
+    use coaxsim::sweep::classify::classify_many;
+    let mut s = thesis_series().setup;
+    s.model = ModelKind::SixDof;
+    s.horizon = 8.0;
+    // Seven pushes (a group of four, a pair and a single), from settling early to crashing.
+    let fs = [2.0, 60.0, -9.0, 30.0, 120.0, -45.0, 15.0];
+    let many = classify_many(&s, Kind::ForceX, fs, 0.5);
+    let each: Vec<_> = fs
+        .iter()
+        .map(|&f| alone(&s, Kind::ForceX, f, 0.5))
+        .collect();
+    assert_eq!(many.to_vec(), each);
+    let outcomes: std::collections::BTreeSet<_> = each.iter().map(|e| e.0.name()).collect();
+    let ends: std::collections::BTreeSet<_> = each.iter().map(|e| e.1).collect();
+    assert!(outcomes.len() >= 2 && ends.len() >= 4, "{each:?}");
+}

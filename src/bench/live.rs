@@ -256,6 +256,7 @@ pub fn live_fleet(secs: f64, vehicles: usize) -> Result<(serde_json::Value, Repo
     let fig = json!({
         "daemon_realtime_factor": report.realtime_factor,
         "daemon_overruns": report.overruns,
+        "physics_busy_share": report.physics_busy_share,
         "telemetry_lateness_p50_ms": report.telemetry_lateness_p50_ms,
         "telemetry_lateness_p99_ms": report.telemetry_lateness_p99_ms,
         "attitude_jitter_p50_ms": pct(&mut s.jitter_us, 0.5),

@@ -303,6 +303,8 @@ pub fn run_bench(args: &BenchArgs) -> Result<()> {
         let (mut fig, r) = live_fleet(args.seconds, n.into())?;
         fig["vehicles"] = json!(n);
         fig["holds_real_time"] = json!(holds(&fig, &r));
+        // Twice the work would still fit each tick (the headroom goal).
+        fig["holds_with_2x_headroom"] = json!(holds(&fig, &r) && r.physics_busy_share <= 0.5);
         return print(&fig, args.json);
     }
     let (planar, six) = step_ns();

@@ -30,6 +30,9 @@ pub struct Report {
     pub steps: u64,
     /// Times the stepper fell over 0.5 s behind.
     pub overruns: u64,
+    /// The share of wall time the physics thread was busy (stepping, answering requests,
+    /// publishing) rather than waiting for its next tick, 0–1.
+    pub physics_busy_share: f64,
     /// Frames decoded.
     pub rx_frames: u64,
     /// Bad frames skipped.
@@ -113,6 +116,7 @@ impl Report {
             },
             steps: s.steps,
             overruns: s.overruns,
+            physics_busy_share: s.physics_busy_share,
             rx_frames: total.rx_frames,
             bad_frames: total.bad_frames,
             unparsed_frames: total.unparsed_frames,

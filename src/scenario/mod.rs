@@ -5,6 +5,7 @@
 pub mod bench;
 pub mod format;
 pub mod load;
+mod lockstep;
 pub mod metrics;
 pub mod replay;
 pub mod run;

@@ -12,6 +12,7 @@ use nalgebra::Vector3;
 use super::load::Scenario;
 use super::subject::{Controlled, Subject};
 use super::timeline::Timeline;
+use crate::model::Disturbance;
 use crate::sim::craft::Craft;
 use crate::sim::pacing::AsFast;
 use crate::sim::port::{Fleet, Request};
@@ -52,29 +53,37 @@ pub fn run_observed(
     sink: impl FnMut(&Row),
     each: Option<&mut dyn FnMut(&Sample)>,
 ) -> Plant {
-    let p = &sc.params;
-    let i = &sc.initial;
     match &sc.mission {
-        // A mission flies in AUTO with the daemon's flight logic, armed on the ground at t = 0.
-        Some(mission) => {
-            let mut craft = Craft::new(p.clone());
-            craft.vehicle.state.p_n = Vector3::from(i.position);
-            craft.vehicle.state.v_n = Vector3::from(i.velocity);
-            craft.reset_sensors();
-            craft.flight.set_mission(mission.to_vec());
-            let _ = craft.flight.arm(true, false, &craft.vehicle);
-            let _ = craft.flight.mission_start(None, &craft.vehicle);
-            fly(sc, craft, sink, each)
-        }
-        None => {
-            let mut plant = Plant::new(sc.model, p.clone());
-            let deg = |v: [f64; 3]| v.map(f64::to_radians);
-            plant.set_state(i.position, i.velocity, deg(i.euler_deg), i.rates);
-            let fb = plant.feedback(sc.gain, p);
-            let timing = sc.control;
-            fly(sc, Controlled { plant, fb, timing }, sink, each)
-        }
+        Some(_) => fly(sc, craft_for(sc), sink, each),
+        None => fly(sc, controlled_for(sc), sink, each),
     }
+}
+
+/// The craft of a mission scenario: at its initial position with the mission loaded, armed on
+/// the ground at t = 0 and started in AUTO (the daemon's flight logic flies it).
+pub(super) fn craft_for(sc: &Scenario) -> Craft {
+    let i = &sc.initial;
+    let mut craft = Craft::new(sc.params.clone());
+    craft.vehicle.state.p_n = Vector3::from(i.position);
+    craft.vehicle.state.v_n = Vector3::from(i.velocity);
+    craft.reset_sensors();
+    craft
+        .flight
+        .set_mission(sc.mission.as_deref().unwrap_or_default().to_vec());
+    let _ = craft.flight.arm(true, false, &craft.vehicle);
+    let _ = craft.flight.mission_start(None, &craft.vehicle);
+    craft
+}
+
+/// The plant of a scenario without a mission, in its initial state, under its state feedback.
+pub(super) fn controlled_for(sc: &Scenario) -> Controlled {
+    let (p, i) = (&sc.params, &sc.initial);
+    let mut plant = Plant::new(sc.model, p.clone());
+    let deg = |v: [f64; 3]| v.map(f64::to_radians);
+    plant.set_state(i.position, i.velocity, deg(i.euler_deg), i.rates);
+    let fb = plant.feedback(sc.gain, p);
+    let timing = sc.control;
+    Controlled { plant, fb, timing }
 }
 
 /// Flies `s` through the scenario in the stepping loop, as fast as possible, until its end
@@ -85,21 +94,7 @@ fn fly<S: Subject>(
     sink: impl FnMut(&Row),
     each: Option<&mut dyn FnMut(&Sample)>,
 ) -> Plant {
-    let (steps, every) = schedule(sc);
-    let mut replay = Replay {
-        dt: sc.params.simulation.dt,
-        stop_at_ground_contact: sc.stop_at_ground_contact,
-        s,
-        tl: Timeline::new(sc),
-        k: 0,
-        end: steps,
-        every,
-        next_row: 0,
-        contact: GroundContact::default(),
-        sink,
-        each,
-        done: Rc::new(Cell::new(false)),
-    };
+    let mut replay = Replay::new(sc, s, sink, each);
     // Nobody sends a replay requests; the sender is kept so that the loop does not end.
     let (_nobody, requests) = std::sync::mpsc::channel();
     let done = replay.done.clone();
@@ -123,7 +118,7 @@ fn fly<S: Subject>(
 /// A replay as a world of the stepping loop: each step is one of the scenario's, from t = 0 to
 /// the end; events applied as their time comes, a row every output interval (and at ground
 /// contact), the per-step observer fed.
-struct Replay<'a, 'e, S, F> {
+pub(super) struct Replay<'a, 'e, S, F> {
     dt: f64,
     stop_at_ground_contact: bool,
     s: S,
@@ -141,6 +136,9 @@ struct Replay<'a, 'e, S, F> {
     sink: F,
     each: Option<&'e mut dyn FnMut(&Sample)>,
     done: Rc<Cell<bool>>,
+    /// The row's snapshot and the observer's sample of the step in progress.
+    snap: Option<Snapshot>,
+    sample: Option<Sample>,
 }
 
 impl<S: Subject, F: FnMut(&Row)> World for Replay<'_, '_, S, F> {
@@ -152,9 +150,7 @@ impl<S: Subject, F: FnMut(&Row)> World for Replay<'_, '_, S, F> {
         if self.done.get() {
             return;
         }
-        let k = self.k;
-        let last = self.step_at(k);
-        self.k += 1;
+        let last = self.step_once();
         self.done.set(last);
     }
 
@@ -177,9 +173,71 @@ impl<S: Subject, F: FnMut(&Row)> World for Replay<'_, '_, S, F> {
     }
 }
 
-impl<S: Subject, F: FnMut(&Row)> Replay<'_, '_, S, F> {
-    /// Step `k` (t = k·dt); true if it was the last.
-    fn step_at(&mut self, k: u64) -> bool {
+/// What step `k` of a replay does around the vehicle's move, found before it moves
+/// ([`Replay::before`]) and used after ([`Replay::after`]).
+pub(super) struct Due {
+    /// Whether this is the replay's last step (taken on a copy, to show its input).
+    pub last: bool,
+    /// The disturbance acting during the step.
+    pub dist: Disturbance,
+    mode: &'static str,
+}
+
+impl<'a, 'e, S: Subject, F: FnMut(&Row)> Replay<'a, 'e, S, F> {
+    /// `s` at the start of `sc`'s timeline, its rows to `sink`, every step to `each`.
+    pub(super) fn new(
+        sc: &'a Scenario,
+        s: S,
+        sink: F,
+        each: Option<&'e mut dyn FnMut(&Sample)>,
+    ) -> Self {
+        let (steps, every) = schedule(sc);
+        Replay {
+            dt: sc.params.simulation.dt,
+            stop_at_ground_contact: sc.stop_at_ground_contact,
+            s,
+            tl: Timeline::new(sc),
+            k: 0,
+            end: steps,
+            every,
+            next_row: 0,
+            contact: GroundContact::default(),
+            sink,
+            each,
+            done: Rc::new(Cell::new(false)),
+            snap: None,
+            sample: None,
+        }
+    }
+
+    /// The subject and its timeline (to stage the subject's step for the batched plant).
+    pub(super) fn subject(&mut self) -> (&mut S, &Timeline<'a>) {
+        (&mut self.s, &self.tl)
+    }
+
+    /// The subject, ending the replay.
+    pub(super) fn into_subject(self) -> S {
+        self.s
+    }
+
+    /// The next step; true if it was the last.
+    fn step_once(&mut self) -> bool {
+        let Some(due) = self.before() else {
+            self.k += 1;
+            return true;
+        };
+        if !due.last {
+            self.s.advance(&self.tl, &due.dist);
+        }
+        self.after(&due)
+    }
+
+    /// The first half of the next step (number `k`, at t = k·dt): events applied, the row's
+    /// snapshot and the observer's sample taken, the disturbance drawn. `None`: the replay ends here with nothing more to
+    /// show. Unless the step is the last, the subject then advances under `dist` (by itself
+    /// or in a batch), and [`Replay::after`] ends the step.
+    pub(super) fn before(&mut self) -> Option<Due> {
+        let k = self.k;
         let t = k as f64 * self.dt;
         let (s, tl) = (&mut self.s, &mut self.tl);
         tl.apply_due(t);
@@ -195,33 +253,44 @@ impl<S: Subject, F: FnMut(&Row)> Replay<'_, '_, S, F> {
         }
         let row = on_rate || crashed;
         if last && !row && self.each.is_none() {
-            return true; // nothing more to show
+            return None; // nothing more to show
         }
-        // A snapshot only for a row, a sample only for the per-step observer.
-        let mut snap = row.then(|| s.snapshot());
-        let mut sample = self.each.is_some().then(|| s.sample());
+        // A snapshot only for a row, a sample only for the per-step observer (kept here, not
+        // in the small `Due` that moves between the halves).
+        self.snap = row.then(|| s.snapshot());
+        self.sample = self.each.is_some().then(|| s.sample());
         let dist = tl.disturbance(t);
-        let mut next;
-        let after = if last {
+        Some(Due { last, dist, mode })
+    }
+
+    /// The second half of a step whose subject has moved (the last step moves a copy here):
+    /// the row and the observer fed with the inputs that acted. True if it was the last.
+    pub(super) fn after(&mut self, due: &Due) -> bool {
+        self.k += 1;
+        let next;
+        let after = if due.last {
             // The input that would act from here: the same step taken on a copy.
-            next = s.clone();
-            next.advance(tl, &dist);
+            let mut copy = self.s.clone();
+            copy.advance(&self.tl, &due.dist);
+            next = copy;
             &next
         } else {
-            s.advance(tl, &dist);
-            &*s
+            &self.s
         };
-        if let Some(sn) = snap.as_mut() {
-            after.inputs_to(sn);
+        if let Some(mut sa) = self.sample.take() {
+            if let Some(f) = self.each.as_mut() {
+                after.sample_inputs(&mut sa);
+                f(&sa);
+            }
         }
-        if let (Some(sa), Some(f)) = (sample.as_mut(), self.each.as_mut()) {
-            after.sample_inputs(sa);
-            f(sa);
+        if let Some(mut snap) = self.snap.take() {
+            after.inputs_to(&mut snap);
+            (self.sink)(&Row {
+                snap,
+                mode: due.mode,
+            });
         }
-        if let Some(snap) = snap {
-            (self.sink)(&Row { snap, mode });
-        }
-        last
+        due.last
     }
 }
 

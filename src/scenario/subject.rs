@@ -4,6 +4,7 @@
 
 use super::format::ControlTiming;
 use super::timeline::Timeline;
+use crate::model::batch::Staged;
 use crate::model::{Disturbance, Params};
 use crate::sim::craft::Craft;
 use crate::sim::{Feedback, Plant, Sample, Snapshot};
@@ -27,7 +28,15 @@ pub trait Subject: Clone {
     /// The mode label of a row taken now.
     fn mode(&self, tl: &Timeline) -> &'static str;
     /// One step of dt under `dist`, driven as the timeline says.
-    fn advance(&mut self, tl: &Timeline, dist: &Disturbance);
+    fn advance(&mut self, tl: &Timeline, dist: &Disturbance) {
+        if let Some((v, cmd, d)) = self.staged(tl, dist) {
+            v.step(&cmd, &d);
+        }
+    }
+    /// [`Subject::advance`] for the batched plant ([`crate::model::batch`]): everything of
+    /// the step before a 6-DOF airframe moves, and that airframe with its command and
+    /// disturbance; `None` when the step is already whole (a planar plant, a frozen craft).
+    fn staged(&mut self, tl: &Timeline, dist: &Disturbance) -> Option<Staged<'_>>;
     /// The plant it ends as.
     fn into_plant(self) -> Plant;
 }
@@ -73,14 +82,27 @@ impl Subject for Controlled {
             "manual"
         }
     }
-    fn advance(&mut self, tl: &Timeline, dist: &Disturbance) {
-        if !tl.feedback_on {
-            self.plant.step(&tl.manual, dist);
-        } else if self.timing == ControlTiming::Continuous {
-            self.plant.step_continuous(&self.fb, &tl.sp, dist);
+    fn staged(&mut self, tl: &Timeline, dist: &Disturbance) -> Option<Staged<'_>> {
+        if let Plant::Planar(_) = self.plant {
+            if !tl.feedback_on {
+                self.plant.step(&tl.manual, dist);
+            } else if self.timing == ControlTiming::Continuous {
+                self.plant.step_continuous(&self.fb, &tl.sp, dist);
+            } else {
+                let cmd = self.plant.feedback_command(&self.fb, &tl.sp);
+                self.plant.step(&cmd, dist);
+            }
+            return None;
+        }
+        // A 6-DOF plant holds the feedback over the step under either timing.
+        let cmd = if tl.feedback_on {
+            self.plant.feedback_command(&self.fb, &tl.sp)
         } else {
-            let cmd = self.plant.feedback_command(&self.fb, &tl.sp);
-            self.plant.step(&cmd, dist);
+            tl.manual
+        };
+        match &mut self.plant {
+            Plant::SixDof(v) => Some((&mut **v, cmd, *dist)),
+            Plant::Planar(_) => None,
         }
     }
     fn into_plant(self) -> Plant {
@@ -119,9 +141,10 @@ impl Subject for Craft {
             "DISARMED"
         }
     }
-    fn advance(&mut self, _: &Timeline, dist: &Disturbance) {
-        self.step_with(dist);
+    fn staged(&mut self, _: &Timeline, dist: &Disturbance) -> Option<Staged<'_>> {
+        // Nobody reads a replay's flight events: dropped before they pile up.
         self.flight.events.clear();
+        self.staged_with(dist)
     }
     fn into_plant(self) -> Plant {
         Plant::SixDof(Box::new(self.vehicle))

@@ -1,12 +1,16 @@
 //! Swarm scenarios: every vehicle flies the same timeline from its own home (the `[swarm]`
 //! layout's offset added to the initial position and to every setpoint), with its own seed
-//! (`seed + i`, so turbulence differs). The vehicles do not interact, so they run in parallel
-//! on all cores and the result does not depend on the number of threads.
+//! (`seed + i`, so turbulence differs). The vehicles do not interact: they fly in groups of the
+//! batched plant's width, side by side within a group ([`super::lockstep`]), the groups in
+//! parallel on all cores; the result depends neither on the number of threads nor on the
+//! grouping (each vehicle gets the bits it gets flown alone).
 
 use rayon::prelude::*;
 
 use super::load::Scenario;
-use super::run::{run, Row};
+use super::lockstep::fly_together;
+use super::run::{controlled_for, craft_for, Row};
+use crate::model::batch::Width;
 use crate::sim::Plant;
 
 /// The scenario vehicle `i` of `sc`'s swarm flies (positions NED from vehicle 0's home).
@@ -28,11 +32,22 @@ pub fn member(sc: &Scenario, i: usize) -> Scenario {
 /// Runs every vehicle of the swarm, vehicle `i` feeding `sinks[i]` (one per vehicle); returns
 /// the final plants in vehicle order.
 pub fn run_swarm<S: FnMut(&Row) + Send>(sc: &Scenario, sinks: &mut [S]) -> Vec<Plant> {
-    sinks
-        .par_iter_mut()
+    let lanes = Width::auto().lanes();
+    let groups: Vec<Vec<Plant>> = sinks
+        .par_chunks_mut(lanes)
         .enumerate()
-        .map(|(i, sink)| run(&member(sc, i), sink))
-        .collect()
+        .map(|(g, chunk)| {
+            let scs: Vec<Scenario> = (0..chunk.len())
+                .map(|j| member(sc, g * lanes + j))
+                .collect();
+            // (A swarm scenario with a mission is refused on load; a craft would fly as well.)
+            match sc.mission {
+                Some(_) => fly_together(&scs, craft_for, chunk.iter_mut()),
+                None => fly_together(&scs, controlled_for, chunk.iter_mut()),
+            }
+        })
+        .collect();
+    groups.into_iter().flatten().collect()
 }
 
 /// The closest approach between any two vehicles over time: (distance m, time s, i, j), from

@@ -93,7 +93,13 @@ impl Craft {
     /// flight logic decides, the wind blows; the vehicle with the command and the disturbance
     /// for its airframe's step (`None`: a numerical fault froze this craft).
     pub fn staged(&mut self) -> Option<Staged<'_>> {
-        let (cmd, d) = self.decide(&Disturbance::default())?;
+        self.staged_with(&Disturbance::default())
+    }
+
+    /// [`Craft::staged`] with a disturbance acting (a scenario's wind, turbulence and pulses,
+    /// to which the craft's own `SIM_WIND_*` adds): the first half of [`Craft::step_with`].
+    pub fn staged_with(&mut self, dist: &Disturbance) -> Option<Staged<'_>> {
+        let (cmd, d) = self.decide(dist)?;
         Some((&mut self.vehicle, cmd, d))
     }
 

@@ -111,6 +111,9 @@ pub struct Status {
     pub steps: u64,
     /// Times the stepper fell more than 0.5 s behind and had to re-base its deadlines.
     pub overruns: u64,
+    /// The share of wall time the physics thread has been busy since its first step (0–1; 1
+    /// minus this is its headroom).
+    pub physics_busy_share: f64,
     /// Whether the state is finite (false stops stepping).
     pub finite: bool,
     /// Requests the physics had applied, to the whole fleet, when this was published (a

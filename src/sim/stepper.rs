@@ -160,6 +160,7 @@ impl World for Crafts {
         let of = |c: &Craft| Status {
             requests,
             world_steps,
+            physics_busy_share: m.busy_share,
             ..status_of(c, m.realtime_factor, m.overruns)
         };
         let fleet = if self.crafts.len() >= PARALLEL_FROM {
@@ -261,6 +262,7 @@ pub(crate) fn status_of(c: &Craft, rtf: f64, overruns: u64) -> Status {
         realtime_factor: rtf,
         steps: v.steps,
         overruns,
+        physics_busy_share: 0.0,
         finite: v.is_finite(),
         external: false,
         requests: 0,

@@ -64,6 +64,9 @@ pub struct Measured {
     pub realtime_factor: f64,
     /// The pacer's overruns.
     pub overruns: u64,
+    /// The share of wall time since the first step that the loop's thread was busy (stepping,
+    /// handling requests, publishing) rather than waiting for its next tick, 0–1.
+    pub busy_share: f64,
 }
 
 /// How the real-time factor is measured.
@@ -114,7 +117,9 @@ pub fn run<W: World, P: Pacer<W::Input>>(
         }
         // Wait and step.
         let mut published = false;
-        match pacer.tick(world.steps(), world.dt(), requests) {
+        let tick = pacer.tick(world.steps(), world.dt(), requests);
+        let woke = Instant::now();
+        match tick {
             Tick::Steps(n) => {
                 for _ in 0..n {
                     world.step();
@@ -139,6 +144,7 @@ pub fn run<W: World, P: Pacer<W::Input>>(
             published_at = Some(now);
             send(world.fleet(&meter.measured(pacer.overruns())));
         }
+        meter.busy(woke.elapsed());
         if status.is_some_and(|s| s.is_closed()) {
             break;
         }
@@ -154,6 +160,9 @@ struct Meter {
     /// Start of the window (or of the run): wall and simulated time.
     from: Option<(Instant, f64)>,
     rtf: f64,
+    /// Time busy since the first step, and that step's time.
+    busy: Duration,
+    first: Option<Instant>,
 }
 
 impl Meter {
@@ -162,6 +171,15 @@ impl Meter {
             rate,
             from: None,
             rtf: 0.0,
+            busy: Duration::ZERO,
+            first: None,
+        }
+    }
+
+    /// Counts `d` of work (from the first step on).
+    fn busy(&mut self, d: Duration) {
+        if self.first.is_some() {
+            self.busy += d;
         }
     }
 
@@ -170,6 +188,7 @@ impl Meter {
         if steps == 0 {
             return;
         }
+        self.first.get_or_insert(now);
         let (t0, s0) = *self.from.get_or_insert((now, sim));
         let wall = now.duration_since(t0).as_secs_f64();
         match self.rate {
@@ -184,9 +203,15 @@ impl Meter {
     }
 
     fn measured(&self, overruns: u64) -> Measured {
+        let wall = self.first.map_or(0.0, |t| t.elapsed().as_secs_f64());
         Measured {
             realtime_factor: self.rtf,
             overruns,
+            busy_share: if wall > 0.0 {
+                (self.busy.as_secs_f64() / wall).min(1.0)
+            } else {
+                0.0
+            },
         }
     }
 }
@@ -233,6 +258,7 @@ mod tests {
                 realtime_factor: m.realtime_factor,
                 steps: self.steps,
                 overruns: m.overruns,
+                physics_busy_share: m.busy_share,
                 finite: true,
                 external: false,
                 requests: 0,
@@ -270,5 +296,8 @@ mod tests {
             "the final state is published"
         );
         assert!(seen.borrow()[0].realtime_factor > 0.0);
+        // As fast as possible: the loop never waits for a tick.
+        let busy = seen.borrow()[0].physics_busy_share;
+        assert!(busy > 0.5 && busy <= 1.0, "busy {busy}");
     }
 }

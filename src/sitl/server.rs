@@ -33,6 +33,7 @@ fn status_of(ls: &Lockstep, realtime_factor: f64) -> Status {
         realtime_factor,
         steps: v.steps,
         overruns: 0,
+        physics_busy_share: 0.0,
         finite: v.is_finite(),
         external: true,
         requests: 0,

@@ -10,6 +10,7 @@ use nalgebra::Vector3;
 use serde::Serialize;
 
 use crate::control::{Gain, Setpoint};
+use crate::model::batch::{self, Width};
 use crate::model::{Disturbance, Params};
 use crate::sim::{ModelKind, Plant};
 
@@ -119,46 +120,97 @@ pub fn classify(s: &Setup, kind: Kind, f: f64, duration: f64) -> Outcome {
 /// [`classify`], with the number of steps simulated (a run ends early once its outcome is
 /// certain).
 pub fn classify_counted(s: &Setup, kind: Kind, f: f64, duration: f64) -> (Outcome, u64) {
+    let [one] = classify_many(s, kind, [f], duration);
+    one
+}
+
+/// [`classify_counted`] for `N` signed magnitudes at once: the runs step side by side through
+/// the batched plant ([`crate::model::batch`], four 6-DOF airframes per instruction), each
+/// dropping out when its outcome is certain. Each run's verdict and step count are the ones it
+/// gets alone.
+pub fn classify_many<const N: usize>(
+    s: &Setup,
+    kind: Kind,
+    fs: [f64; N],
+    duration: f64,
+) -> [(Outcome, u64); N] {
     let p = &s.params;
     let dt = p.simulation.dt;
     let mut plant = Plant::new(s.model, p.clone());
     let sp = Setpoint::hold(Vector3::new(0.0, 0.0, -s.altitude), 0.0);
     plant.set_state([0.0, 0.0, -s.altitude], [0.0; 3], [0.0; 3], [0.0; 3]);
     let fb = plant.feedback(s.gain, p);
-    let push = kind.disturbance(f);
     let steps = (s.horizon / dt).round() as u64;
     let (start, end) = (
         (ONSET / dt).round() as u64,
         ((ONSET + duration) / dt).round() as u64,
     );
+    let mut runs = fs.map(|f| Run {
+        plant: plant.clone(),
+        push: kind.disturbance(f),
+        verdict: None,
+    });
     for k in 0..steps {
-        let d = if k >= start && k < end {
-            push
-        } else {
-            Disturbance::default()
-        };
-        let cmd = plant.feedback_command(&fb, &sp);
-        plant.step(&cmd, &d);
-        let alt = plant.altitude();
-        if alt.is_nan() || alt <= 0.0 {
-            return (Outcome::Crashed, k + 1); // touched the ground, or the state is no longer finite
-        }
-        if k > end && k % 100 == 0 {
-            let snap = plant.snapshot();
-            let err = (Vector3::from(snap.pos_n) - sp.pos_n).norm();
-            let speed = Vector3::from(snap.vel_n).norm();
-            let tilt = snap.euler[0].abs().max(snap.euler[1].abs());
-            let rate = Vector3::from(snap.rates_b).norm();
-            if err < 0.05 && speed < 0.05 && tilt < 0.01 && rate < 0.05 {
-                return (Outcome::Recovered, k + 1);
+        let on = k >= start && k < end;
+        batch::step_all(&mut runs, Width::auto(), |r| {
+            if r.verdict.is_some() {
+                return None;
             }
+            let d = if on { r.push } else { Disturbance::default() };
+            let cmd = r.plant.feedback_command(&fb, &sp);
+            if let Plant::Planar(_) = r.plant {
+                r.plant.step(&cmd, &d);
+                return None;
+            }
+            match &mut r.plant {
+                Plant::SixDof(v) => Some((&mut **v, cmd, d)),
+                Plant::Planar(_) => None,
+            }
+        });
+        for r in runs.iter_mut().filter(|r| r.verdict.is_none()) {
+            r.verdict = verdict_at(&r.plant, &sp, k, end);
+        }
+        if runs.iter().all(|r| r.verdict.is_some()) {
+            break;
         }
     }
-    let snap = plant.snapshot();
-    let outcome = if (Vector3::from(snap.pos_n) - sp.pos_n).norm() < 0.1 {
-        Outcome::Recovered
-    } else {
-        Outcome::Survived
-    };
-    (outcome, steps)
+    runs.map(|r| {
+        r.verdict.unwrap_or_else(|| {
+            let snap = r.plant.snapshot();
+            let outcome = if (Vector3::from(snap.pos_n) - sp.pos_n).norm() < 0.1 {
+                Outcome::Recovered
+            } else {
+                Outcome::Survived
+            };
+            (outcome, steps)
+        })
+    })
+}
+
+/// One run of [`classify_many`]: its plant, its push, and its verdict once certain.
+struct Run {
+    plant: Plant,
+    push: Disturbance,
+    verdict: Option<(Outcome, u64)>,
+}
+
+/// The verdict after step `k` if it is certain now: crashed (touched the ground, or the state
+/// is no longer finite), or recovered early (after the push, every 100 steps: within 5 cm,
+/// nearly still and level).
+fn verdict_at(plant: &Plant, sp: &Setpoint, k: u64, end: u64) -> Option<(Outcome, u64)> {
+    let alt = plant.altitude();
+    if alt.is_nan() || alt <= 0.0 {
+        return Some((Outcome::Crashed, k + 1));
+    }
+    if k > end && k.is_multiple_of(100) {
+        let snap = plant.snapshot();
+        let err = (Vector3::from(snap.pos_n) - sp.pos_n).norm();
+        let speed = Vector3::from(snap.vel_n).norm();
+        let tilt = snap.euler[0].abs().max(snap.euler[1].abs());
+        let rate = Vector3::from(snap.rates_b).norm();
+        if err < 0.05 && speed < 0.05 && tilt < 0.01 && rate < 0.05 {
+            return Some((Outcome::Recovered, k + 1));
+        }
+    }
+    None
 }

@@ -13,7 +13,10 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::classify::{classify_counted, Kind, Outcome, Setup};
+use super::classify::{classify_counted, classify_many, Kind, Outcome, Setup};
+
+/// Magnitudes of a cell's scan flown side by side (the batched plant's four lanes).
+const SCAN_LANES: usize = 4;
 
 /// One series of the sweep: a label and its setup.
 #[derive(Debug, Clone)]
@@ -100,12 +103,40 @@ impl Search {
 /// Solves one cell.
 pub fn solve(series: &Series, c: &Cell, search: &Search) -> CellResult {
     let mut runs = (0u32, 0u64);
+    let ratio = 10f64.powf(1.0 / f64::from(search.per_decade.max(1)));
+    // Scan: (magnitude, outcome), up to a decade of failures past the last recovery. The next
+    // `SCAN_LANES` magnitudes fly side by side; those past the scan's end are dropped
+    // uncounted, so the result is the one-at-a-time scan's.
+    let mut scan: Vec<(f64, Outcome)> = Vec::new();
+    let mut m = Search::start(c.kind);
+    let mut last_ok = 0.0;
+    let mut failures_in_a_row = 0;
+    'scan: loop {
+        let mut ms = [0.0; SCAN_LANES];
+        for slot in &mut ms {
+            *slot = m;
+            m *= ratio;
+        }
+        let outcomes = classify_many(&series.setup, c.kind, ms.map(|m| c.sign * m), c.duration);
+        for (m, (o, steps)) in ms.into_iter().zip(outcomes) {
+            runs = (runs.0 + 1, runs.1 + steps);
+            if o == Outcome::Recovered {
+                last_ok = m;
+                failures_in_a_row = 0;
+            } else {
+                failures_in_a_row += 1;
+            }
+            scan.push((m, o));
+            if m >= search.max_magnitude || failures_in_a_row > search.per_decade {
+                break 'scan;
+            }
+        }
+    }
     let mut run = |m: f64| {
         let (outcome, steps) = classify_counted(&series.setup, c.kind, c.sign * m, c.duration);
         runs = (runs.0 + 1, runs.1 + steps);
         outcome
     };
-    let ratio = 10f64.powf(1.0 / f64::from(search.per_decade.max(1)));
     let bisect = |run: &mut dyn FnMut(f64) -> Outcome, mut lo: f64, mut hi: f64, lo_ok: bool| {
         // `lo` recovers iff `lo_ok`; `hi` is the other way. Returns (lo, hi, outcome at the
         // failing end).
@@ -124,25 +155,6 @@ pub fn solve(series: &Series, c: &Cell, search: &Search) -> CellResult {
         }
         (lo, hi, failing)
     };
-    // Scan: (magnitude, outcome), up to a decade of failures past the last recovery.
-    let mut scan: Vec<(f64, Outcome)> = Vec::new();
-    let mut m = Search::start(c.kind);
-    let mut last_ok = 0.0;
-    let mut failures_in_a_row = 0;
-    loop {
-        let o = run(m);
-        if o == Outcome::Recovered {
-            last_ok = m;
-            failures_in_a_row = 0;
-        } else {
-            failures_in_a_row += 1;
-        }
-        scan.push((m, o));
-        if m >= search.max_magnitude || failures_in_a_row > search.per_decade {
-            break;
-        }
-        m *= ratio;
-    }
     let Some(first_fail) = scan.iter().position(|s| s.1 != Outcome::Recovered) else {
         return result(
             series,
