@@ -29,6 +29,23 @@ const C4: f64 = f64::from_bits(0xbe927e4f_809c52ad);
 const C5: f64 = f64::from_bits(0x3e21ee9e_bdb4b1c4);
 const C6: f64 = f64::from_bits(0xbda8fae9_be8838d4);
 
+/// The sine kernel's coefficients S1…S6, for the kernels in lanes
+/// ([`crate::model::batch`]).
+pub(crate) const S: [f64; 6] = [S1, S2, S3, S4, S5, S6];
+/// The cosine kernel's coefficients C1…C6.
+pub(crate) const C: [f64; 6] = [C1, C2, C3, C4, C5, C6];
+
+/// The smallest |x| beyond the kernels: `|x| < kernel_limit()` exactly when the high word of
+/// |x| is at most `KERNEL_MAX_HIGH_WORD` (false for NaN), as a comparison of doubles.
+pub(crate) const fn kernel_limit() -> f64 {
+    f64::from_bits(((KERNEL_MAX_HIGH_WORD as u64) + 1) << 32)
+}
+
+/// `|x| < tiny_limit()` exactly when the high word of |x| is below `TINY_HIGH_WORD`.
+pub(crate) const fn tiny_limit() -> f64 {
+    f64::from_bits((TINY_HIGH_WORD as u64) << 32)
+}
+
 /// `(sin x, cos x)` for x in rad, equal to `libm::sincos(x)` bit for bit.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
@@ -98,7 +115,42 @@ mod tests {
         }
     }
 
+    /// The comparisons of doubles that the kernels in lanes make, against the high words.
+    fn limits_agree(x: f64) {
+        let hw = (x.to_bits() >> 32) as u32 & 0x7fff_ffff;
+        assert_eq!(
+            x.abs() < kernel_limit(),
+            hw <= KERNEL_MAX_HIGH_WORD,
+            "x = {x:e}"
+        );
+        assert_eq!(x.abs() < tiny_limit(), hw < TINY_HIGH_WORD, "x = {x:e}");
+    }
+
+    #[test]
+    fn the_limits_as_doubles_split_where_the_high_words_do() {
+        let edge = f64::from_bits(((KERNEL_MAX_HIGH_WORD as u64) << 32) | 0xffff_ffff);
+        let tiny = tiny_limit();
+        for x in [
+            edge,
+            edge.next_up(),
+            tiny,
+            tiny.next_down(),
+            0.0,
+            -0.0,
+            f64::NAN,
+            1e300,
+        ] {
+            limits_agree(x);
+            limits_agree(-x);
+        }
+    }
+
     proptest! {
+        #[test]
+        fn the_limits_agree_for_any_double(bits in any::<u64>()) {
+            limits_agree(f64::from_bits(bits));
+        }
+
         #[test]
         fn equals_libm_for_any_double(bits in any::<u64>()) {
             let x = f64::from_bits(bits);

@@ -115,6 +115,20 @@ impl Vehicle {
     /// put on the body over the step (held constant over it) follow.
     #[inline]
     pub(crate) fn begin(&mut self, cmd: &Command, dist: &Disturbance, dt: f64) -> BodyLoads {
+        let w = self.begin_inputs(cmd, dist, dt);
+        // The inputs are held over the step: one set of loads for the step and the end state.
+        self.model.body_loads(&self.act.out, &w)
+    }
+
+    /// [`Vehicle::begin`] up to the loads: the actuators moved (their output in `self.act.out`)
+    /// and the disturbance with the configured wind added, which the loads take.
+    #[inline]
+    pub(crate) fn begin_inputs(
+        &mut self,
+        cmd: &Command,
+        dist: &Disturbance,
+        dt: f64,
+    ) -> Disturbance {
         self.actuators.supply = self.battery.supply_ratio;
         self.act = self.actuators.step(&self.act, cmd, dt);
         let mut w = *dist;
@@ -122,8 +136,7 @@ impl Vehicle {
         if self.params.sim.wind_speed > 0.0 {
             w.wind_n += Vector3::from(self.params.sim.wind_n()); // SIM_WIND_SPD, SIM_WIND_DIR
         }
-        // The inputs are held over the step: one set of loads for the step and the end state.
-        self.model.body_loads(&self.act.out, &w)
+        w
     }
 
     /// The step's last stage, after the body moved to `state` under `loads` (with the ground

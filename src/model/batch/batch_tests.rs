@@ -149,3 +149,55 @@ fn the_flights_meet_the_ground_the_air_and_rest() {
         "groups with lanes on and off the ground: {mixed}"
     );
 }
+
+#[test]
+fn a_gimbal_beyond_the_sine_kernels_sends_its_group_to_the_scalar_loads() {
+    // A limit past 45° (outside the parameters' checked range, set by hand): vehicle 2's gimbal
+    // swings beyond π/4, where the sines leave the inlined kernels for `libm`.
+    let fleet = || -> Vec<Vehicle> {
+        (0..5)
+            .map(|i| {
+                let mut p = params(i);
+                if i == 2 {
+                    p.limits.gimbal_max_deg = 60.0;
+                }
+                Vehicle::new(p)
+            })
+            .collect()
+    };
+    let command = |i: usize, k: usize| {
+        let mut c = command(i, k + 2000);
+        if i == 2 {
+            c.gimbal_rad = [0.95 * ((k as f64) * 0.004).sin(), -0.9];
+        }
+        c
+    };
+    let fly = |width: Option<Width>| {
+        let mut f = fleet();
+        let mut weather: Vec<Weather> = (0..5).map(Weather::new).collect();
+        let mut beyond = 0;
+        let mut seen = Vec::new();
+        for k in 0..3000 {
+            let cmds: Vec<Command> = (0..5).map(|i| command(i, k)).collect();
+            let dists: Vec<Disturbance> = weather.iter_mut().map(Weather::next).collect();
+            match width {
+                Some(w) => step_vehicles(&mut f, &cmds, &dists, w),
+                None => f
+                    .iter_mut()
+                    .zip(&cmds)
+                    .zip(&dists)
+                    .for_each(|((v, c), d)| v.step(c, d)),
+            }
+            beyond += usize::from(f[2].act.out.gimbal_roll.abs() > std::f64::consts::FRAC_PI_4);
+            if k % 100 == 99 {
+                seen.extend(f.iter().map(words));
+            }
+        }
+        (seen, beyond)
+    };
+    let (alone, beyond) = fly(None);
+    assert!(beyond > 100, "steps with the gimbal past π/4: {beyond}");
+    for width in [Width::One, Width::Two, Width::Four] {
+        assert_eq!(fly(Some(width)).0, alone, "{width:?}");
+    }
+}

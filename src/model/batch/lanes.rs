@@ -41,6 +41,11 @@ pub trait Real:
     fn ge(self, o: Self) -> Self::Mask;
     /// `self <= o`.
     fn le(self, o: Self) -> Self::Mask;
+    /// `self < o`.
+    #[inline(always)]
+    fn lt(self, o: Self) -> Self::Mask {
+        o.gt(self)
+    }
     /// `a` in the lanes where `m` holds, `b` elsewhere.
     fn select(m: Self::Mask, a: Self, b: Self) -> Self;
 }
@@ -51,6 +56,8 @@ pub trait Mask: Copy {
     fn and(self, o: Self) -> Self;
     /// Whether any lane holds.
     fn any(self) -> bool;
+    /// Whether every lane holds.
+    fn all(self) -> bool;
 }
 
 /// One lane: the scalar code itself.
@@ -121,6 +128,11 @@ impl Mask for bool {
 
     #[inline(always)]
     fn any(self) -> bool {
+        self
+    }
+
+    #[inline(always)]
+    fn all(self) -> bool {
         self
     }
 }

@@ -16,12 +16,13 @@
 //! against the scalar vehicle).
 
 pub mod lanes;
+pub mod loads;
 pub mod rigid;
 #[cfg(target_arch = "x86_64")]
 mod x86;
 
 use super::rest;
-use super::rigid::{BodyLoads, RigidModel, RigidState};
+use super::rigid::{AirframeInput, BodyLoads, RigidModel, RigidState};
 use super::{Command, Disturbance, Vehicle};
 
 /// How many vehicles the kernel steps together.
@@ -123,21 +124,44 @@ fn group<T, const N: usize>(chunk: &mut [T], stage: &mut impl FnMut(&mut T) -> O
     let mut it = chunk.iter_mut();
     let mut lanes: [Option<Staged<'_>>; N] =
         std::array::from_fn(|_| it.next().and_then(&mut *stage));
-    let mut loads = [BodyLoads::default(); N];
+    let Some(first) = lanes.iter().position(Option::is_some) else {
+        return;
+    };
+    // A lane without a vehicle computes on the first vehicle's numbers.
+    let of: [usize; N] = std::array::from_fn(|i| if lanes[i].is_some() { i } else { first });
     let mut dt = [0.0; N];
-    // The ground normal force of a body the resting memo says stays where it is, N.
-    let mut recalled: [Option<f64>; N] = [None; N];
+    let mut inputs = [(AirframeInput::default(), Disturbance::default()); N];
     for (i, lane) in lanes.iter_mut().enumerate() {
         if let Some((v, cmd, dist)) = lane {
             dt[i] = v.dt();
-            loads[i] = v.begin(cmd, dist, dt[i]);
+            let w = v.begin_inputs(cmd, dist, dt[i]);
+            inputs[i] = (v.act.out, w);
+        }
+    }
+    let dt: [f64; N] = std::array::from_fn(|i| dt[of[i]]);
+    let mut loads = [BodyLoads::default(); N];
+    {
+        let model: [&RigidModel; N] = std::array::from_fn(|i| match &lanes[of[i]] {
+            Some((v, _, _)) => &v.model,
+            None => unreachable!("`of` maps every lane to one with a vehicle"),
+        });
+        let u: [AirframeInput; N] = std::array::from_fn(|i| inputs[of[i]].0);
+        let w: [Disturbance; N] = std::array::from_fn(|i| inputs[of[i]].1);
+        if !dispatch::body_loads(&model, &u, &w, &mut loads) {
+            // A gimbal angle beyond the sine kernels: the scalar loads, as `Vehicle::begin`.
+            for i in 0..N {
+                loads[i] = model[i].body_loads(&u[i], &w[i]);
+            }
+        }
+    }
+    // The ground normal force of a body the resting memo says stays where it is, N.
+    let mut recalled: [Option<f64>; N] = [None; N];
+    for (i, lane) in lanes.iter_mut().enumerate() {
+        if let Some((v, _, _)) = lane {
             let (memo, model, s) = v.parts();
             recalled[i] = rest::recall(memo, model, s, &loads[i], dt[i]).1;
         }
     }
-    let Some(first) = lanes.iter().position(Option::is_some) else {
-        return;
-    };
     let moving = (0..N).any(|i| lanes[i].is_some() && recalled[i].is_none());
     if !moving {
         for (i, lane) in lanes.iter_mut().enumerate() {
@@ -149,10 +173,6 @@ fn group<T, const N: usize>(chunk: &mut [T], stage: &mut impl FnMut(&mut T) -> O
         }
         return;
     }
-    // A lane without a vehicle computes on the first vehicle's numbers.
-    let of: [usize; N] = std::array::from_fn(|i| if lanes[i].is_some() { i } else { first });
-    let loads: [BodyLoads; N] = std::array::from_fn(|i| loads[of[i]]);
-    let dt: [f64; N] = std::array::from_fn(|i| dt[of[i]]);
     let mut next = [RigidState::default(); N];
     {
         let body: [(&RigidModel, &RigidState); N] = std::array::from_fn(|i| match &lanes[of[i]] {
@@ -186,8 +206,47 @@ fn group<T, const N: usize>(chunk: &mut [T], stage: &mut impl FnMut(&mut T) -> O
 #[allow(unsafe_code)]
 mod dispatch {
     //! The rigid step in the registers this CPU has.
+    use super::loads;
     use super::rigid::{self, Bodies};
-    use crate::model::rigid::{BodyLoads, RigidModel, RigidState};
+    use crate::model::rigid::{AirframeInput, BodyLoads, Disturbance, RigidModel, RigidState};
+
+    /// [`loads::body_loads`] of `N` lanes, in the registers as [`rigid_step`] picks them;
+    /// false when a gimbal angle is beyond the sine kernels (nothing written then).
+    #[inline]
+    pub fn body_loads<const N: usize>(
+        model: &[&RigidModel; N],
+        u: &[AirframeInput; N],
+        w: &[Disturbance; N],
+        out: &mut [BodyLoads; N],
+    ) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use super::x86::X2;
+            if N == 4 && std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked just above), which `avx2_loads` is
+                // compiled for.
+                return unsafe { avx2_loads(model, u, w, out) };
+            }
+            if N.is_multiple_of(2) {
+                return (0..N).step_by(2).all(|k| {
+                    loads::body_loads::<X2>(&model[k..], &u[k..], &w[k..], &mut out[k..])
+                });
+            }
+        }
+        (0..N).all(|k| loads::body_loads::<f64>(&model[k..], &u[k..], &w[k..], &mut out[k..]))
+    }
+
+    /// Four lanes' loads in AVX registers.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn avx2_loads(
+        model: &[&RigidModel],
+        u: &[AirframeInput],
+        w: &[Disturbance],
+        out: &mut [BodyLoads],
+    ) -> bool {
+        loads::body_loads::<super::x86::X4>(model, u, w, out)
+    }
 
     /// [`rigid::step`] of `N` lanes (1, 2 or 4): in AVX registers when `N` is 4 and the CPU
     /// has AVX2, in SSE2 registers two by two otherwise. The same bits from each.

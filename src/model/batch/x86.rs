@@ -187,6 +187,12 @@ impl Mask for K2 {
         // SAFETY: SSE2 is part of x86-64: every CPU of the target has it.
         unsafe { _mm_movemask_pd(self.0) != 0 }
     }
+
+    #[inline(always)]
+    fn all(self) -> bool {
+        // SAFETY: SSE2 is part of x86-64: every CPU of the target has it.
+        unsafe { _mm_movemask_pd(self.0) == 0b11 }
+    }
 }
 
 impl Real for X4 {
@@ -274,5 +280,11 @@ impl Mask for K4 {
     fn any(self) -> bool {
         // SAFETY: see the module's documentation.
         unsafe { _mm256_movemask_pd(self.0) != 0 }
+    }
+
+    #[inline(always)]
+    fn all(self) -> bool {
+        // SAFETY: see the module's documentation.
+        unsafe { _mm256_movemask_pd(self.0) == 0b1111 }
     }
 }
