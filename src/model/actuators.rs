@@ -145,6 +145,33 @@ impl Actuators {
         }
     }
 
+    /// The lags' step factors (servo, rotor) when a step toward `cmd` takes the plain path —
+    /// realistic actuators, no fault, a finite thrust command, a rotor torque coefficient, the
+    /// factors already known for this `dt` — which the batched plant computes in lanes
+    /// ([`crate::model::batch`]).
+    #[inline]
+    pub(crate) fn plain_lags(&self, cmd: &Command, dt: f64) -> Option<(f64, f64)> {
+        let Throttle::Thrust {
+            thrust_n,
+            yaw_torque_nm,
+        } = cmd.throttle
+        else {
+            return None;
+        };
+        let finite = [
+            thrust_n,
+            yaw_torque_nm,
+            cmd.gimbal_rad[0],
+            cmd.gimbal_rad[1],
+        ]
+        .iter()
+        .all(|x| x.is_finite());
+        let plain =
+            self.kind == ActuatorKind::Realistic && !self.faulty && finite && self.thrust.kq != 0.0;
+        (plain && [dt, self.servo_tau, self.rotor_tau] == self.lag.key)
+            .then_some((self.lag.servo, self.lag.rotor))
+    }
+
     /// Advances the actuators by `dt` s toward `cmd`. Non-finite commands are treated as zero.
     #[inline]
     pub fn step(&self, s: &ActuatorState, cmd: &Command, dt: f64) -> ActuatorState {

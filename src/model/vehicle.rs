@@ -131,6 +131,12 @@ impl Vehicle {
     ) -> Disturbance {
         self.actuators.supply = self.battery.supply_ratio;
         self.act = self.actuators.step(&self.act, cmd, dt);
+        self.wind_with(dist)
+    }
+
+    /// `dist` with the configured wind added (`[environment] wind_ned`, `SIM_WIND_*`), NED.
+    #[inline]
+    pub(crate) fn wind_with(&self, dist: &Disturbance) -> Disturbance {
         let mut w = *dist;
         w.wind_n += Vector3::from(self.params.environment.wind_ned);
         if self.params.sim.wind_speed > 0.0 {
@@ -141,7 +147,7 @@ impl Vehicle {
 
     /// The step's last stage, after the body moved to `state` under `loads` (with the ground
     /// normal force there, N, when it is known): the landed flag, the battery, the count.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn finish(
         &mut self,
         state: RigidState,

@@ -43,11 +43,10 @@ pub fn body_loads<R: Real>(
     w: &[Disturbance],
     out: &mut [BodyLoads],
 ) -> bool {
-    let lane = |f: &dyn Fn(usize) -> f64| R::from_fn(f);
-    let Some((sa, ca)) = sin_cos(lane(&|i| u[i].gimbal_roll)) else {
+    let Some((sa, ca)) = sin_cos(R::from_fn(|i| u[i].gimbal_roll)) else {
         return false;
     };
-    let Some((sb, cb)) = sin_cos(lane(&|i| u[i].gimbal_pitch)) else {
+    let Some((sb, cb)) = sin_cos(R::from_fn(|i| u[i].gimbal_pitch)) else {
         return false;
     };
     let t_b = V3 {
@@ -55,10 +54,10 @@ pub fn body_loads<R: Real>(
         y: cb * sa,
         z: -cb * ca,
     };
-    let f_b = t_b.scale(lane(&|i| u[i].thrust_n));
-    let d = lane(&|i| model[i].d);
-    let rt = lane(&|i| u[i].rotor_torque_nm);
-    let tq = |f: fn(&Vector3<f64>) -> f64| lane(&|i| f(&w[i].torque_b));
+    let f_b = t_b.scale(R::from_fn(|i| u[i].thrust_n));
+    let d = R::from_fn(|i| model[i].d);
+    let rt = R::from_fn(|i| u[i].rotor_torque_nm);
+    let tq = |f: fn(&Vector3<f64>) -> f64| R::from_fn(|i| f(&w[i].torque_b));
     // (d·Fy, −d·Fx, 0) − t·τ_rotor + τ_disturbance, in the scalar code's order.
     let tau_b = V3 {
         x: (d * f_b.y - t_b.x * rt) + tq(|v| v.x),
@@ -66,7 +65,7 @@ pub fn body_loads<R: Real>(
         z: (R::splat(0.0) - t_b.z * rt) + tq(|v| v.z),
     };
     let one = R::splat(1.0);
-    let inv = |f: fn(&RigidModel) -> f64| one / lane(&|i| f(model[i]));
+    let inv = |f: fn(&RigidModel) -> f64| one / R::from_fn(|i| f(model[i]));
     let inv_inertia = V3 {
         x: inv(|m| m.inertia.x),
         y: inv(|m| m.inertia.y),

@@ -2,25 +2,28 @@
 //! in lanes ([`lanes`]), so that one vector instruction moves 4 vehicles (AVX2; 2 with SSE2
 //! alone, 8 with AVX-512) — with exactly the bits each [`Vehicle`] gets stepped by itself.
 //!
-//! A step of a group of vehicles: each vehicle's actuators, thrust model and loads
-//! ([`Vehicle::begin`], the scalar code); the resting memo of each ([`crate::model::rest`]);
-//! the rigid bodies' RK4 step in lanes ([`rigid`], the bulk of the arithmetic); then each
-//! vehicle's projection, landed flag and battery ([`Vehicle::finish`]). Lanes without a vehicle
+//! A step of a group of vehicles: the actuators and the thrust model in lanes when every
+//! vehicle's take the plain path (`actuate`; else each by the scalar code), the loads on the
+//! bodies in lanes ([`loads`]); the resting memo of each ([`crate::model::rest`]); the rigid
+//! bodies' RK4 step in lanes ([`rigid`], the bulk of the arithmetic); then each vehicle's
+//! projection, landed flag and battery ([`Vehicle::finish`]). Lanes without a vehicle
 //! (the end of a fleet that is not a multiple of `N`, or a vehicle that does not step this
 //! time) compute on a copy of another lane and are dropped: the tail is the same kernel,
 //! masked.
 //!
-//! The rigid step's lanes are `f64` (one), SSE2 registers (two, every x86-64 CPU) or AVX
+//! The lanes are `f64` (one), SSE2 registers (two, every x86-64 CPU) or AVX
 //! registers (four, where the CPU has AVX2: found at run time, the kernel being compiled for
 //! both). Which one runs changes the speed, never the bits (the tests compare every width
 //! against the scalar vehicle).
 
+mod actuate;
 pub mod lanes;
 pub mod loads;
 pub mod rigid;
 #[cfg(target_arch = "x86_64")]
 mod x86;
 
+use super::actuators::ActuatorState;
 use super::rest;
 use super::rigid::{AirframeInput, BodyLoads, RigidModel, RigidState};
 use super::{Command, Disturbance, Vehicle};
@@ -130,15 +133,43 @@ fn group<T, const N: usize>(chunk: &mut [T], stage: &mut impl FnMut(&mut T) -> O
     // A lane without a vehicle computes on the first vehicle's numbers.
     let of: [usize; N] = std::array::from_fn(|i| if lanes[i].is_some() { i } else { first });
     let mut dt = [0.0; N];
-    let mut inputs = [(AirframeInput::default(), Disturbance::default()); N];
+    // The actuators: in lanes when every vehicle's take the plain path, else one by one.
+    let mut plain = [None; N];
     for (i, lane) in lanes.iter_mut().enumerate() {
-        if let Some((v, cmd, dist)) = lane {
+        if let Some((v, cmd, _)) = lane {
             dt[i] = v.dt();
-            let w = v.begin_inputs(cmd, dist, dt[i]);
-            inputs[i] = (v.act.out, w);
+            v.actuators.supply = v.battery.supply_ratio;
+            plain[i] = v.actuators.plain_lags(cmd, dt[i]);
         }
     }
     let dt: [f64; N] = std::array::from_fn(|i| dt[of[i]]);
+    if (0..N).all(|i| lanes[i].is_none() || plain[i].is_some()) {
+        let mut acts = [ActuatorState::default(); N];
+        {
+            let l: [actuate::Plain<'_>; N] = std::array::from_fn(|i| match &lanes[of[i]] {
+                Some((v, cmd, _)) => (&v.actuators, &v.act, cmd, plain[of[i]].unwrap_or_default()),
+                None => unreachable!("`of` maps every lane to one with a vehicle"),
+            });
+            dispatch::actuators(&l, &dt, &mut acts);
+        }
+        for (lane, a) in lanes.iter_mut().zip(acts) {
+            if let Some((v, _, _)) = lane {
+                v.act = a;
+            }
+        }
+    } else {
+        for (i, lane) in lanes.iter_mut().enumerate() {
+            if let Some((v, cmd, _)) = lane {
+                v.act = v.actuators.step(&v.act, cmd, dt[i]);
+            }
+        }
+    }
+    let mut inputs = [(AirframeInput::default(), Disturbance::default()); N];
+    for (i, lane) in lanes.iter_mut().enumerate() {
+        if let Some((v, _, dist)) = lane {
+            inputs[i] = (v.act.out, v.wind_with(dist));
+        }
+    }
     let mut loads = [BodyLoads::default(); N];
     {
         let model: [&RigidModel; N] = std::array::from_fn(|i| match &lanes[of[i]] {
@@ -206,9 +237,45 @@ fn group<T, const N: usize>(chunk: &mut [T], stage: &mut impl FnMut(&mut T) -> O
 #[allow(unsafe_code)]
 mod dispatch {
     //! The rigid step in the registers this CPU has.
-    use super::loads;
     use super::rigid::{self, Bodies};
+    use super::{actuate, loads};
+    use crate::model::actuators::ActuatorState;
     use crate::model::rigid::{AirframeInput, BodyLoads, Disturbance, RigidModel, RigidState};
+
+    /// [`actuate::step`] of `N` lanes, in the registers as [`rigid_step`] picks them.
+    #[inline]
+    pub fn actuators<const N: usize>(
+        lanes: &[actuate::Plain<'_>; N],
+        dt: &[f64; N],
+        out: &mut [ActuatorState; N],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use super::x86::X2;
+            if N == 4 && std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has AVX2 (checked just above), which `avx2_actuators` is
+                // compiled for.
+                unsafe { avx2_actuators(lanes, dt, out) };
+                return;
+            }
+            if N.is_multiple_of(2) {
+                for k in (0..N).step_by(2) {
+                    actuate::step::<X2>(&lanes[k..], &dt[k..], &mut out[k..]);
+                }
+                return;
+            }
+        }
+        for k in 0..N {
+            actuate::step::<f64>(&lanes[k..], &dt[k..], &mut out[k..]);
+        }
+    }
+
+    /// Four lanes' actuators in AVX registers.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn avx2_actuators(lanes: &[actuate::Plain<'_>], dt: &[f64], out: &mut [ActuatorState]) {
+        actuate::step::<super::x86::X4>(lanes, dt, out)
+    }
 
     /// [`loads::body_loads`] of `N` lanes, in the registers as [`rigid_step`] picks them;
     /// false when a gimbal angle is beyond the sine kernels (nothing written then).
