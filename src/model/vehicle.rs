@@ -147,7 +147,7 @@ impl Vehicle {
 
     /// The step's last stage, after the body moved to `state` under `loads` (with the ground
     /// normal force there, N, when it is known): the landed flag, the battery, the count.
-    #[inline(always)]
+    #[inline]
     pub(crate) fn finish(
         &mut self,
         state: RigidState,

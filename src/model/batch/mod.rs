@@ -100,8 +100,9 @@ pub fn step_vehicles(
     });
 }
 
-/// Full groups of `N`, then the rest in groups of two and one (a lone vehicle is not stepped
-/// in four lanes, three of them idle).
+/// Full groups of `N`, then the rest in groups of two, then a last one by the scalar step (a
+/// lone vehicle is not stepped in four lanes, three of them idle; [`Width::One`] steps each in
+/// one lane of the kernel, which the tests compare).
 fn groups<T, const N: usize>(
     items: &mut [T],
     stage: &mut impl FnMut(&mut T) -> Option<Staged<'_>>,
@@ -117,8 +118,14 @@ fn groups<T, const N: usize>(
             group::<T, 2>(pair, stage);
         }
     }
-    for one in pairs.into_remainder().chunks_mut(1) {
-        group::<T, 1>(one, stage);
+    for one in pairs.into_remainder() {
+        if N == 1 {
+            group::<T, 1>(std::slice::from_mut(one), stage);
+        } else if let Some((v, cmd, dist)) = stage(one) {
+            // A lone vehicle at the end of wider groups: the scalar step (the same bits, and
+            // faster than one lane of the kernel).
+            v.step(&cmd, &dist);
+        }
     }
 }
 
