@@ -121,8 +121,10 @@ impl Vehicle {
     }
 
     /// [`Vehicle::begin`] up to the loads: the actuators moved (their output in `self.act.out`)
-    /// and the disturbance with the configured wind added, which the loads take.
-    #[inline]
+    /// and the disturbance with the configured wind added, which the loads take. (Kept out of
+    /// line: inlined into the step, the scalar step measured 10–15 % slower for the same
+    /// instructions.)
+    #[inline(never)]
     pub(crate) fn begin_inputs(
         &mut self,
         cmd: &Command,
