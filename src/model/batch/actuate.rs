@@ -6,7 +6,7 @@
 //! taken lane by lane in scalar code (`f64::max` leaves the sign of an equal zero to the
 //! target); a group with a lane off the plain path steps its actuators in scalar code.
 
-use super::lanes::Real;
+use super::lanes::{columns, Real};
 use crate::model::actuators::{ActuatorState, Actuators};
 use crate::model::rigid::AirframeInput;
 use crate::model::{Command, Throttle};
@@ -105,11 +105,7 @@ pub fn step<R: Real>(lanes: &[Plain<'_>], dt: &[f64], out: &mut [ActuatorState])
     let half = R::splat(0.5);
     let raw = half * k2 * (rpm[0] * rpm[0] + rpm[1] * rpm[1]) + half * k1 * (rpm[0] + rpm[1]);
     let torque = kq * (rpm[0] * rpm[0] - rpm[1] * rpm[1]);
-    let mut a = [[0.0; 8]; 6];
-    let parts = [gimbal[0], gimbal[1], rpm[0], rpm[1], raw, torque];
-    for (row, x) in a.iter_mut().zip(parts) {
-        x.write(row);
-    }
+    let a = columns([gimbal[0], gimbal[1], rpm[0], rpm[1], raw, torque]);
     for (i, o) in out.iter_mut().enumerate().take(R::LANES) {
         let c = |k: usize| a[k][i];
         *o = ActuatorState {

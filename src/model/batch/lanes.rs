@@ -50,6 +50,17 @@ pub trait Real:
     fn select(m: Self::Mask, a: Self, b: Self) -> Self;
 }
 
+/// Each of `parts` lane by lane: `out[k][i]` is lane `i` of `parts[k]` (for writing lanes
+/// back into each vehicle's structures).
+#[inline(always)]
+pub fn columns<R: Real, const K: usize>(parts: [R; K]) -> [[f64; 8]; K] {
+    let mut a = [[0.0; 8]; K];
+    for (row, x) in a.iter_mut().zip(parts) {
+        x.write(row);
+    }
+    a
+}
+
 /// A truth value per lane.
 pub trait Mask: Copy {
     /// Both.

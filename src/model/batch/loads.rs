@@ -6,7 +6,7 @@
 
 use nalgebra::Vector3;
 
-use super::lanes::{Mask, Real, V3};
+use super::lanes::{columns, Mask, Real, V3};
 use crate::model::rigid::{AirframeInput, BodyLoads, Disturbance, RigidModel};
 use crate::model::trig::{kernel_limit, tiny_limit, C, S};
 
@@ -72,8 +72,7 @@ pub fn body_loads<R: Real>(
         z: inv(|m| m.inertia.z),
     };
     let inv_m = inv(|m| m.m);
-    let mut a = [[0.0; 8]; 10];
-    let parts = [
+    let a = columns([
         f_b.x,
         f_b.y,
         f_b.z,
@@ -84,10 +83,7 @@ pub fn body_loads<R: Real>(
         inv_inertia.y,
         inv_inertia.z,
         inv_m,
-    ];
-    for (row, x) in a.iter_mut().zip(parts) {
-        x.write(row);
-    }
+    ]);
     for (i, l) in out.iter_mut().enumerate().take(R::LANES) {
         let c = |k: usize| a[k][i];
         *l = BodyLoads {

@@ -153,9 +153,9 @@ fn group<T, const N: usize>(chunk: &mut [T], stage: &mut impl FnMut(&mut T) -> O
     if (0..N).all(|i| lanes[i].is_none() || plain[i].is_some()) {
         let mut acts = [ActuatorState::default(); N];
         {
-            let l: [actuate::Plain<'_>; N] = std::array::from_fn(|i| match &lanes[of[i]] {
-                Some((v, cmd, _)) => (&v.actuators, &v.act, cmd, plain[of[i]].unwrap_or_default()),
-                None => unreachable!("`of` maps every lane to one with a vehicle"),
+            let l: [actuate::Plain<'_>; N] = std::array::from_fn(|i| {
+                let (v, cmd) = staged_at(&lanes, of[i]);
+                (&v.actuators, &v.act, cmd, plain[of[i]].unwrap_or_default())
             });
             dispatch::actuators(&l, &dt, &mut acts);
         }
@@ -179,10 +179,7 @@ fn group<T, const N: usize>(chunk: &mut [T], stage: &mut impl FnMut(&mut T) -> O
     }
     let mut loads = [BodyLoads::default(); N];
     {
-        let model: [&RigidModel; N] = std::array::from_fn(|i| match &lanes[of[i]] {
-            Some((v, _, _)) => &v.model,
-            None => unreachable!("`of` maps every lane to one with a vehicle"),
-        });
+        let model: [&RigidModel; N] = std::array::from_fn(|i| &staged_at(&lanes, of[i]).0.model);
         let u: [AirframeInput; N] = std::array::from_fn(|i| inputs[of[i]].0);
         let w: [Disturbance; N] = std::array::from_fn(|i| inputs[of[i]].1);
         if !dispatch::body_loads(&model, &u, &w, &mut loads) {
@@ -213,9 +210,9 @@ fn group<T, const N: usize>(chunk: &mut [T], stage: &mut impl FnMut(&mut T) -> O
     }
     let mut next = [RigidState::default(); N];
     {
-        let body: [(&RigidModel, &RigidState); N] = std::array::from_fn(|i| match &lanes[of[i]] {
-            Some((v, _, _)) => (&v.model, &v.state),
-            None => unreachable!("`of` maps every lane to one with a vehicle"),
+        let body: [(&RigidModel, &RigidState); N] = std::array::from_fn(|i| {
+            let v = staged_at(&lanes, of[i]).0;
+            (&v.model, &v.state)
         });
         dispatch::rigid_step(&body, &loads, &dt, &mut next);
     }
@@ -238,6 +235,15 @@ fn group<T, const N: usize>(chunk: &mut [T], stage: &mut impl FnMut(&mut T) -> O
         };
         v.finish(state, normal_n, loads[i], dt[i]);
         v.time_s = v.steps as f64 * dt[i];
+    }
+}
+
+/// The vehicle and command of lane `i`, which `of` maps only to lanes with a vehicle.
+#[inline(always)]
+fn staged_at<'a>(lanes: &'a [Option<Staged<'_>>], i: usize) -> (&'a Vehicle, &'a Command) {
+    match &lanes[i] {
+        Some((v, cmd, _)) => (v, cmd),
+        None => unreachable!("`of` maps every lane to one with a vehicle"),
     }
 }
 

@@ -6,7 +6,7 @@
 
 use nalgebra::{Quaternion, Vector3};
 
-use super::lanes::{Mask, Real, Q, V3};
+use super::lanes::{columns, Mask, Real, Q, V3};
 use crate::model::rigid::{BodyLoads, RigidModel, RigidState, FEET_RADIUS_M, GROUND_SETTLE_S};
 
 /// [`Real::LANES`] rigid-body states (or their derivatives): NED position and velocity, attitude
@@ -120,14 +120,10 @@ impl<R: Real> Body<R> {
     /// Every lane as a state, into `out` (at least [`Real::LANES`] places).
     #[inline(always)]
     pub fn write(&self, out: &mut [RigidState]) {
-        let mut a = [[0.0; 8]; 13];
-        let parts = [
+        let a = columns([
             self.p.x, self.p.y, self.p.z, self.v.x, self.v.y, self.v.z, self.q.w, self.q.i,
             self.q.j, self.q.k, self.w.x, self.w.y, self.w.z,
-        ];
-        for (row, x) in a.iter_mut().zip(parts) {
-            x.write(row);
-        }
+        ]);
         for (i, s) in out.iter_mut().enumerate().take(R::LANES) {
             let c = |k: usize| a[k][i];
             *s = RigidState {
